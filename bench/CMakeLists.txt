@@ -1,0 +1,10 @@
+# Benchmarks print tables; they are run by hand (see README), never as timed tests.
+file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${bench_srcs})
+  get_filename_component(stem ${src} NAME_WE)
+  string(REPLACE "_" "-" exe ${stem})
+  string(REPLACE "bench-" "rmgs-bench-" exe ${exe})
+  add_executable(${exe} ${src})
+  target_compile_options(${exe} PRIVATE ${RMGS_WARNINGS})
+  target_link_libraries(${exe} PRIVATE rmgs_sim rmgs_bag)
+endforeach()

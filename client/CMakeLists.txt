@@ -1,0 +1,3 @@
+add_subdirectory(bag)
+add_subdirectory(sim)
+add_subdirectory(tools)

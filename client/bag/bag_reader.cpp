@@ -1,0 +1,182 @@
+#include "bag/bag_reader.hpp"
+
+#include <rosbag/view.h>
+
+#include <map>
+#include <vector>
+
+#include "bag/bag_open.hpp"
+#include "bag/message_conversion.hpp"
+#include "core/error.hpp"
+
+namespace rmgs::bag {
+namespace {
+
+enum class Sensor { kLidar, kImu, kCamera };
+
+const char* sensor_name(Sensor s) {
+  switch (s) {
+    case Sensor::kLidar:
+      return "lidar";
+    case Sensor::kImu:
+      return "imu";
+    case Sensor::kCamera:
+      break;
+  }
+  return "camera";
+}
+
+struct TypeSpec {
+  const char* type;
+  const char* md5;
+};
+
+template <class M>
+TypeSpec spec() {
+  return {ros::message_traits::DataType<M>::value(), ros::message_traits::MD5Sum<M>::value()};
+}
+
+std::vector<TypeSpec> supported_types(Sensor s) {
+  switch (s) {
+    case Sensor::kLidar:
+      return {spec<livox_ros_driver::CustomMsg>(), spec<sensor_msgs::PointCloud2>()};
+    case Sensor::kImu:
+      return {spec<sensor_msgs::Imu>()};
+    case Sensor::kCamera:
+      break;
+  }
+  return {spec<sensor_msgs::Image>(), spec<sensor_msgs::CompressedImage>()};
+}
+
+template <class M>
+boost::shared_ptr<M> instantiate(const rosbag::MessageInstance& m) {
+  auto p = m.instantiate<M>();
+  if (!p) throw core::InputError("the message is not a " + m.getDataType() + " with our MD5");
+  return p;
+}
+
+}  // namespace
+
+struct BagReader::Impl {
+  std::string path;
+  DatasetConfig dataset;
+  rosbag::Bag bag;
+  std::map<std::string, Sensor> sensor_of_topic;
+  std::map<std::string, std::size_t> next_index;  // per topic, for error messages
+  std::unique_ptr<rosbag::View> view;
+  rosbag::View::iterator it;
+  std::size_t count = 0;
+  core::TimeNs start = 0, end = 0;
+
+  // Every connection on the topic must have a supported (and the configured) type and the
+  // MD5 sum our definition of that type has.
+  void check_topic(const std::vector<const rosbag::ConnectionInfo*>& connections,
+                   const std::string& topic, Sensor sensor, const std::string& wanted_type) {
+    const std::string what = std::string(sensor_name(sensor)) + " topic '" + topic + "'";
+    bool found = false;
+    for (const auto* c : connections) {
+      if (c->topic != topic) continue;
+      found = true;
+      const TypeSpec* match = nullptr;
+      const auto types = supported_types(sensor);
+      std::string names;
+      for (const auto& t : types) {
+        if (c->datatype == t.type) match = &t;
+        names += (names.empty() ? "" : ", ") + std::string(t.type);
+      }
+      if (!match)
+        throw core::InputError(detail::bag_prefix(path) + what + " has type " + c->datatype +
+                               ", which is not supported for a " + sensor_name(sensor) +
+                               " (supported: " + names + ")");
+      if (wanted_type != "auto" && wanted_type != c->datatype)
+        throw core::InputError(detail::bag_prefix(path) + what + " has type " + c->datatype +
+                               " but the dataset config says " + wanted_type);
+      if (c->md5sum != match->md5 && c->md5sum != "*")
+        throw core::InputError(detail::bag_prefix(path) + what + " (" + c->datatype +
+                               ") has MD5 " + c->md5sum + ", expected " + match->md5 +
+                               ": the message definition differs from ours");
+    }
+    if (!found) {
+      std::string present;
+      for (const auto* c : connections)
+        if (present.find(" " + c->topic + " ") == std::string::npos) present += " " + c->topic + " ";
+      throw core::InputError(detail::bag_prefix(path) + what + " of dataset '" + dataset.name +
+                             "' is not in the bag (topics:" + present + ")");
+    }
+    sensor_of_topic[topic] = sensor;
+  }
+
+  sensors::SensorPacket decode(const rosbag::MessageInstance& m, Sensor sensor) const {
+    switch (sensor) {
+      case Sensor::kLidar:
+        if (m.getDataType() == kCustomMsgType)
+          return detail::scan_from_ros(*instantiate<livox_ros_driver::CustomMsg>(m));
+        return detail::scan_from_ros(*instantiate<sensor_msgs::PointCloud2>(m),
+                                     dataset.pointcloud_time_field, dataset.pointcloud_time_unit);
+      case Sensor::kImu:
+        return detail::imu_from_ros(*instantiate<sensor_msgs::Imu>(m), dataset.imu_accel_unit);
+      case Sensor::kCamera:
+        break;
+    }
+    if (m.getDataType() == kImageType)
+      return detail::image_from_ros(*instantiate<sensor_msgs::Image>(m));
+    return detail::image_from_ros(*instantiate<sensor_msgs::CompressedImage>(m));
+  }
+};
+
+BagReader::BagReader(const std::string& path, const DatasetConfig& dataset)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.path = path;
+  d.dataset = dataset;
+  detail::open_for_reading(d.bag, path);
+  rosbag::View all(d.bag);
+  const auto connections = all.getConnections();
+  std::vector<std::string> topics;
+  const std::pair<const std::string*, Sensor> wanted[] = {{&dataset.lidar_topic, Sensor::kLidar},
+                                                          {&dataset.imu_topic, Sensor::kImu},
+                                                          {&dataset.camera_topic, Sensor::kCamera}};
+  for (const auto& [topic, sensor] : wanted) {
+    if (topic->empty()) continue;
+    const std::string& type = sensor == Sensor::kLidar ? dataset.lidar_type
+                              : sensor == Sensor::kImu ? dataset.imu_type
+                                                       : dataset.camera_type;
+    d.check_topic(connections, *topic, sensor, type);
+    topics.push_back(*topic);
+  }
+  if (topics.empty())
+    throw core::InputError(detail::bag_prefix(path) + "the dataset config selects no topic");
+  d.view = std::make_unique<rosbag::View>(d.bag, rosbag::TopicQuery(topics));
+  d.count = d.view->size();
+  if (d.count > 0) {
+    d.start = detail::to_ns(d.view->getBeginTime());
+    d.end = detail::to_ns(d.view->getEndTime());
+  }
+  d.it = d.view->begin();
+}
+
+BagReader::~BagReader() = default;
+
+std::optional<sensors::SensorPacket> BagReader::next() {
+  Impl& d = *impl_;
+  if (d.it == d.view->end()) return std::nullopt;
+  // Step past the message first, so that after a bad one the caller may go on reading.
+  const rosbag::MessageInstance m = *d.it;
+  ++d.it;
+  const std::string& topic = m.getTopic();
+  const std::size_t index = d.next_index[topic]++;
+  try {
+    return d.decode(m, d.sensor_of_topic.at(topic));
+  } catch (const std::exception& e) {
+    throw core::InputError(detail::bag_prefix(d.path) + "message " + std::to_string(index) +
+                           " on " + topic + " (" + m.getDataType() + ", bag time " +
+                           std::to_string(detail::to_ns(m.getTime())) +
+                           " ns) cannot be decoded: " + e.what());
+  }
+}
+
+core::TimeNs BagReader::start_stamp() const { return impl_->start; }
+core::TimeNs BagReader::end_stamp() const { return impl_->end; }
+std::size_t BagReader::message_count() const { return impl_->count; }
+
+}  // namespace rmgs::bag

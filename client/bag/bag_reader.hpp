@@ -1,0 +1,49 @@
+// Reads a ROS1 bag into time-ordered sensor packets (client/bag, DESIGN.md §3).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "bag/dataset_config.hpp"
+#include "sensors/types.hpp"
+
+namespace rmgs::bag {
+
+// Packets come in bag time order (rosbag::View sorted by the record time of each message);
+// each packet's stamp is its message header stamp (CustomMsg: timebase, or the header stamp
+// when timebase is 0), so stamps across topics can be slightly out of order when a recorder
+// received messages late: order-sensitive consumers sort or buffer by stamp.
+// Units: IMU acceleration in the dataset's accel unit (ImuSample::unit), gyro rad/s;
+// LiDAR points in metres, LiDAR frame; images as stored (compressed bytes or packed pixels).
+// Supported types: livox_ros_driver/CustomMsg and sensor_msgs/PointCloud2 (time field rules
+// in bag/pointcloud2_decoding.hpp), sensor_msgs/Imu, sensor_msgs/Image (rgb8, bgr8, mono8),
+// sensor_msgs/CompressedImage (jpeg, png).
+//
+// Opens `path` and selects the dataset's topics (empty topics are skipped). Throws core::InputError with a clear
+// reason for: a missing file, a truncated or corrupt bag, a configured topic absent from
+// the bag, a topic of an unsupported type, an MD5 sum that does not match the type.
+class BagReader {
+ public:
+  BagReader(const std::string& path, const DatasetConfig& dataset);
+  ~BagReader();
+  BagReader(const BagReader&) = delete;
+  BagReader& operator=(const BagReader&) = delete;
+
+  // The next packet in bag time order; nullopt at the end. Throws core::InputError on a
+  // message that cannot be decoded (the reason names topic and message index); the reader
+  // is then past that message and the next call goes on with the following one.
+  std::optional<sensors::SensorPacket> next();
+
+  // Time range of the selected topics (ns), from the bag index: record (bag) times, which
+  // may differ slightly from the header stamps the packets carry. 0 when empty.
+  core::TimeNs start_stamp() const;
+  core::TimeNs end_stamp() const;
+  std::size_t message_count() const;  // selected topics only
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rmgs::bag

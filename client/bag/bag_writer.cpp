@@ -1,0 +1,116 @@
+#include "bag/bag_writer.hpp"
+
+#include <rosbag/bag.h>
+
+#include "bag/message_conversion.hpp"
+#include "core/error.hpp"
+
+namespace rmgs::bag {
+
+struct BagWriter::Impl {
+  std::string path;
+  DatasetConfig dataset;
+  rosbag::Bag bag;
+  bool open = false;
+  std::uint32_t lidar_seq = 0, imu_seq = 0, camera_seq = 0;
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw core::InputError("bag " + path + ": " + what);
+  }
+
+  // The topic a sensor is written to; refuses a missing topic or a conflicting type.
+  const std::string& topic_for(const std::string& topic, const std::string& configured_type,
+                               const char* type, const char* sensor) const {
+    if (!open) fail("write after close");
+    if (topic.empty())
+      fail(std::string("dataset '") + dataset.name + "' has no " + sensor + " topic");
+    if (configured_type != "auto" && configured_type != type)
+      fail(std::string("cannot write ") + type + " to " + topic + ": the dataset config says " +
+           configured_type);
+    return topic;
+  }
+
+  template <class M>
+  void write_message(const std::string& topic, core::TimeNs stamp, const M& msg) {
+    const ros::Time t = detail::to_ros_time(stamp);
+    try {
+      bag.write(topic, t, msg);
+    } catch (const std::exception& e) {
+      fail("writing " + topic + " failed: " + e.what());
+    }
+  }
+};
+
+BagWriter::BagWriter(const std::string& path, const DatasetConfig& dataset,
+                     BagCompression compression)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->dataset = dataset;
+  try {
+    impl_->bag.open(path, rosbag::bagmode::Write);
+  } catch (const std::exception& e) {
+    impl_->fail(std::string("cannot be written: ") + e.what());
+  }
+  switch (compression) {
+    case BagCompression::kNone:
+      impl_->bag.setCompression(rosbag::compression::Uncompressed);
+      break;
+    case BagCompression::kLz4:
+      impl_->bag.setCompression(rosbag::compression::LZ4);
+      break;
+    case BagCompression::kBz2:
+      impl_->bag.setCompression(rosbag::compression::BZ2);
+      break;
+  }
+  impl_->open = true;
+}
+
+BagWriter::~BagWriter() {
+  try {
+    close();
+  } catch (...) {
+    // A destructor must not throw; call close() to see the error.
+  }
+}
+
+void BagWriter::write(const sensors::ImuSample& s) {
+  Impl& d = *impl_;
+  const auto& topic = d.topic_for(d.dataset.imu_topic, d.dataset.imu_type, kImuType, "imu");
+  d.write_message(topic, s.stamp, detail::imu_to_ros(s, d.dataset.imu_accel_unit, d.imu_seq++));
+}
+
+void BagWriter::write(const sensors::LidarScan& s) {
+  Impl& d = *impl_;
+  const auto& topic =
+      d.topic_for(d.dataset.lidar_topic, d.dataset.lidar_type, kCustomMsgType, "lidar");
+  d.write_message(topic, s.stamp, detail::scan_to_ros(s, d.lidar_seq++));
+}
+
+void BagWriter::write(const sensors::CameraImage& s) {
+  Impl& d = *impl_;
+  const bool compressed =
+      s.encoding == sensors::ImageEncoding::kJpeg || s.encoding == sensors::ImageEncoding::kPng;
+  const auto& topic = d.topic_for(d.dataset.camera_topic, d.dataset.camera_type,
+                                  compressed ? kCompressedImageType : kImageType, "camera");
+  if (compressed)
+    d.write_message(topic, s.stamp, detail::compressed_to_ros(s, d.camera_seq++));
+  else
+    d.write_message(topic, s.stamp, detail::raw_to_ros(s, d.camera_seq++));
+}
+
+void BagWriter::write(const sensors::SensorPacket& p) {
+  std::visit([this](const auto& v) { write(v); }, p);
+}
+
+void BagWriter::close() {
+  Impl& d = *impl_;
+  if (!d.open) return;
+  d.open = false;
+  try {
+    d.bag.close();
+  } catch (const std::exception& e) {
+    d.fail(std::string("closing failed: ") + e.what());
+  }
+}
+
+}  // namespace rmgs::bag

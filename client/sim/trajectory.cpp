@@ -1,0 +1,147 @@
+#include "sim/trajectory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rmgs::sim {
+namespace {
+
+constexpr double kTwoPi = 2.0 * M_PI;
+constexpr double kDeg = M_PI / 180.0;
+
+// Whole cycles per loop nearest to a wavelength, so every channel is periodic in u.
+double cycles_per_loop(double loop_length, double wavelength) {
+  return std::max(1.0, std::round(loop_length / wavelength));
+}
+
+// A sin(2πku) and its first three u-derivatives.
+void sine(double A, double k, double u, double f[4]) {
+  const double w = kTwoPi * k;
+  const double s = std::sin(w * u), c = std::cos(w * u);
+  f[0] = A * s;
+  f[1] = A * w * c;
+  f[2] = -A * w * w * s;
+  f[3] = -A * w * w * w * c;
+}
+
+// Chain rule: time derivatives of f(u(t)) up to second order.
+void to_time(const double f[4], double du, double ddu, double out[3]) {
+  out[0] = f[0];
+  out[1] = f[1] * du;
+  out[2] = f[2] * du * du + f[1] * ddu;
+}
+
+}  // namespace
+
+struct Trajectory::Channels {
+  // [value, d/du, d²/du², d³/du³] of x, y, z, yaw, pitch, roll.
+  double x[4], y[4], z[4], yaw[4], pitch[4], roll[4];
+};
+
+Trajectory::Trajectory(const TrajectoryParams& params)
+    : params_(params), curve_(LoopCurve::fit(params.waypoints, params.harmonics)) {
+  const double moving = params.nominal_duration - params.static_duration -
+                        0.5 * params.ramp_duration;  // the ramp covers half its duration
+  if (!(moving > 0) || !(params.loops > 0) || params.ramp_duration <= 0)
+    throw std::invalid_argument("Trajectory: nominal duration too short for static + ramp");
+  speed_ = params.loops * curve_.length() / moving;
+  const double L = curve_.length();
+  k_height_ = cycles_per_loop(L, params.height_wavelength);
+  k_bounce_ = cycles_per_loop(L, params.bounce_wavelength);
+  k_pitch_ = cycles_per_loop(L, params.pitch_wavelength);
+  k_roll_ = cycles_per_loop(L, params.roll_wavelength);
+  T_scene_world_ = core::SE3(core::SO3(), Eigen::Vector3d(0, 0, params.height));
+}
+
+void Trajectory::path_parameter(double t, double& u, double& du, double& ddu,
+                                double& dddu) const {
+  const double rate = speed_ / curve_.length();  // loops per second at cruise
+  const double T = params_.ramp_duration;
+  const double tau = (t - params_.static_duration) / T;
+  if (tau <= 0) {
+    u = du = ddu = dddu = 0;
+  } else if (tau < 1) {
+    // Speed factor σ(τ) = 10τ³ - 15τ⁴ + 6τ⁵ (smoothstep); u is its integral.
+    const double t2 = tau * tau, t3 = t2 * tau, t4 = t3 * tau;
+    u = rate * T * (2.5 * t4 - 3.0 * t4 * tau + t4 * t2);
+    du = rate * (10 * t3 - 15 * t4 + 6 * t4 * tau);
+    ddu = rate / T * (30 * t2 - 60 * t3 + 30 * t4);
+    dddu = rate / (T * T) * (60 * tau - 180 * t2 + 120 * t3);
+  } else {
+    u = rate * (0.5 * T + (t - params_.static_duration - T));
+    du = rate;
+    ddu = dddu = 0;
+  }
+}
+
+void Trajectory::channels(double u, Channels& c) const {
+  std::array<Eigen::Vector2d, 4> d;
+  curve_.eval(u, d);
+  for (int k = 0; k < 4; ++k) {
+    c.x[k] = d[k].x();
+    c.y[k] = d[k].y();
+  }
+  double h[4], b[4];
+  sine(params_.height_amplitude, k_height_, u, h);
+  sine(params_.bounce_amplitude, k_bounce_, u, b);
+  for (int k = 0; k < 4; ++k) c.z[k] = h[k] + b[k];
+  c.z[0] += params_.height;
+  sine(params_.pitch_amplitude_deg * kDeg, k_pitch_, u, c.pitch);
+  sine(params_.roll_amplitude_deg * kDeg, k_roll_, u, c.roll);
+  // Yaw follows the road heading atan2(y', x'); its u-derivatives from the curve's.
+  const double N = c.x[1] * c.y[2] - c.y[1] * c.x[2];
+  const double D = c.x[1] * c.x[1] + c.y[1] * c.y[1];
+  const double dN = c.x[1] * c.y[3] - c.y[1] * c.x[3];
+  const double dD = 2 * (c.x[1] * c.x[2] + c.y[1] * c.y[2]);
+  c.yaw[0] = std::atan2(c.y[1], c.x[1]);
+  c.yaw[1] = N / D;
+  c.yaw[2] = (dN * D - N * dD) / (D * D);
+  c.yaw[3] = 0;  // not needed: angular acceleration uses yaw up to second order
+}
+
+TrajectoryState Trajectory::state(double t) const {
+  double u, du, ddu, dddu;
+  path_parameter(t, u, du, ddu, dddu);
+  Channels c;
+  channels(u, c);
+  double x[3], y[3], z[3], ps[3], th[3], ph[3];
+  to_time(c.x, du, ddu, x);
+  to_time(c.y, du, ddu, y);
+  to_time(c.z, du, ddu, z);
+  to_time(c.yaw, du, ddu, ps);
+  to_time(c.pitch, du, ddu, th);
+  to_time(c.roll, du, ddu, ph);
+
+  TrajectoryState s;
+  s.t = t;
+  // R = Rz(yaw) Ry(pitch) Rx(roll).
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(ps[0], Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(th[0], Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(ph[0], Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d p_scene(x[0], y[0], z[0]);
+  s.T_world_imu = core::SE3(core::SO3::from_matrix(R), p_scene - T_scene_world_.translation());
+  s.velocity = Eigen::Vector3d(x[1], y[1], z[1]);
+  s.acceleration = Eigen::Vector3d(x[2], y[2], z[2]);
+  // Body rates of ZYX Euler angles, and their time derivative.
+  const double sp = std::sin(th[0]), cp = std::cos(th[0]);
+  const double sr = std::sin(ph[0]), cr = std::cos(ph[0]);
+  s.angular_velocity = Eigen::Vector3d(ph[1] - ps[1] * sp, th[1] * cr + ps[1] * cp * sr,
+                                       -th[1] * sr + ps[1] * cp * cr);
+  s.angular_acceleration = Eigen::Vector3d(
+      ph[2] - ps[2] * sp - ps[1] * cp * th[1],
+      th[2] * cr - th[1] * sr * ph[1] + ps[2] * cp * sr - ps[1] * sp * th[1] * sr +
+          ps[1] * cp * cr * ph[1],
+      -th[2] * sr - th[1] * cr * ph[1] + ps[2] * cp * cr - ps[1] * sp * th[1] * cr -
+          ps[1] * cp * sr * ph[1]);
+  return s;
+}
+
+core::SE3 Trajectory::pose_world(double t) const { return state(t).T_world_imu; }
+
+core::SE3 Trajectory::pose_scene(double t) const {
+  return T_scene_world_ * state(t).T_world_imu;
+}
+
+}  // namespace rmgs::sim

@@ -1,0 +1,82 @@
+// The ground-truth motion of the IMU: a smooth closed path along the road loop, with every
+// derivative analytic so the simulated IMU is exact.
+//
+// Timeline: static for `static_duration` (the IMU initializer needs it), then the speed
+// ramps up smoothly (quintic, so acceleration and jerk are continuous) over
+// `ramp_duration` to the cruise speed, which is kept to the end. The path parameter u
+// (loops travelled) drives everything: position on the road curve, height undulation,
+// pitch/roll oscillations, yaw = road heading. Functions of u are constant while static,
+// and pitch = roll = 0 at u = 0, so the first pose is level.
+//
+// Frames: the scene frame S is the campus mesh's frame (road on z = 0). The world frame W
+// (DESIGN.md §4: gravity aligned, origin at the first IMU pose) is S shifted down by the
+// IMU height: T_W_S = (I, (0, 0, -height)). The first pose T_W_I(0) is the identity.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "core/se3.hpp"
+#include "sim/loop_curve.hpp"
+
+namespace rmgs::sim {
+
+struct TrajectoryParams {
+  // The road loop in any planar frame (metres); the curve is moved to start at the origin.
+  std::vector<Eigen::Vector2d> waypoints;
+  int harmonics = 0;              // of the loop curve; 0 = automatic
+  double loops = 1.0;             // loops travelled in `nominal_duration`
+  double nominal_duration = 30;   // s; sets the cruise speed with `loops`
+  double static_duration = 2.5;   // s at rest at the start
+  double ramp_duration = 3.0;     // s from rest to cruise speed
+  double height = 1.5;            // IMU height above the road, m
+  double height_amplitude = 0.15;   // slow height undulation, m
+  double height_wavelength = 25.0;  // m of path per period
+  double bounce_amplitude = 0.02;   // fast bounce (gait / suspension), m
+  double bounce_wavelength = 3.0;   // m
+  double pitch_amplitude_deg = 2.0;
+  double pitch_wavelength = 9.0;  // m
+  double roll_amplitude_deg = 2.5;
+  double roll_wavelength = 13.0;  // m
+};
+
+// The state of the IMU frame I at one time, in the world frame W.
+struct TrajectoryState {
+  double t = 0;                                        // s since the start
+  core::SE3 T_world_imu;                               // pose
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      // m/s, world
+  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  // m/s², world
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();      // rad/s, IMU frame
+  Eigen::Vector3d angular_acceleration = Eigen::Vector3d::Zero();  // rad/s², IMU frame
+};
+
+class Trajectory {
+ public:
+  explicit Trajectory(const TrajectoryParams& params);
+
+  // t: seconds since the start (any t >= 0; before 0 it is static).
+  TrajectoryState state(double t) const;
+  core::SE3 pose_world(double t) const;  // T_W_I(t)
+  core::SE3 pose_scene(double t) const;  // T_S_I(t), for casting rays into the scene
+  const core::SE3& T_scene_world() const { return T_scene_world_; }
+
+  const LoopCurve& curve() const { return curve_; }
+  const TrajectoryParams& params() const { return params_; }
+  double loop_length() const { return curve_.length(); }  // m
+  double cruise_speed() const { return speed_; }           // mean m/s along the loop
+  // Loops travelled at time t, and its first three time derivatives.
+  void path_parameter(double t, double& u, double& du, double& ddu, double& dddu) const;
+
+ private:
+  struct Channels;  // scalar functions of u and their u-derivatives
+  void channels(double u, Channels& c) const;
+
+  TrajectoryParams params_;
+  LoopCurve curve_;
+  double speed_ = 0;                     // m/s
+  double k_height_ = 0, k_bounce_ = 0;   // cycles per loop (integers: the loop closes)
+  double k_pitch_ = 0, k_roll_ = 0;
+  core::SE3 T_scene_world_;
+};
+
+}  // namespace rmgs::sim

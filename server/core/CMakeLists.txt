@@ -1,0 +1,3 @@
+rmgs_module(rmgs_core
+  SOURCES so3.cpp se3.cpp config_node.cpp log.cpp progress_bar.cpp
+  PUBLIC Eigen3::Eigen yaml-cpp spdlog::spdlog Threads::Threads)

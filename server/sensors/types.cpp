@@ -1,0 +1,34 @@
+#include "sensors/types.hpp"
+
+#include <algorithm>
+
+namespace rmgs::sensors {
+
+TimeNs LidarScan::end_stamp() const {
+  std::uint32_t last = 0;
+  for (const auto& p : points)
+    last = std::max(last, p.offset_ns);
+  return stamp + static_cast<TimeNs>(last);
+}
+
+const char* to_string(ImageEncoding e) {
+  switch (e) {
+    case ImageEncoding::kJpeg:
+      return "jpeg";
+    case ImageEncoding::kPng:
+      return "png";
+    case ImageEncoding::kRgb8:
+      return "rgb8";
+    case ImageEncoding::kBgr8:
+      return "bgr8";
+    case ImageEncoding::kMono8:
+      return "mono8";
+  }
+  return "?";
+}
+
+TimeNs packet_stamp(const SensorPacket& p) {
+  return std::visit([](const auto& v) { return v.stamp; }, p);
+}
+
+}  // namespace rmgs::sensors

@@ -1,0 +1,36 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test data shared by all sessions (../shared/data); tests skip with a message when absent.
+get_filename_component(RMGS_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+# One GoogleTest executable per folder, from every test_*.cpp in it.
+function(rmgs_test_folder folder)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  foreach(lib ${T_LIBS})
+    if(NOT TARGET ${lib})
+      message(STATUS "RMGS: tests/${folder} skipped: ${lib} is not built")
+      return()
+    endif()
+  endforeach()
+  set(name test_${folder})
+  add_executable(${name} ${srcs})
+  target_compile_options(${name} PRIVATE ${RMGS_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    RMGS_SHARED_DATA="${RMGS_SHARED_DATA}"
+    RMGS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RMGS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} TEST_PREFIX "${folder}." DISCOVERY_TIMEOUT 60
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+endfunction()
+
+rmgs_test_folder(core LIBS rmgs_core)
+rmgs_test_folder(sensors LIBS rmgs_sensors)
+rmgs_test_folder(bag LIBS rmgs_bag)
+rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag)
