@@ -34,3 +34,13 @@ rmgs_test_folder(core LIBS rmgs_core)
 rmgs_test_folder(sensors LIBS rmgs_sensors)
 rmgs_test_folder(bag LIBS rmgs_bag)
 rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag)
+rmgs_test_folder(cuda LIBS rmgs_cuda)
+
+# End to end: the simulator's bag opened by ROS's own Python rosbag (FAST-LIVO2 names,
+# types and MD5 sums), then read back by rmgs-bag.
+if(TARGET rmgs-sim AND TARGET rmgs-bag)
+  add_test(NAME integration.sim_bag_in_python_rosbag
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/sim_bag_in_python_rosbag.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_sim)
+  set_tests_properties(integration.sim_bag_in_python_rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

@@ -13,7 +13,11 @@ foreach(lib rosbag_storage roscpp_serialization rostime cpp_common roslz4 consol
   list(APPEND RMGS_ROS_LIBS ${RMGS_ROS_${lib}_LIBRARY})
 endforeach()
 find_path(RMGS_ROSBAG_INCLUDE_DIR rosbag/bag.h REQUIRED)
-# rosbag/bag.h includes <pluginlib/class_loader.hpp>; Debian nests those headers one level down.
-target_include_directories(rmgs_bag SYSTEM PRIVATE
-  ${RMGS_ROSBAG_INCLUDE_DIR} /usr/include/pluginlib /usr/include/class_loader)
+# rosbag/bag.h includes <pluginlib/class_loader.hpp>. Debian ships the ROS 2 pluginlib,
+# whose headers (and those of class_loader, rcpputils, rcutils, ament_index_cpp that it
+# pulls in) are nested one level down, e.g. /usr/include/pluginlib/pluginlib/.
+target_include_directories(rmgs_bag SYSTEM PRIVATE ${RMGS_ROSBAG_INCLUDE_DIR})
+foreach(dir pluginlib class_loader rcpputils rcutils ament_index_cpp)
+  target_include_directories(rmgs_bag SYSTEM PRIVATE /usr/include/${dir})
+endforeach()
 target_link_libraries(rmgs_bag PRIVATE ${RMGS_ROS_LIBS} Boost::headers)

@@ -7,7 +7,9 @@
 
 namespace rmgs::bag::detail {
 
-std::string bag_prefix(const std::string& path) { return "bag " + path + ": "; }
+std::string bag_prefix(const std::string& path) {
+  return "bag " + path + ": ";
+}
 
 void open_for_reading(rosbag::Bag& bag, const std::string& path) {
   std::error_code ec;

@@ -2,7 +2,9 @@
 
 #include <rosbag/view.h>
 
+#include <algorithm>
 #include <map>
+#include <set>
 #include <vector>
 
 #include "bag/bag_open.hpp"
@@ -55,6 +57,19 @@ boost::shared_ptr<M> instantiate(const rosbag::MessageInstance& m) {
   return p;
 }
 
+// A decoded packet waiting in the reorder window.
+struct Pending {
+  core::TimeNs stamp;
+  std::uint64_t sequence;  // record order, to keep ties stable
+  sensors::SensorPacket packet;
+};
+
+struct LaterFirst {
+  bool operator()(const Pending& a, const Pending& b) const {
+    return a.stamp != b.stamp ? a.stamp > b.stamp : a.sequence > b.sequence;
+  }
+};
+
 }  // namespace
 
 struct BagReader::Impl {
@@ -67,6 +82,9 @@ struct BagReader::Impl {
   rosbag::View::iterator it;
   std::size_t count = 0;
   core::TimeNs start = 0, end = 0;
+  std::vector<Pending> window;  // a min-heap on (stamp, sequence)
+  std::uint64_t sequence = 0;
+  core::TimeNs last_record_time = 0;
 
   // Every connection on the topic must have a supported (and the configured) type and the
   // MD5 sum our definition of that type has.
@@ -86,22 +104,25 @@ struct BagReader::Impl {
       }
       if (!match)
         throw core::InputError(detail::bag_prefix(path) + what + " has type " + c->datatype +
-                               ", which is not supported for a " + sensor_name(sensor) +
+                               ", which is not supported for " + sensor_name(sensor) + " data" +
                                " (supported: " + names + ")");
       if (wanted_type != "auto" && wanted_type != c->datatype)
         throw core::InputError(detail::bag_prefix(path) + what + " has type " + c->datatype +
                                " but the dataset config says " + wanted_type);
       if (c->md5sum != match->md5 && c->md5sum != "*")
-        throw core::InputError(detail::bag_prefix(path) + what + " (" + c->datatype +
-                               ") has MD5 " + c->md5sum + ", expected " + match->md5 +
+        throw core::InputError(detail::bag_prefix(path) + what + " (" + c->datatype + ") has MD5 " +
+                               c->md5sum + ", expected " + match->md5 +
                                ": the message definition differs from ours");
     }
     if (!found) {
-      std::string present;
+      std::set<std::string> present;
       for (const auto* c : connections)
-        if (present.find(" " + c->topic + " ") == std::string::npos) present += " " + c->topic + " ";
+        present.insert(c->topic);
+      std::string list;
+      for (const auto& t : present)
+        list += (list.empty() ? "" : ", ") + t;
       throw core::InputError(detail::bag_prefix(path) + what + " of dataset '" + dataset.name +
-                             "' is not in the bag (topics:" + present + ")");
+                             "' is not in the bag (topics: " + list + ")");
     }
     sensor_of_topic[topic] = sensor;
   }
@@ -159,24 +180,44 @@ BagReader::~BagReader() = default;
 
 std::optional<sensors::SensorPacket> BagReader::next() {
   Impl& d = *impl_;
-  if (d.it == d.view->end()) return std::nullopt;
-  // Step past the message first, so that after a bad one the caller may go on reading.
-  const rosbag::MessageInstance m = *d.it;
-  ++d.it;
-  const std::string& topic = m.getTopic();
-  const std::size_t index = d.next_index[topic]++;
-  try {
-    return d.decode(m, d.sensor_of_topic.at(topic));
-  } catch (const std::exception& e) {
-    throw core::InputError(detail::bag_prefix(d.path) + "message " + std::to_string(index) +
-                           " on " + topic + " (" + m.getDataType() + ", bag time " +
-                           std::to_string(detail::to_ns(m.getTime())) +
-                           " ns) cannot be decoded: " + e.what());
+  const core::TimeNs window = core::from_seconds(d.dataset.reorder_window_s);
+  for (;;) {
+    const bool exhausted = d.it == d.view->end();
+    if (!d.window.empty() && (exhausted || d.window.front().stamp + window <= d.last_record_time)) {
+      std::pop_heap(d.window.begin(), d.window.end(), LaterFirst{});
+      sensors::SensorPacket p = std::move(d.window.back().packet);
+      d.window.pop_back();
+      return p;
+    }
+    if (exhausted) return std::nullopt;
+    // Step past the message first, so that after a bad one the caller may go on reading.
+    const rosbag::MessageInstance m = *d.it;
+    ++d.it;
+    d.last_record_time = detail::to_ns(m.getTime());
+    const std::string& topic = m.getTopic();
+    const std::size_t index = d.next_index[topic]++;
+    try {
+      sensors::SensorPacket p = d.decode(m, d.sensor_of_topic.at(topic));
+      const core::TimeNs stamp = sensors::packet_stamp(p);
+      d.window.push_back({stamp, d.sequence++, std::move(p)});
+      std::push_heap(d.window.begin(), d.window.end(), LaterFirst{});
+    } catch (const std::exception& e) {
+      throw core::InputError(detail::bag_prefix(d.path) + "message " + std::to_string(index) +
+                             " on " + topic + " (" + m.getDataType() + ", bag time " +
+                             std::to_string(d.last_record_time) +
+                             " ns) cannot be decoded: " + e.what());
+    }
   }
 }
 
-core::TimeNs BagReader::start_stamp() const { return impl_->start; }
-core::TimeNs BagReader::end_stamp() const { return impl_->end; }
-std::size_t BagReader::message_count() const { return impl_->count; }
+core::TimeNs BagReader::start_stamp() const {
+  return impl_->start;
+}
+core::TimeNs BagReader::end_stamp() const {
+  return impl_->end;
+}
+std::size_t BagReader::message_count() const {
+  return impl_->count;
+}
 
 }  // namespace rmgs::bag

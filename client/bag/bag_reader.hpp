@@ -10,19 +10,21 @@
 
 namespace rmgs::bag {
 
-// Packets come in bag time order (rosbag::View sorted by the record time of each message);
-// each packet's stamp is its message header stamp (CustomMsg: timebase, or the header stamp
-// when timebase is 0), so stamps across topics can be slightly out of order when a recorder
-// received messages late: order-sensitive consumers sort or buffer by stamp.
+// Packets come in stamp order: each packet's stamp is its message header stamp (CustomMsg:
+// timebase, or the header stamp when timebase is 0), and since a recorder writes messages
+// when they arrive (a Livox scan ~100 ms after its start stamp), the reader holds packets
+// for DatasetConfig::reorder_window_s of bag record time and releases them sorted by stamp
+// (ties keep record order). A message later than the window is released as it comes; the
+// consumer's per-stream order check then rejects it if it goes back in time.
 // Units: IMU acceleration in the dataset's accel unit (ImuSample::unit), gyro rad/s;
 // LiDAR points in metres, LiDAR frame; images as stored (compressed bytes or packed pixels).
 // Supported types: livox_ros_driver/CustomMsg and sensor_msgs/PointCloud2 (time field rules
 // in bag/pointcloud2_decoding.hpp), sensor_msgs/Imu, sensor_msgs/Image (rgb8, bgr8, mono8),
 // sensor_msgs/CompressedImage (jpeg, png).
 //
-// Opens `path` and selects the dataset's topics (empty topics are skipped). Throws core::InputError with a clear
-// reason for: a missing file, a truncated or corrupt bag, a configured topic absent from
-// the bag, a topic of an unsupported type, an MD5 sum that does not match the type.
+// Opens `path` and selects the dataset's topics (empty topics are skipped). Throws core::InputError
+// with a clear reason for: a missing file, a truncated or corrupt bag, a configured topic absent
+// from the bag, a topic of an unsupported type, an MD5 sum that does not match the type.
 class BagReader {
  public:
   BagReader(const std::string& path, const DatasetConfig& dataset);
@@ -30,7 +32,7 @@ class BagReader {
   BagReader(const BagReader&) = delete;
   BagReader& operator=(const BagReader&) = delete;
 
-  // The next packet in bag time order; nullopt at the end. Throws core::InputError on a
+  // The next packet in stamp order; nullopt at the end. Throws core::InputError on a
   // message that cannot be decoded (the reason names topic and message index); the reader
   // is then past that message and the next call goes on with the following one.
   std::optional<sensors::SensorPacket> next();

@@ -2,6 +2,8 @@
 
 #include <rosbag/bag.h>
 
+#include <map>
+
 #include "bag/message_conversion.hpp"
 #include "core/error.hpp"
 
@@ -13,6 +15,9 @@ struct BagWriter::Impl {
   rosbag::Bag bag;
   bool open = false;
   std::uint32_t lidar_seq = 0, imu_seq = 0, camera_seq = 0;
+  // rosbag keeps one connection (one type) per topic when writing; mixing types on a topic
+  // would label messages with the wrong type, so the first type written wins.
+  std::map<std::string, std::string> type_of_topic;
 
   [[noreturn]] void fail(const std::string& what) const {
     throw core::InputError("bag " + path + ": " + what);
@@ -20,13 +25,17 @@ struct BagWriter::Impl {
 
   // The topic a sensor is written to; refuses a missing topic or a conflicting type.
   const std::string& topic_for(const std::string& topic, const std::string& configured_type,
-                               const char* type, const char* sensor) const {
+                               const char* type, const char* sensor) {
     if (!open) fail("write after close");
     if (topic.empty())
       fail(std::string("dataset '") + dataset.name + "' has no " + sensor + " topic");
     if (configured_type != "auto" && configured_type != type)
       fail(std::string("cannot write ") + type + " to " + topic + ": the dataset config says " +
            configured_type);
+    const auto [it, inserted] = type_of_topic.try_emplace(topic, type);
+    if (!inserted && it->second != type)
+      fail(std::string("cannot write ") + type + " to " + topic + ", which already holds " +
+           it->second + " (one type per topic)");
     return topic;
   }
 

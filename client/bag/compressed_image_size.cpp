@@ -9,7 +9,9 @@ std::uint32_t be32(const std::uint8_t* p) {
   return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
          p[3];
 }
-std::uint32_t be16(const std::uint8_t* p) { return (std::uint32_t{p[0]} << 8) | p[1]; }
+std::uint32_t be16(const std::uint8_t* p) {
+  return (std::uint32_t{p[0]} << 8) | p[1];
+}
 
 }  // namespace
 
@@ -41,8 +43,8 @@ bool jpeg_size(const std::uint8_t* d, std::size_t n, std::uint32_t& w, std::uint
     if (marker == 0xD9 || marker == 0xDA) return false;  // end or scan before any frame
     const std::size_t len = be16(d + i + 2);
     if (len < 2 || i + 2 + len > n) return false;
-    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
-                     marker != 0xCC;
+    const bool sof =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (sof) {
       if (len < 7) return false;
       h = be16(d + i + 5);

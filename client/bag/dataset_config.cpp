@@ -27,6 +27,7 @@ const char* accel_unit_name(sensors::AccelUnit u) {
 DatasetConfig parse_dataset_config(const core::ConfigNode& root) {
   DatasetConfig c;
   c.name = root.get_or<std::string>("name", "");
+  c.reorder_window_s = root.get_in_range<double>("reorder_window_s", 0.2, 0.0, 10.0);
   if (auto n = root.optional_child("lidar")) {
     c.lidar_topic = parse_topic(*n);
     c.lidar_type = n->get_choice("type", "auto", {"auto", kCustomMsgType, kPointCloud2Type});
@@ -66,6 +67,7 @@ std::string dataset_config_to_yaml(const DatasetConfig& c) {
   YAML::Emitter e;
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << c.name;
+  e << YAML::Key << "reorder_window_s" << YAML::Value << c.reorder_window_s;
   if (!c.lidar_topic.empty()) {
     e << YAML::Key << "lidar" << YAML::Value << YAML::BeginMap;
     e << YAML::Key << "topic" << YAML::Value << c.lidar_topic;

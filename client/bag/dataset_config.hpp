@@ -3,6 +3,7 @@
 // YAML schema (each section optional; an absent section or an empty topic means the sensor
 // is not in the bag; at least one topic is required; unknown keys are errors):
 //   name: text
+//   reorder_window_s: 0.2   (seconds of bag time packets are held to sort them by stamp)
 //   lidar:  {topic: /livox/lidar, type: auto|livox_ros_driver/CustomMsg|sensor_msgs/PointCloud2,
 //            time_field: auto|<field name>, time_unit: auto|s|ms|us|ns}
 //   imu:    {topic: /livox/imu, type: auto|sensor_msgs/Imu, accel_unit: auto|mps2|g}
@@ -34,6 +35,9 @@ struct DatasetConfig {
   std::string lidar_type = "auto";
   std::string imu_type = "auto";
   std::string camera_type = "auto";
+  // The reader sorts packets by stamp within this much bag (record) time. A recorder writes
+  // a Livox scan when it ends, ~100 ms after its start stamp; 0.2 s covers that with margin.
+  double reorder_window_s = 0.2;
 };
 
 // ROS type names.

@@ -35,59 +35,58 @@ struct CustomMsg {
 constexpr std::uint32_t kCustomPointWireSize = 19;
 
 inline const char* custom_point_definition() {
-  return
-      "# Livox costom pointcloud format.\n"
-      "\n"
-      "uint32 offset_time      # offset time relative to the base time\n"
-      "float32 x               # X axis, unit:m\n"
-      "float32 y               # Y axis, unit:m\n"
-      "float32 z               # Z axis, unit:m\n"
-      "uint8 reflectivity      # reflectivity, 0~255\n"
-      "uint8 tag               # livox tag\n"
-      "uint8 line              # laser number in lidar\n"
-      "\n";
+  return "# Livox costom pointcloud format.\n"
+         "\n"
+         "uint32 offset_time      # offset time relative to the base time\n"
+         "float32 x               # X axis, unit:m\n"
+         "float32 y               # Y axis, unit:m\n"
+         "float32 z               # Z axis, unit:m\n"
+         "uint8 reflectivity      # reflectivity, 0~255\n"
+         "uint8 tag               # livox tag\n"
+         "uint8 line              # laser number in lidar\n"
+         "\n";
 }
 
 inline const char* custom_msg_definition() {
-  return
-      "# Livox publish pointcloud msg format.\n"
-      "\n"
-      "Header header             # ROS standard message header\n"
-      "uint64 timebase           # The time of first point\n"
-      "uint32 point_num          # Total number of pointclouds\n"
-      "uint8  lidar_id           # Lidar device id number\n"
-      "uint8[3]  rsvd            # Reserved use\n"
-      "CustomPoint[] points      # Pointcloud data\n"
-      "\n"
-      "\n"
-      "================================================================================\n"
-      "MSG: std_msgs/Header\n"
-      "# Standard metadata for higher-level stamped data types.\n"
-      "# This is generally used to communicate timestamped data \n"
-      "# in a particular coordinate frame.\n"
-      "# \n"
-      "# sequence ID: consecutively increasing ID \n"
-      "uint32 seq\n"
-      "#Two-integer timestamp that is expressed as:\n"
-      "# * stamp.sec: seconds (stamp_secs) since epoch (in Python the variable is called 'secs')\n"
-      "# * stamp.nsec: nanoseconds since stamp_secs (in Python the variable is called 'nsecs')\n"
-      "# time-handling sugar is provided by the client library\n"
-      "time stamp\n"
-      "#Frame this data is associated with\n"
-      "string frame_id\n"
-      "\n"
-      "================================================================================\n"
-      "MSG: livox_ros_driver/CustomPoint\n"
-      "# Livox costom pointcloud format.\n"
-      "\n"
-      "uint32 offset_time      # offset time relative to the base time\n"
-      "float32 x               # X axis, unit:m\n"
-      "float32 y               # Y axis, unit:m\n"
-      "float32 z               # Z axis, unit:m\n"
-      "uint8 reflectivity      # reflectivity, 0~255\n"
-      "uint8 tag               # livox tag\n"
-      "uint8 line              # laser number in lidar\n"
-      "\n";
+  return "# Livox publish pointcloud msg format.\n"
+         "\n"
+         "Header header             # ROS standard message header\n"
+         "uint64 timebase           # The time of first point\n"
+         "uint32 point_num          # Total number of pointclouds\n"
+         "uint8  lidar_id           # Lidar device id number\n"
+         "uint8[3]  rsvd            # Reserved use\n"
+         "CustomPoint[] points      # Pointcloud data\n"
+         "\n"
+         "\n"
+         "================================================================================\n"
+         "MSG: std_msgs/Header\n"
+         "# Standard metadata for higher-level stamped data types.\n"
+         "# This is generally used to communicate timestamped data \n"
+         "# in a particular coordinate frame.\n"
+         "# \n"
+         "# sequence ID: consecutively increasing ID \n"
+         "uint32 seq\n"
+         "#Two-integer timestamp that is expressed as:\n"
+         "# * stamp.sec: seconds (stamp_secs) since epoch (in Python the variable is called "
+         "'secs')\n"
+         "# * stamp.nsec: nanoseconds since stamp_secs (in Python the variable is called 'nsecs')\n"
+         "# time-handling sugar is provided by the client library\n"
+         "time stamp\n"
+         "#Frame this data is associated with\n"
+         "string frame_id\n"
+         "\n"
+         "================================================================================\n"
+         "MSG: livox_ros_driver/CustomPoint\n"
+         "# Livox costom pointcloud format.\n"
+         "\n"
+         "uint32 offset_time      # offset time relative to the base time\n"
+         "float32 x               # X axis, unit:m\n"
+         "float32 y               # Y axis, unit:m\n"
+         "float32 z               # Z axis, unit:m\n"
+         "uint8 reflectivity      # reflectivity, 0~255\n"
+         "uint8 tag               # livox tag\n"
+         "uint8 line              # laser number in lidar\n"
+         "\n";
 }
 
 }  // namespace livox_ros_driver
@@ -198,8 +197,7 @@ struct Serializer<livox_ros_driver::CustomMsg> {
     std::uint32_t n = 0;
     stream.next(n);
     // Refuse a bogus count before allocating (and before n * 19 can wrap around).
-    if (static_cast<std::uint64_t>(n) * livox_ros_driver::kCustomPointWireSize >
-        stream.getLength())
+    if (static_cast<std::uint64_t>(n) * livox_ros_driver::kCustomPointWireSize > stream.getLength())
       throw StreamOverrunException("CustomMsg point count exceeds the message size");
     const std::uint8_t* in = stream.advance(n * livox_ros_driver::kCustomPointWireSize);
     m.points.resize(n);

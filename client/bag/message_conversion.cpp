@@ -145,8 +145,7 @@ sensors::CameraImage image_from_ros(const sensor_msgs::CompressedImage& m) {
   }
   if (!ok)
     throw core::InputError("sensor_msgs/CompressedImage (" + std::to_string(m.data.size()) +
-                           " bytes) is not a valid " + sensors::to_string(s.encoding) +
-                           " stream");
+                           " bytes) is not a valid " + sensors::to_string(s.encoding) + " stream");
   s.data = m.data;
   return s;
 }

@@ -29,7 +29,9 @@ std::size_t type_size(std::uint8_t t) {
   }
 }
 
-bool is_integer(std::uint8_t t) { return t != kFloat32 && t != kFloat64; }
+bool is_integer(std::uint8_t t) {
+  return t != kFloat32 && t != kFloat64;
+}
 
 template <class T>
 T load(const std::uint8_t* p) {
@@ -59,11 +61,18 @@ long double read_value(const std::uint8_t* p, std::uint8_t t) {
   }
 }
 
+// Ring and tag are bytes in LidarPoint; out-of-range (or NaN) values saturate.
+std::uint8_t to_byte(long double v) {
+  if (!(v > 0)) return 0;
+  return v >= 255 ? 255 : static_cast<std::uint8_t>(v);
+}
+
 [[noreturn]] void fail(const std::string& what) {
   throw core::InputError("PointCloud2: " + what);
 }
 
-const PointFieldDesc* find_field(const PointCloud2View& c, std::initializer_list<const char*> names) {
+const PointFieldDesc* find_field(const PointCloud2View& c,
+                                 std::initializer_list<const char*> names) {
   for (const char* n : names)
     for (const auto& f : c.fields)
       if (f.name == n) return &f;
@@ -129,8 +138,8 @@ sensors::LidarScan decode_pointcloud2(const PointCloud2View& c, const std::strin
       q.z = static_cast<float>(read_value(p + fz->offset, fz->datatype));
       if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) continue;
       if (fi) q.intensity = static_cast<float>(read_value(p + fi->offset, fi->datatype));
-      if (fr) q.ring = static_cast<std::uint8_t>(read_value(p + fr->offset, fr->datatype));
-      if (ftag) q.tag = static_cast<std::uint8_t>(read_value(p + ftag->offset, ftag->datatype));
+      if (fr) q.ring = to_byte(read_value(p + fr->offset, fr->datatype));
+      if (ftag) q.tag = to_byte(read_value(p + ftag->offset, ftag->datatype));
       if (ft) {
         const long double t = read_value(p + ft->offset, ft->datatype);
         if (!std::isfinite(static_cast<double>(t))) fail("non-finite time in '" + ft->name + "'");

@@ -40,7 +40,7 @@ enum PointFieldType : std::uint8_t {
 
 struct PointFieldDesc {
   std::string name;
-  std::uint32_t offset = 0;  // bytes within a point
+  std::uint32_t offset = 0;   // bytes within a point
   std::uint8_t datatype = 0;  // PointFieldType
   std::uint32_t count = 1;
 };

@@ -1,8 +1,9 @@
-// Renders camera images of a Scene by ray casting one ray per pixel through a pinhole
-// camera with OpenCV plumb-bob distortion.
+// Renders camera images of a Scene by ray casting one ray per pixel (or s x s stratified
+// sub-pixel rays) through a pinhole camera with OpenCV plumb-bob distortion.
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "core/se3.hpp"
 #include "sensors/sensor_config.hpp"
@@ -15,23 +16,45 @@ struct ShadingParams {
   float ambient = 0.35f;
   float exposure = 1.0f;  // multiplies radiance before the sRGB-like tone curve
   float sky_brightness = 0.8f;
+  float sun_intensity = 0.9f;  // direct light on a surface facing the sun (linear)
+  bool shadows = true;         // cast a shadow ray per lit pixel (about +40% time)
 };
 
 class CameraRenderer {
  public:
-  CameraRenderer(const RayCaster& caster, const sensors::CameraIntrinsics& intrinsics);
+  // supersample s in [1, 4]: s x s stratified rays per pixel, averaged in linear radiance.
+  // Throws std::invalid_argument on bad intrinsics or supersample.
+  CameraRenderer(const RayCaster& caster, const sensors::CameraIntrinsics& intrinsics,
+                 int supersample = 1);
 
   // RGB8 image (CV_8UC3, R first) as seen by the distorted camera at T_world_camera
   // (OpenCV camera frame: x right, y down, z forward).
   cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading) const;
+  // As above; also writes the z-depth (metres along the camera z axis, 0 = no hit) of each
+  // pixel centre ray to *depth (CV_32FC1) when depth is not null.
+  cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading,
+                 cv::Mat* depth) const;
 
   // Pixel coordinates of a camera-frame point under the distortion model; false if behind.
+  // Pixel centres are at integer coordinates (cv::projectPoints convention).
   bool project(const Eigen::Vector3d& p_camera, Eigen::Vector2d& pixel) const;
+  // Unit camera-frame ray through a (distorted) pixel position; false where the distortion
+  // cannot be inverted (outside the model's monotonic region).
+  bool unproject(const Eigen::Vector2d& pixel, Eigen::Vector3d& ray) const;
+  // Precomputed unit ray of pixel centre (col, row); zero where unproject failed.
+  const Eigen::Vector3f& pixel_ray(int col, int row) const {
+    return pixel_rays_[static_cast<std::size_t>(row) * K_.width + col];
+  }
+
+  const sensors::CameraIntrinsics& intrinsics() const { return K_; }
+  int supersample() const { return supersample_; }
 
  private:
   const RayCaster& caster_;
   sensors::CameraIntrinsics K_;
+  int supersample_ = 1;
   std::vector<Eigen::Vector3f> pixel_rays_;  // undistorted unit rays per pixel, camera frame
+  std::vector<Eigen::Vector3f> sub_rays_;    // s*s rays per pixel when supersample > 1
 };
 
 }  // namespace rmgs::sim

@@ -1,16 +1,17 @@
 // Ray casting against a Scene with Embree. Thread-safe for concurrent casts after
-// construction. The scene must outlive the caster.
+// construction. The scene must outlive the caster (it is referenced, not copied).
 #pragma once
 
 #include <Eigen/Core>
 #include <memory>
 
+#include "sim/procedural_texture.hpp"
 #include "sim/scene.hpp"
 
 namespace rmgs::sim {
 
 struct Ray {
-  Eigen::Vector3f origin;
+  Eigen::Vector3f origin;     // world frame, metres
   Eigen::Vector3f direction;  // unit length
   float max_range = 1e30f;    // metres
 };
@@ -22,23 +23,37 @@ struct Hit {
   Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  // unit, facing the ray origin
   std::uint32_t triangle = 0;
   std::uint32_t material = 0;
+  // Barycentric coordinates in the triangle (Embree's): point = (1-u-v) v0 + u v1 + v v2.
+  float u = 0, v = 0;
 };
 
 class RayCaster {
  public:
+  // Throws std::invalid_argument on an inconsistent scene (index or material out of range)
+  // and std::runtime_error when Embree fails.
   explicit RayCaster(const Scene& scene);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;
   RayCaster& operator=(const RayCaster&) = delete;
 
   Hit cast(const Ray& ray) const;
-  // Batched (packets of rays); out[i] corresponds to rays[i].
+  // Batched (packets of 16 rays); out[i] corresponds to rays[i]. Large batches
+  // (>= 4096 rays) are split over TBB workers; smaller ones run on the calling thread.
   void cast(const Ray* rays, std::size_t n, Hit* out) const;
+  // coherent: consecutive groups of 16 rays are close in origin and direction (camera
+  // tiles), letting Embree trace them as packets.
+  void cast(const Ray* rays, std::size_t n, Hit* out, bool coherent) const;
+  // True if anything lies along the ray within (0, max_range] (shadow rays; cheaper).
+  bool occluded(const Ray& ray) const;
 
   // Albedo (linear RGB [0,1]) and LiDAR reflectivity ([0,1]) at a hit, from its material's
   // procedural texture.
   Eigen::Vector3f albedo(const Hit& hit) const;
   float reflectivity(const Hit& hit) const;
+  // Both at once; footprint = surface size of one pixel in metres (0 = full detail).
+  SurfaceSample surface(const Hit& hit, float footprint = 0.0f) const;
+
+  const Scene& scene() const;
 
  private:
   struct Impl;

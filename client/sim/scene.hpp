@@ -32,7 +32,8 @@ struct CampusLayout {
   std::vector<Eigen::Vector2d> road_centerline;
   double road_half_width = 4.0;   // metres
   double building_setback = 3.0;  // metres from the road edge to the nearest facade
-  double extent_margin = 40.0;    // ground extends this far beyond the road's bounding box
+  double extent_margin = 40.0;    // objects populate this far beyond the road's bounding box;
+                                  // the bare ground plane runs on 1 km further (horizon)
   std::uint64_t seed = 1;
 };
 

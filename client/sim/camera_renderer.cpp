@@ -1,0 +1,217 @@
+#include "sim/camera_renderer.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+namespace rmgs::sim {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+using Eigen::Vector3f;
+
+namespace {
+
+// Plumb-bob distortion of normalized coordinates (x, y), and its Jacobian.
+Vector2d distort(const std::array<double, 5>& k, double x, double y, Eigen::Matrix2d* J) {
+  const double k1 = k[0], k2 = k[1], p1 = k[2], p2 = k[3], k3 = k[4];
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+  const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+  if (J) {
+    const double dr = k1 + r2 * (2 * k2 + 3 * k3 * r2);  // d radial / d r2
+    (*J)(0, 0) = radial + 2 * x * x * dr + 2 * p1 * y + 6 * p2 * x;
+    (*J)(0, 1) = 2 * x * y * dr + 2 * p1 * x + 2 * p2 * y;
+    (*J)(1, 0) = 2 * x * y * dr + 2 * p1 * x + 2 * p2 * y;
+    (*J)(1, 1) = radial + 2 * y * y * dr + 6 * p1 * y + 2 * p2 * x;
+  }
+  return {xd, yd};
+}
+
+// Linear [0,1] -> sRGB-encoded 8 bit, tabulated: pow() per channel would cost more than
+// the shading itself.
+constexpr int kToneSize = 4096;
+const std::array<std::uint8_t, kToneSize>& tone_table() {
+  static const std::array<std::uint8_t, kToneSize> table = [] {
+    std::array<std::uint8_t, kToneSize> t{};
+    for (int i = 0; i < kToneSize; ++i) {
+      const double c = static_cast<double>(i) / (kToneSize - 1);
+      const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
+      t[i] = static_cast<std::uint8_t>(std::lround(255.0 * s));
+    }
+    return t;
+  }();
+  return table;
+}
+
+Vector3f sky(const Vector3f& d, float brightness) {
+  const Vector3f horizon(0.78f, 0.85f, 0.95f), zenith(0.22f, 0.42f, 0.85f);
+  if (d.z() < 0) return horizon * (0.85f * brightness);  // below the horizon, past the ground
+  const float t = std::sqrt(d.z());
+  return (horizon + (zenith - horizon) * t) * brightness;
+}
+
+}  // namespace
+
+CameraRenderer::CameraRenderer(const RayCaster& caster,
+                               const sensors::CameraIntrinsics& intrinsics, int supersample)
+    : caster_(caster), K_(intrinsics), supersample_(supersample) {
+  if (K_.width == 0 || K_.height == 0 || !(K_.fx > 0) || !(K_.fy > 0)) {
+    throw std::invalid_argument("CameraRenderer: width, height, fx, fy must be positive");
+  }
+  if (supersample < 1 || supersample > 4) {
+    throw std::invalid_argument("CameraRenderer: supersample must be in [1, 4]");
+  }
+  const int W = static_cast<int>(K_.width), H = static_cast<int>(K_.height);
+  const int s = supersample_;
+  pixel_rays_.assign(static_cast<std::size_t>(W) * H, Vector3f::Zero());
+  if (s > 1) sub_rays_.assign(pixel_rays_.size() * s * s, Vector3f::Zero());
+  tbb::parallel_for(0, H, [&](int row) {
+    Vector3d ray;
+    for (int col = 0; col < W; ++col) {
+      const std::size_t i = static_cast<std::size_t>(row) * W + col;
+      if (unproject(Vector2d(col, row), ray)) pixel_rays_[i] = ray.cast<float>();
+      for (int k = 0; k < s * s && s > 1; ++k) {
+        const Vector2d off((k % s + 0.5) / s - 0.5, (k / s + 0.5) / s - 0.5);
+        if (unproject(Vector2d(col, row) + off, ray)) sub_rays_[i * s * s + k] = ray.cast<float>();
+      }
+    }
+  });
+}
+
+bool CameraRenderer::project(const Vector3d& p, Vector2d& pixel) const {
+  if (!(p.z() > 0)) return false;
+  const Vector2d d = distort(K_.distortion, p.x() / p.z(), p.y() / p.z(), nullptr);
+  pixel = Vector2d(K_.fx * d.x() + K_.cx, K_.fy * d.y() + K_.cy);
+  return true;
+}
+
+bool CameraRenderer::unproject(const Vector2d& pixel, Vector3d& ray) const {
+  const Vector2d target((pixel.x() - K_.cx) / K_.fx, (pixel.y() - K_.cy) / K_.fy);
+  // Newton with step halving; converges to machine precision in a few steps for lenses
+  // within their monotonic region.
+  Vector2d x = target;
+  Eigen::Matrix2d J;
+  Vector2d r = target - distort(K_.distortion, x.x(), x.y(), &J);
+  for (int it = 0; it < 50 && r.norm() > 1e-15; ++it) {
+    if (std::abs(J.determinant()) < 1e-12) return false;
+    const Vector2d step = J.inverse() * r;
+    double alpha = 1.0;
+    Vector2d xn, rn;
+    Eigen::Matrix2d Jn;
+    do {
+      xn = x + alpha * step;
+      rn = target - distort(K_.distortion, xn.x(), xn.y(), &Jn);
+      alpha *= 0.5;
+    } while (rn.norm() > r.norm() && alpha > 1e-6);
+    x = xn;
+    r = rn;
+    J = Jn;
+  }
+  // Converged (well below 1e-6 px) and on the branch where the model is locally invertible.
+  if (r.norm() * std::max(K_.fx, K_.fy) > 1e-6 || J.determinant() <= 0) return false;
+  ray = Vector3d(x.x(), x.y(), 1.0).normalized();
+  return true;
+}
+
+cv::Mat CameraRenderer::render(const core::SE3& T_world_camera,
+                               const ShadingParams& shading) const {
+  return render(T_world_camera, shading, nullptr);
+}
+
+cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingParams& shading,
+                               cv::Mat* depth) const {
+  const int W = static_cast<int>(K_.width), H = static_cast<int>(K_.height);
+  const int s = supersample_, ns = s * s;
+  cv::Mat image(H, W, CV_8UC3);
+  if (depth) depth->create(H, W, CV_32FC1);
+  const Eigen::Matrix3f R = T_world_camera.rotation().matrix().cast<float>();
+  const Vector3f origin = T_world_camera.translation().cast<float>();
+  const Vector3f sun = shading.sun_direction.normalized();
+  const float pixel_angle = 1.0f / (static_cast<float>(std::sqrt(K_.fx * K_.fy)) * s);
+  const auto& tone = tone_table();
+  const bool centre_depth = depth && s > 1;  // sub-samples miss the centre: cast it too
+
+  // Bands of 4 rows, traced as 4 x 4 pixel tiles: each 16-ray packet is spatially
+  // coherent, which Embree's packet traversal exploits.
+  constexpr int kTile = 4;
+  tbb::parallel_for(tbb::blocked_range<int>(0, (H + kTile - 1) / kTile), [&](const tbb::blocked_range<int>& bands) {
+    std::vector<Ray> rays;
+    std::vector<Hit> hits;
+    std::vector<Eigen::Vector2i> pixels;  // (col, row) per group of ns rays
+    for (int band = bands.begin(); band < bands.end(); ++band) {
+      const int r0 = band * kTile, r1 = std::min(H, r0 + kTile);
+      rays.clear();
+      pixels.clear();
+      auto push = [&](const Vector3f& cam) {
+        Ray ray;
+        ray.origin = origin;
+        ray.direction = cam.squaredNorm() > 0 ? Vector3f(R * cam) : Vector3f::UnitZ();
+        ray.max_range = cam.squaredNorm() > 0 ? 1e30f : -1.0f;  // inactive where undefined
+        rays.push_back(ray);
+      };
+      for (int c0 = 0; c0 < W; c0 += kTile) {
+        for (int row = r0; row < r1; ++row) {
+          for (int col = c0; col < std::min(W, c0 + kTile); ++col) {
+            const std::size_t i = static_cast<std::size_t>(row) * W + col;
+            pixels.emplace_back(col, row);
+            for (int k = 0; k < ns; ++k) push(s > 1 ? sub_rays_[i * ns + k] : pixel_rays_[i]);
+          }
+        }
+      }
+      const std::size_t n_shade = rays.size();
+      if (centre_depth) {
+        for (const auto& px : pixels) push(pixel_rays_[static_cast<std::size_t>(px.y()) * W + px.x()]);
+      }
+      hits.resize(rays.size());
+      caster_.cast(rays.data(), rays.size(), hits.data(), true);
+
+      for (std::size_t g = 0; g < pixels.size(); ++g) {
+        Vector3f sum = Vector3f::Zero();
+        for (int k = 0; k < ns; ++k) {
+          const Ray& ray = rays[g * ns + k];
+          const Hit& hit = hits[g * ns + k];
+          if (ray.max_range < 0) continue;  // no ray for this sample: black
+          if (!hit.valid) {
+            sum += sky(ray.direction, shading.sky_brightness);
+            continue;
+          }
+          const float cos_view = std::max(std::abs(hit.normal.dot(ray.direction)), 0.2f);
+          const SurfaceSample surf = caster_.surface(hit, hit.distance * pixel_angle / cos_view);
+          float light = shading.ambient;
+          const float ndl = hit.normal.dot(sun);
+          if (ndl > 0) {
+            bool lit = true;
+            if (shading.shadows) {
+              // Offset along the normal (scaled with range: float precision of the point).
+              const Ray shadow{hit.point + hit.normal * (2e-3f + 1e-5f * hit.distance), sun, 1e30f};
+              lit = !caster_.occluded(shadow);
+            }
+            if (lit) light += shading.sun_intensity * ndl;
+          }
+          sum += surf.albedo * light;
+        }
+        const Vector3f L = sum * (shading.exposure / static_cast<float>(ns));
+        const int col = pixels[g].x(), row = pixels[g].y();
+        cv::Vec3b& out = image.at<cv::Vec3b>(row, col);
+        for (int ch = 0; ch < 3; ++ch) {
+          const float v = std::min(1.0f, std::max(0.0f, L[ch]));
+          out[ch] = tone[static_cast<int>(v * (kToneSize - 1) + 0.5f)];
+        }
+        if (depth) {
+          const std::size_t k = centre_depth ? n_shade + g : g;
+          const Vector3f& cam = pixel_rays_[static_cast<std::size_t>(row) * W + col];
+          depth->at<float>(row, col) = hits[k].valid ? hits[k].distance * cam.z() : 0.0f;
+        }
+      }
+    }
+  });
+  return image;
+}
+
+}  // namespace rmgs::sim

@@ -1,0 +1,87 @@
+// Internal to build_campus: a portable seeded PRNG, 2-D footprints and the placement
+// bookkeeping that keeps objects off the road corridor and off each other.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "sim/scene.hpp"
+
+namespace rmgs::sim::campus {
+
+// Uniforms computed from raw mt19937_64 output: std:: distributions differ between
+// standard libraries, and the campus must be identical everywhere for a given seed.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : gen_(seed) {}
+  double uniform() { return static_cast<double>(gen_() >> 11) * 0x1.0p-53; }
+  double uniform(double a, double b) { return a + (b - a) * uniform(); }
+  bool chance(double p) { return uniform() < p; }
+  std::size_t index(std::size_t n) {
+    return std::min(n - 1, static_cast<std::size_t>(uniform() * static_cast<double>(n)));
+  }
+  std::uint32_t u32() { return static_cast<std::uint32_t>(gen_() >> 32); }
+
+ private:
+  std::mt19937_64 gen_;
+};
+
+// An oriented rectangle in the (x, y) plane.
+struct Footprint {
+  Eigen::Vector2d center;
+  Eigen::Vector2d axis;  // unit, along the half-extent hx
+  double hx = 0, hy = 0;
+};
+
+// Materials of the campus, by role.
+struct Palette {
+  std::uint32_t ground = 0, road = 0, curb = 0, roof_unit = 0;
+  std::vector<std::uint32_t> facades, poles, cars, foliage;
+  std::uint32_t sign = 0, wood = 0, bin = 0, box = 0, bark = 0;
+};
+
+class Placer {
+ public:
+  Placer(const RoadCenterline& road, double half_width) : road_(road), half_width_(half_width) {}
+
+  // True if f keeps `clearance` (metres, from the centreline) off the road and `margin`
+  // off every occupied footprint.
+  bool is_free(const Footprint& f, double clearance, double margin) const;
+  void occupy(const Footprint& f) { occupied_.push_back(f); }
+  // Both checks, then occupies; returns whether f was free.
+  bool try_occupy(const Footprint& f, double clearance, double margin);
+
+  const RoadCenterline& road() const { return road_; }
+  double half_width() const { return half_width_; }
+
+ private:
+  const RoadCenterline& road_;
+  double half_width_;
+  std::vector<Footprint> occupied_;
+};
+
+double distance_to_road(const Footprint& f, const RoadCenterline& road);
+bool overlaps(const Footprint& a, const Footprint& b, double margin);
+
+// Roadside furniture and vegetation (campus_objects.cpp).
+void add_street_lamps(Scene& scene, Placer& placer, Rng& rng, const Palette& pal);
+void add_signs(Scene& scene, Placer& placer, Rng& rng, const Palette& pal);
+void add_fences(Scene& scene, Placer& placer, Rng& rng, const Palette& pal);
+void add_roadside_clutter(Scene& scene, Placer& placer, Rng& rng, const Palette& pal);
+void add_roadside_trees(Scene& scene, Placer& placer, Rng& rng, const Palette& pal);
+// Random objects over the ground rectangle [lo, hi], away from the road.
+void scatter_open_areas(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
+                        const Eigen::Vector2d& lo, const Eigen::Vector2d& hi);
+
+// Single objects; `pos` is the foot point, `yaw` the heading of the object's x axis.
+bool place_car(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
+               const Eigen::Vector2d& pos, double yaw, double clearance);
+bool place_tree(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
+                const Eigen::Vector2d& pos, double clearance, double max_radius);
+bool place_building(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
+                    const Footprint& f, double clearance);
+
+}  // namespace rmgs::sim::campus
