@@ -25,8 +25,8 @@ double CameraModel::exposure(double t) const {
   return 1.0 + A * std::sin(2 * M_PI * t / P) + (A / 3) * std::sin(2 * M_PI * t / (0.37 * P));
 }
 
-sensors::CameraImage CameraModel::capture(const Trajectory& trajectory,
-                                          sensors::TimeNs start_stamp, std::int64_t index) const {
+sensors::CameraImage CameraModel::capture(const Trajectory& trajectory, sensors::TimeNs start_stamp,
+                                          std::int64_t index) const {
   const sensors::TimeNs stamp = start_stamp + index * period_ns();
   const double t = core::to_seconds(stamp - start_stamp);
   ShadingParams shading = params_.shading;

@@ -15,10 +15,11 @@ namespace rmgs::sim {
 
 struct CameraParams {
   sensors::CameraIntrinsics intrinsics;
-  double rate_hz = 10;     // FAST-LIVO2 rig: 10 Hz camera, triggered with the LiDAR
-  int jpeg_quality = 90;   // cv::imencode quality
-  // Exposure factor 1 + A sin(2π t / period) + A/3 sin(2π t / (0.37 period)): ±~25 % drift.
-  double exposure_amplitude = 0.2;
+  double rate_hz = 10;    // FAST-LIVO2 rig: 10 Hz camera, triggered with the LiDAR
+  int jpeg_quality = 90;  // cv::imencode quality
+  // Exposure factor 1 + A sin(2π t / period) + A/3 sin(2π t / (0.37 period)): a slow,
+  // irregular drift of at most ±4A/3 (±20 %).
+  double exposure_amplitude = 0.15;
   double exposure_period_s = 23.0;
   int held_out_every = 8;  // image i is held out when (i + 1) % held_out_every == 0
   ShadingParams shading;   // sun, ambient, sky (exposure is overridden per image)
@@ -27,8 +28,7 @@ struct CameraParams {
 class CameraModel {
  public:
   // caster: the scene; must outlive the model. T_imu_camera maps camera (OpenCV) to IMU.
-  CameraModel(const RayCaster& caster, const CameraParams& params,
-              const core::SE3& T_imu_camera);
+  CameraModel(const RayCaster& caster, const CameraParams& params, const core::SE3& T_imu_camera);
   ~CameraModel();
 
   sensors::TimeNs period_ns() const;

@@ -58,8 +58,8 @@ Vector3f sky(const Vector3f& d, float brightness) {
 
 }  // namespace
 
-CameraRenderer::CameraRenderer(const RayCaster& caster,
-                               const sensors::CameraIntrinsics& intrinsics, int supersample)
+CameraRenderer::CameraRenderer(const RayCaster& caster, const sensors::CameraIntrinsics& intrinsics,
+                               int supersample)
     : caster_(caster), K_(intrinsics), supersample_(supersample) {
   if (K_.width == 0 || K_.height == 0 || !(K_.fx > 0) || !(K_.fy > 0)) {
     throw std::invalid_argument("CameraRenderer: width, height, fx, fy must be positive");
@@ -98,7 +98,7 @@ bool CameraRenderer::unproject(const Vector2d& pixel, Vector3d& ray) const {
   Vector2d x = target;
   Eigen::Matrix2d J;
   Vector2d r = target - distort(K_.distortion, x.x(), x.y(), &J);
-  for (int it = 0; it < 50 && r.norm() > 1e-15; ++it) {
+  for (int it = 0; it < 50 && r.norm() > 1e-14; ++it) {
     if (std::abs(J.determinant()) < 1e-12) return false;
     const Vector2d step = J.inverse() * r;
     double alpha = 1.0;
@@ -109,6 +109,7 @@ bool CameraRenderer::unproject(const Vector2d& pixel, Vector3d& ray) const {
       rn = target - distort(K_.distortion, xn.x(), xn.y(), &Jn);
       alpha *= 0.5;
     } while (rn.norm() > r.norm() && alpha > 1e-6);
+    if (rn.norm() >= r.norm()) break;  // stalled at round-off
     x = xn;
     r = rn;
     J = Jn;
@@ -140,77 +141,102 @@ cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingPar
   // Bands of 4 rows, traced as 4 x 4 pixel tiles: each 16-ray packet is spatially
   // coherent, which Embree's packet traversal exploits.
   constexpr int kTile = 4;
-  tbb::parallel_for(tbb::blocked_range<int>(0, (H + kTile - 1) / kTile), [&](const tbb::blocked_range<int>& bands) {
-    std::vector<Ray> rays;
-    std::vector<Hit> hits;
-    std::vector<Eigen::Vector2i> pixels;  // (col, row) per group of ns rays
-    for (int band = bands.begin(); band < bands.end(); ++band) {
-      const int r0 = band * kTile, r1 = std::min(H, r0 + kTile);
-      rays.clear();
-      pixels.clear();
-      auto push = [&](const Vector3f& cam) {
-        Ray ray;
-        ray.origin = origin;
-        ray.direction = cam.squaredNorm() > 0 ? Vector3f(R * cam) : Vector3f::UnitZ();
-        ray.max_range = cam.squaredNorm() > 0 ? 1e30f : -1.0f;  // inactive where undefined
-        rays.push_back(ray);
-      };
-      for (int c0 = 0; c0 < W; c0 += kTile) {
-        for (int row = r0; row < r1; ++row) {
-          for (int col = c0; col < std::min(W, c0 + kTile); ++col) {
-            const std::size_t i = static_cast<std::size_t>(row) * W + col;
-            pixels.emplace_back(col, row);
-            for (int k = 0; k < ns; ++k) push(s > 1 ? sub_rays_[i * ns + k] : pixel_rays_[i]);
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, (H + kTile - 1) / kTile),
+      [&](const tbb::blocked_range<int>& bands) {
+        std::vector<Ray> rays;
+        std::vector<Hit> hits;
+        std::vector<Eigen::Vector2i> pixels;  // (col, row) per group of ns rays
+        std::vector<Vector3f> albedo;
+        std::vector<float> sun_term, ambient;
+        std::vector<Ray> shadow_rays;
+        std::vector<std::uint32_t> shadow_of;  // sample index per shadow ray
+        std::vector<std::uint8_t> blocked;
+        for (int band = bands.begin(); band < bands.end(); ++band) {
+          const int r0 = band * kTile, r1 = std::min(H, r0 + kTile);
+          rays.clear();
+          pixels.clear();
+          auto push = [&](const Vector3f& cam) {
+            Ray ray;
+            ray.origin = origin;
+            ray.direction = cam.squaredNorm() > 0 ? Vector3f(R * cam) : Vector3f::UnitZ();
+            ray.max_range = cam.squaredNorm() > 0 ? 1e30f : -1.0f;  // inactive where undefined
+            rays.push_back(ray);
+          };
+          for (int c0 = 0; c0 < W; c0 += kTile) {
+            for (int row = r0; row < r1; ++row) {
+              for (int col = c0; col < std::min(W, c0 + kTile); ++col) {
+                const std::size_t i = static_cast<std::size_t>(row) * W + col;
+                pixels.emplace_back(col, row);
+                for (int k = 0; k < ns; ++k)
+                  push(s > 1 ? sub_rays_[i * ns + k] : pixel_rays_[i]);
+              }
+            }
           }
-        }
-      }
-      const std::size_t n_shade = rays.size();
-      if (centre_depth) {
-        for (const auto& px : pixels) push(pixel_rays_[static_cast<std::size_t>(px.y()) * W + px.x()]);
-      }
-      hits.resize(rays.size());
-      caster_.cast(rays.data(), rays.size(), hits.data(), true);
+          const std::size_t n_shade = rays.size();
+          if (centre_depth) {
+            for (const auto& px : pixels)
+              push(pixel_rays_[static_cast<std::size_t>(px.y()) * W + px.x()]);
+          }
+          hits.resize(rays.size());
+          caster_.cast(rays.data(), rays.size(), hits.data(), true);
 
-      for (std::size_t g = 0; g < pixels.size(); ++g) {
-        Vector3f sum = Vector3f::Zero();
-        for (int k = 0; k < ns; ++k) {
-          const Ray& ray = rays[g * ns + k];
-          const Hit& hit = hits[g * ns + k];
-          if (ray.max_range < 0) continue;  // no ray for this sample: black
-          if (!hit.valid) {
-            sum += sky(ray.direction, shading.sky_brightness);
-            continue;
-          }
-          const float cos_view = std::max(std::abs(hit.normal.dot(ray.direction)), 0.2f);
-          const SurfaceSample surf = caster_.surface(hit, hit.distance * pixel_angle / cos_view);
-          float light = shading.ambient;
-          const float ndl = hit.normal.dot(sun);
-          if (ndl > 0) {
-            bool lit = true;
+          // Pass 1: albedo and sun term per sample, and the shadow rays of the sunlit ones.
+          const std::size_t n_samples = pixels.size() * ns;
+          albedo.assign(n_samples, Vector3f::Zero());
+          sun_term.assign(n_samples, 0.0f);
+          ambient.assign(n_samples, 0.0f);
+          shadow_rays.clear();
+          shadow_of.clear();
+          for (std::size_t i = 0; i < n_samples; ++i) {
+            const Ray& ray = rays[i];
+            const Hit& hit = hits[i];
+            if (ray.max_range < 0) continue;  // no ray for this sample: black
+            if (!hit.valid) {
+              albedo[i] = sky(ray.direction, shading.sky_brightness);
+              ambient[i] = 1.0f;  // sky radiance is emitted, not lit
+              continue;
+            }
+            const float cos_view = std::max(std::abs(hit.normal.dot(ray.direction)), 0.2f);
+            albedo[i] = caster_.surface(hit, hit.distance * pixel_angle / cos_view).albedo;
+            ambient[i] = shading.ambient;
+            const float ndl = hit.normal.dot(sun);
+            if (ndl <= 0) continue;
+            sun_term[i] = shading.sun_intensity * ndl;
             if (shading.shadows) {
               // Offset along the normal (scaled with range: float precision of the point).
-              const Ray shadow{hit.point + hit.normal * (2e-3f + 1e-5f * hit.distance), sun, 1e30f};
-              lit = !caster_.occluded(shadow);
+              shadow_rays.push_back(
+                  {hit.point + hit.normal * (2e-3f + 1e-5f * hit.distance), sun, 1e30f});
+              shadow_of.push_back(static_cast<std::uint32_t>(i));
             }
-            if (lit) light += shading.sun_intensity * ndl;
           }
-          sum += surf.albedo * light;
+          blocked.resize(shadow_rays.size());
+          caster_.occluded(shadow_rays.data(), shadow_rays.size(), blocked.data());
+          for (std::size_t j = 0; j < shadow_of.size(); ++j) {
+            if (blocked[j]) sun_term[shadow_of[j]] = 0.0f;
+          }
+          // Pass 2: average the samples in linear radiance, then expose and tone-map.
+          for (std::size_t g = 0; g < pixels.size(); ++g) {
+            Vector3f sum = Vector3f::Zero();
+            for (int k = 0; k < ns; ++k) {
+              const std::size_t i = g * ns + k;
+              sum += albedo[i] * (ambient[i] + sun_term[i]);
+            }
+            const Vector3f L = sum * (shading.exposure / static_cast<float>(ns));
+            const int col = pixels[g].x(), row = pixels[g].y();
+            cv::Vec3b& out = image.at<cv::Vec3b>(row, col);
+            for (int ch = 0; ch < 3; ++ch) {
+              const float v = std::min(1.0f, std::max(0.0f, L[ch]));
+              out[ch] = tone[static_cast<int>(v * (kToneSize - 1) + 0.5f)];
+            }
+            if (depth) {
+              const std::size_t k = centre_depth ? n_shade + g : g;
+              const Vector3f& cam = pixel_rays_[static_cast<std::size_t>(row) * W + col];
+              depth->at<float>(row, col) = hits[k].valid ? hits[k].distance * cam.z() : 0.0f;
+            }
+          }
         }
-        const Vector3f L = sum * (shading.exposure / static_cast<float>(ns));
-        const int col = pixels[g].x(), row = pixels[g].y();
-        cv::Vec3b& out = image.at<cv::Vec3b>(row, col);
-        for (int ch = 0; ch < 3; ++ch) {
-          const float v = std::min(1.0f, std::max(0.0f, L[ch]));
-          out[ch] = tone[static_cast<int>(v * (kToneSize - 1) + 0.5f)];
-        }
-        if (depth) {
-          const std::size_t k = centre_depth ? n_shade + g : g;
-          const Vector3f& cam = pixel_rays_[static_cast<std::size_t>(row) * W + col];
-          depth->at<float>(row, col) = hits[k].valid ? hits[k].distance * cam.z() : 0.0f;
-        }
-      }
-    }
-  });
+      });
   return image;
 }
 

@@ -17,12 +17,14 @@ struct ShadingParams {
   float exposure = 1.0f;  // multiplies radiance before the sRGB-like tone curve
   float sky_brightness = 0.8f;
   float sun_intensity = 0.9f;  // direct light on a surface facing the sun (linear)
-  bool shadows = true;         // cast a shadow ray per lit pixel (about +40% time)
+  bool shadows = true;         // a shadow ray per sunlit sample (about +10-25% time)
 };
 
 class CameraRenderer {
  public:
   // supersample s in [1, 4]: s x s stratified rays per pixel, averaged in linear radiance.
+  // s = 1 is the default: textures are already footprint-filtered, only geometric edges
+  // alias; s = 2 costs ~4x (about 45 -> 170 ms per 640 x 512 frame on one core).
   // Throws std::invalid_argument on bad intrinsics or supersample.
   CameraRenderer(const RayCaster& caster, const sensors::CameraIntrinsics& intrinsics,
                  int supersample = 1);

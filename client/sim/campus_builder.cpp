@@ -1,5 +1,6 @@
 // build_campus: ground, road with curbs, buildings, then furniture (campus_objects.cpp).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -45,11 +46,13 @@ double segment_box_distance(const Vector2d& a, const Vector2d& b, double hx, dou
   if (inside) return 0.0;
   // Disjoint convex sets: the minimum is at a vertex of one of them.
   auto point_box = [&](const Vector2d& p) {
-    return Vector2d(std::max(std::abs(p.x()) - hx, 0.0), std::max(std::abs(p.y()) - hy, 0.0)).norm();
+    return Vector2d(std::max(std::abs(p.x()) - hx, 0.0), std::max(std::abs(p.y()) - hy, 0.0))
+        .norm();
   };
   double best = std::min(point_box(a), point_box(b));
   const double len2 = d.squaredNorm();
-  for (const Vector2d& c : {Vector2d(-hx, -hy), Vector2d(hx, -hy), Vector2d(hx, hy), Vector2d(-hx, hy)}) {
+  for (const Vector2d& c :
+       {Vector2d(-hx, -hy), Vector2d(hx, -hy), Vector2d(hx, hy), Vector2d(-hx, hy)}) {
     const double t = len2 > 0 ? std::clamp((c - a).dot(d) / len2, 0.0, 1.0) : 0.0;
     best = std::min(best, (a + t * d - c).norm());
   }
@@ -67,8 +70,8 @@ double distance_to_road(const Footprint& f, const RoadCenterline& road) {
   };
   double best = 1e300;
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    best = std::min(best, segment_box_distance(local(pts[i]), local(pts[(i + 1) % pts.size()]),
-                                               f.hx, f.hy));
+    best = std::min(
+        best, segment_box_distance(local(pts[i]), local(pts[(i + 1) % pts.size()]), f.hx, f.hy));
   }
   return best;
 }
@@ -79,8 +82,10 @@ bool overlaps(const Footprint& a, const Footprint& b, double margin) {
   const Vector2d axes[4] = {a.axis, {-a.axis.y(), a.axis.x()}, b.axis, {-b.axis.y(), b.axis.x()}};
   for (const Vector2d& n : axes) {
     double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
-    for (const Vector2d& p : ca) amin = std::min(amin, p.dot(n)), amax = std::max(amax, p.dot(n));
-    for (const Vector2d& p : cb) bmin = std::min(bmin, p.dot(n)), bmax = std::max(bmax, p.dot(n));
+    for (const Vector2d& p : ca)
+      amin = std::min(amin, p.dot(n)), amax = std::max(amax, p.dot(n));
+    for (const Vector2d& p : cb)
+      bmin = std::min(bmin, p.dot(n)), bmax = std::max(bmax, p.dot(n));
     if (amax + margin < bmin || bmax + margin < amin) return false;
   }
   return true;
@@ -99,8 +104,8 @@ bool Placer::try_occupy(const Footprint& f, double clearance, double margin) {
   return true;
 }
 
-bool place_building(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
-                    const Footprint& f, double clearance) {
+bool place_building(Scene& scene, Placer& placer, Rng& rng, const Palette& pal, const Footprint& f,
+                    double clearance) {
   if (!placer.try_occupy(f, clearance, 2.0)) return false;
   const double yaw = std::atan2(f.axis.y(), f.axis.x());
   const double height = rng.uniform(6.0, 20.0);
@@ -113,7 +118,7 @@ bool place_building(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
     w.center += side * ey * (f.hy + w.hy) + f.axis * rng.uniform(-0.5, 0.5) * (f.hx - w.hx);
     if (placer.try_occupy(w, clearance, 2.0)) {
       scene.add_box({w.center.x(), w.center.y(), 0.0},
-                    {2 * w.hx, 2 * w.hy, std::max(4.0, height * rng.uniform(0.4, 0.8))}, yaw, mat);
+                    {2 * w.hx, 2 * w.hy, std::max(6.0, height * rng.uniform(0.4, 0.8))}, yaw, mat);
     }
   }
   const int units = static_cast<int>(rng.uniform(0.0, 3.0));
@@ -146,9 +151,9 @@ Palette make_palette(Scene& scene, Rng& rng, double half_width) {
   p.road = mat(SurfaceKind::kRoad, V(0.1f, 0.1f, 0.1f), 0.1f, 0, 1);
   p.curb = mat(SurfaceKind::kClutter, V(0.5f, 0.49f, 0.46f), 0.45f, 0, 4);
   p.roof_unit = mat(SurfaceKind::kClutter, V(0.6f, 0.6f, 0.62f), 0.5f, 0, 4);
-  const V facade_rgb[] = {V(0.45f, 0.17f, 0.1f),  V(0.6f, 0.55f, 0.45f), V(0.5f, 0.5f, 0.5f),
-                          V(0.72f, 0.7f, 0.65f),  V(0.55f, 0.35f, 0.2f), V(0.35f, 0.4f, 0.45f),
-                          V(0.62f, 0.45f, 0.3f),  V(0.4f, 0.42f, 0.38f)};
+  const V facade_rgb[] = {V(0.45f, 0.17f, 0.1f), V(0.6f, 0.55f, 0.45f), V(0.5f, 0.5f, 0.5f),
+                          V(0.72f, 0.7f, 0.65f), V(0.55f, 0.35f, 0.2f), V(0.35f, 0.4f, 0.45f),
+                          V(0.62f, 0.45f, 0.3f), V(0.4f, 0.42f, 0.38f)};
   for (std::uint32_t i = 0; i < 8; ++i) {
     p.facades.push_back(mat(SurfaceKind::kFacade, facade_rgb[i], 0.3f + 0.05f * (i % 3), i % 3, 3));
   }
@@ -160,7 +165,8 @@ Palette make_palette(Scene& scene, Rng& rng, double half_width) {
   p.box = mat(SurfaceKind::kClutter, V(0.55f, 0.42f, 0.28f), 0.4f, 0, 4);
   const V car_rgb[] = {V(0.6f, 0.05f, 0.05f), V(0.05f, 0.15f, 0.5f), V(0.8f, 0.8f, 0.8f),
                        V(0.05f, 0.05f, 0.05f), V(0.5f, 0.5f, 0.52f)};
-  for (const V& c : car_rgb) p.cars.push_back(mat(SurfaceKind::kClutter, c, 0.5f, 2, 4));
+  for (const V& c : car_rgb)
+    p.cars.push_back(mat(SurfaceKind::kClutter, c, 0.5f, 2, 4));
   p.foliage.push_back(mat(SurfaceKind::kTree, V(0.1f, 0.25f, 0.06f), 0.45f, 0, 2));
   p.foliage.push_back(mat(SurfaceKind::kTree, V(0.06f, 0.18f, 0.08f), 0.4f, 0, 2));
   p.bark = mat(SurfaceKind::kTree, V(0.25f, 0.17f, 0.1f), 0.3f, 1, 2);
@@ -194,8 +200,8 @@ void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette
     const std::size_t j = (i + 1) % n;
     const float ui = static_cast<float>(cum[i] * k), uj = static_cast<float>(cum[i + 1] * k);
     scene.add_quad(at(offset_point(road, i, -hw), zr), at(offset_point(road, j, -hw), zr),
-                   at(offset_point(road, j, hw), zr), at(offset_point(road, i, hw), zr),
-                   {ui, -fhw}, {uj, -fhw}, {uj, fhw}, {ui, fhw}, pal.road);
+                   at(offset_point(road, j, hw), zr), at(offset_point(road, i, hw), zr), {ui, -fhw},
+                   {uj, -fhw}, {uj, fhw}, {ui, fhw}, pal.road);
     for (const double side : {1.0, -1.0}) {
       // Vertex order flips with the side so every face is counter-clockwise from outside.
       const std::size_t a = side > 0 ? i : j, b = side > 0 ? j : i;
@@ -206,10 +212,12 @@ void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette
       // On the inside of a bend tighter than the kerb offset the mitred offsets fold back
       // over the road: drop those kerb pieces rather than put a kerb on the carriageway.
       bool folded = false;
-      for (const Vector2d& q : {ea, eb, oa, ob}) folded |= road.distance(q) < hw - 1e-3;
+      for (const Vector2d& q : {ea, eb, oa, ob})
+        folded |= road.distance(q) < hw - 1e-3;
       if (folded) continue;
       const float fz = static_cast<float>(zc), fr = static_cast<float>(zr);
-      const float w0 = static_cast<float>(side * hw), w1 = static_cast<float>(side * (hw + kCurbWidth));
+      const float w0 = static_cast<float>(side * hw),
+                  w1 = static_cast<float>(side * (hw + kCurbWidth));
       scene.add_quad(at(ea, zr), at(eb, zr), at(eb, zc), at(ea, zc), {ua, fr}, {ub, fr}, {ub, fz},
                      {ua, fz}, pal.curb);
       scene.add_quad(at(ea, zc), at(eb, zc), at(ob, zc), at(oa, zc), {ua, w0}, {ub, w0}, {ub, w1},
@@ -229,15 +237,19 @@ void add_roadside_buildings(Scene& scene, Placer& placer, Rng& rng, const Palett
     double s = rng.uniform(0.0, 15.0);
     const double end = s + road.length();
     while (s < end) {
-      const double w = rng.uniform(12.0, 36.0), d = rng.uniform(10.0, 24.0);
+      double w = rng.uniform(12.0, 36.0), d = rng.uniform(10.0, 24.0);
       const double back = setback + rng.uniform(0.0, 8.0);
-      const auto c = road.at(s + 0.5 * w);
-      const Footprint f{c.point + side * c.left * (hw + back + 0.5 * d), c.tangent, 0.5 * w, 0.5 * d};
-      if (place_building(scene, placer, rng, pal, f, hw + setback)) {
-        s += w + rng.uniform(3.0, 15.0);
-      } else {
-        s += 4.0;
+      double placed_width = 0;
+      // Shrink on failure: on bends and in small courtyards only smaller blocks fit.
+      for (int attempt = 0; attempt < 4 && placed_width == 0; ++attempt) {
+        const auto c = road.at(s + 0.5 * w);
+        const Footprint f{c.point + side * c.left * (hw + back + 0.5 * d), c.tangent, 0.5 * w,
+                          0.5 * d};
+        if (place_building(scene, placer, rng, pal, f, hw + setback)) placed_width = w;
+        w *= 0.7;
+        d *= 0.8;
       }
+      s += placed_width > 0 ? placed_width + rng.uniform(3.0, 15.0) : 4.0;
     }
   }
 }
@@ -259,22 +271,25 @@ Scene build_campus(const CampusLayout& layout) {
   const Palette pal = make_palette(scene, rng, hw);
 
   Vector2d lo = road.points().front(), hi = lo;
-  for (const Vector2d& p : road.points()) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  for (const Vector2d& p : road.points())
+    lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   lo -= Vector2d::Constant(layout.extent_margin + hw);
   hi += Vector2d::Constant(layout.extent_margin + hw);
   // The ground plane runs far past the populated area so the camera sees a horizon, not
   // the edge of the world; objects are only placed within [lo, hi].
-  const Vector2d glo = lo - Vector2d::Constant(kGroundSkirt), ghi = hi + Vector2d::Constant(kGroundSkirt);
+  const Vector2d glo = lo - Vector2d::Constant(kGroundSkirt),
+                 ghi = hi + Vector2d::Constant(kGroundSkirt);
   scene.add_quad({glo.x(), glo.y(), 0}, {ghi.x(), glo.y(), 0}, {ghi.x(), ghi.y(), 0},
                  {glo.x(), ghi.y(), 0}, glo.cast<float>(), Vector2f(ghi.x(), glo.y()),
                  ghi.cast<float>(), Vector2f(glo.x(), ghi.y()), pal.ground);
   add_road(scene, road, hw, pal);
 
   Placer placer(road, hw);
+  // Buildings first: their 2 m mutual spacing must not be blocked by kerbside furniture.
+  add_roadside_buildings(scene, placer, rng, pal, layout.building_setback);
   add_street_lamps(scene, placer, rng, pal);
   add_signs(scene, placer, rng, pal);
   add_fences(scene, placer, rng, pal);
-  add_roadside_buildings(scene, placer, rng, pal, layout.building_setback);
   add_roadside_clutter(scene, placer, rng, pal);
   add_roadside_trees(scene, placer, rng, pal);
   scatter_open_areas(scene, placer, rng, pal, lo, hi);

@@ -13,9 +13,15 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-Vector3d at(const Vector2d& p, double z) { return {p.x(), p.y(), z}; }
-double heading(const Vector2d& v) { return std::atan2(v.y(), v.x()); }
-Vector2d unit(double yaw) { return {std::cos(yaw), std::sin(yaw)}; }
+Vector3d at(const Vector2d& p, double z) {
+  return {p.x(), p.y(), z};
+}
+double heading(const Vector2d& v) {
+  return std::atan2(v.y(), v.x());
+}
+Vector2d unit(double yaw) {
+  return {std::cos(yaw), std::sin(yaw)};
+}
 
 void add_bench(Scene& scene, const Palette& pal, const Vector2d& pos, const Vector2d& along,
                const Vector2d& back) {
@@ -51,7 +57,8 @@ void add_street_lamps(Scene& scene, Placer& placer, Rng& rng, const Palette& pal
 
 void add_signs(Scene& scene, Placer& placer, Rng& rng, const Palette& pal) {
   const double hw = placer.half_width();
-  for (double s = rng.uniform(5.0, 40.0); s < placer.road().length(); s += rng.uniform(35.0, 70.0)) {
+  for (double s = rng.uniform(5.0, 40.0); s < placer.road().length();
+       s += rng.uniform(35.0, 70.0)) {
     const auto c = placer.road().at(s);
     const Vector2d pos = c.point + (rng.chance(0.5) ? 1.0 : -1.0) * c.left * (hw + 0.55);
     if (!placer.try_occupy({pos, c.tangent, 0.4, 0.15}, hw + 0.3, 0.2)) continue;
@@ -102,8 +109,10 @@ bool place_car(Scene& scene, Placer& placer, Rng& rng, const Palette& pal, const
   if (!placer.try_occupy({pos, ax, 2.45, 0.97}, clearance, 0.3)) return false;
   const std::uint32_t mat = pal.cars[rng.index(pal.cars.size())];
   const double len = rng.uniform(4.0, 4.8), wid = rng.uniform(1.7, 1.9);
-  scene.add_box(at(pos, 0.2), {len, wid, rng.uniform(0.7, 0.9)}, yaw, mat);
-  scene.add_box(at(pos - ax * 0.2, 0.95), {0.55 * len, 0.9 * wid, 0.5}, yaw, mat);
+  // Body on the wheels, cabin on the body (the car texture darkens 0.95-1.4 m: windows).
+  const double body = rng.uniform(0.65, 0.8);
+  scene.add_box(at(pos, 0.2), {len, wid, body}, yaw, mat);
+  scene.add_box(at(pos - ax * 0.2, 0.2 + body), {0.55 * len, 0.9 * wid, 0.5}, yaw, mat);
   for (const double sx : {-0.32, 0.32}) {
     for (const double sy : {-1.0, 1.0}) {
       const Vector2d w = pos + ax * sx * len + ay * sy * 0.5 * wid;
@@ -140,12 +149,14 @@ bool place_tree(Scene& scene, Placer& placer, Rng& rng, const Palette& pal, cons
 void add_roadside_clutter(Scene& scene, Placer& placer, Rng& rng, const Palette& pal) {
   const double hw = placer.half_width();
   for (const double side : {1.0, -1.0}) {
-    for (double s = rng.uniform(0.0, 10.0); s < placer.road().length(); s += rng.uniform(6.0, 14.0)) {
+    for (double s = rng.uniform(0.0, 10.0); s < placer.road().length();
+         s += rng.uniform(6.0, 14.0)) {
       const auto c = placer.road().at(s);
       const Vector2d out = side * c.left;
       const double pick = rng.uniform();
       if (pick < 0.25) {  // parked car along the kerb
-        place_car(scene, placer, rng, pal, c.point + out * (hw + 1.35), heading(c.tangent), hw + 0.3);
+        place_car(scene, placer, rng, pal, c.point + out * (hw + 1.35), heading(c.tangent),
+                  hw + 0.3);
         continue;
       }
       const Vector2d pos = c.point + out * (hw + rng.uniform(0.9, 2.6));
@@ -172,7 +183,8 @@ void add_roadside_clutter(Scene& scene, Placer& placer, Rng& rng, const Palette&
 void add_roadside_trees(Scene& scene, Placer& placer, Rng& rng, const Palette& pal) {
   const double hw = placer.half_width();
   for (const double side : {1.0, -1.0}) {
-    for (double s = rng.uniform(0.0, 10.0); s < placer.road().length(); s += rng.uniform(8.0, 20.0)) {
+    for (double s = rng.uniform(0.0, 10.0); s < placer.road().length();
+         s += rng.uniform(8.0, 20.0)) {
       const auto c = placer.road().at(s);
       const double d = rng.uniform(2.6, 7.0);
       // Foliage must not overhang the road: radius at most d - 0.5.
@@ -185,11 +197,13 @@ void scatter_open_areas(Scene& scene, Placer& placer, Rng& rng, const Palette& p
                         const Vector2d& lo, const Vector2d& hi) {
   const double hw = placer.half_width();
   auto random_point = [&](double inset) {
-    return Vector2d(rng.uniform(lo.x() + inset, hi.x() - inset), rng.uniform(lo.y() + inset, hi.y() - inset));
+    return Vector2d(rng.uniform(lo.x() + inset, hi.x() - inset),
+                    rng.uniform(lo.y() + inset, hi.y() - inset));
   };
   for (int i = 0; i < 150; ++i) {
     const Vector2d c = random_point(15.0);
-    const Footprint f{c, unit(rng.uniform(0.0, kPi)), rng.uniform(6.0, 18.0), rng.uniform(5.0, 12.0)};
+    const Footprint f{c, unit(rng.uniform(0.0, kPi)), rng.uniform(6.0, 18.0),
+                      rng.uniform(5.0, 12.0)};
     place_building(scene, placer, rng, pal, f, hw + 12.0);
   }
   for (int lot = 0; lot < 6; ++lot) {  // parking lots: rows of cars

@@ -81,7 +81,7 @@ bool place_car(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
                const Eigen::Vector2d& pos, double yaw, double clearance);
 bool place_tree(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
                 const Eigen::Vector2d& pos, double clearance, double max_radius);
-bool place_building(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
-                    const Footprint& f, double clearance);
+bool place_building(Scene& scene, Placer& placer, Rng& rng, const Palette& pal, const Footprint& f,
+                    double clearance);
 
 }  // namespace rmgs::sim::campus

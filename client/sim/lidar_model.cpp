@@ -87,9 +87,9 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
           const double rho_eff = std::max(rho * cos_inc, 1e-4);
           const double r_max = params_.range_10pct_m * std::pow(rho_eff / 0.1, gamma);
           const double p_range = 1.0 / (1.0 + std::exp((h.distance - r_max) / (0.03 * r_max)));
-          const double p_detect = (1.0 - params_.base_dropout) * p_range *
-                                  smoothstep(0.3 * params_.grazing_cos, params_.grazing_cos,
-                                             cos_inc);
+          const double p_detect =
+              (1.0 - params_.base_dropout) * p_range *
+              smoothstep(0.3 * params_.grazing_cos, params_.grazing_cos, cos_inc);
           Shot& shot = shots[k];
           if (draw(kDetect) >= p_detect) {
             shot.state = Shot::kDropped;

@@ -37,9 +37,9 @@ struct LidarParams {
 };
 
 struct LidarScanStats {
-  std::size_t shots = 0;       // pattern directions cast
-  std::size_t no_hit = 0;      // ray hit nothing (sky) or beyond any range
-  std::size_t dropped = 0;     // hit but not detected
+  std::size_t shots = 0;    // pattern directions cast
+  std::size_t no_hit = 0;   // ray hit nothing (sky) or beyond any range
+  std::size_t dropped = 0;  // hit but not detected
   std::size_t returned = 0;
 };
 

@@ -30,7 +30,8 @@ LoopCurve LoopCurve::fit(const std::vector<Eigen::Vector2d>& waypoints, int harm
   if (M < 3) throw std::invalid_argument("LoopCurve: need at least 3 waypoints");
   // Chord-length parameters make the speed |c'(u)| roughly uniform along the loop.
   std::vector<double> s(M + 1, 0.0);
-  for (int j = 0; j < M; ++j) s[j + 1] = s[j] + (waypoints[(j + 1) % M] - waypoints[j]).norm();
+  for (int j = 0; j < M; ++j)
+    s[j + 1] = s[j] + (waypoints[(j + 1) % M] - waypoints[j]).norm();
   const double total = s[M];
   if (!(total > 0)) throw std::invalid_argument("LoopCurve: degenerate waypoints");
 
@@ -40,7 +41,8 @@ LoopCurve LoopCurve::fit(const std::vector<Eigen::Vector2d>& waypoints, int harm
   Eigen::MatrixXd A(M, n);
   Eigen::MatrixXd P(M, 2);
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const auto& w : waypoints) mean += w / M;
+  for (const auto& w : waypoints)
+    mean += w / M;
   std::vector<double> c, sn;
   for (int j = 0; j < M; ++j) {
     harmonics_at(s[j] / total, K, c, sn);
@@ -55,7 +57,8 @@ LoopCurve LoopCurve::fit(const std::vector<Eigen::Vector2d>& waypoints, int harm
   // term gets a unit weight so the system stays definite.
   Eigen::VectorXd w_inv(n);
   w_inv(0) = 1.0;
-  for (int k = 1; k <= K; ++k) w_inv(2 * k - 1) = w_inv(2 * k) = std::pow(kTwoPi * k, -6.0);
+  for (int k = 1; k <= K; ++k)
+    w_inv(2 * k - 1) = w_inv(2 * k) = std::pow(kTwoPi * k, -6.0);
   const Eigen::MatrixXd AW = A * w_inv.asDiagonal();
   const Eigen::MatrixXd G = AW * A.transpose();
   const Eigen::MatrixXd lambda = G.colPivHouseholderQr().solve(P);
@@ -116,7 +119,8 @@ std::vector<Eigen::Vector2d> LoopCurve::sample(double spacing) const {
   const int n = std::max(8, static_cast<int>(std::ceil(length_ / spacing)));
   std::vector<Eigen::Vector2d> out;
   out.reserve(n);
-  for (int i = 0; i < n; ++i) out.push_back(point(static_cast<double>(i) / n));
+  for (int i = 0; i < n; ++i)
+    out.push_back(point(static_cast<double>(i) / n));
   return out;
 }
 

@@ -22,14 +22,17 @@ constexpr std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) {
 }
 
 // Uniform double in [0, 1) from the top 53 bits.
-inline double to_unit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
+inline double to_unit(std::uint64_t x) {
+  return static_cast<double>(x >> 11) * 0x1.0p-53;
+}
 
 // xoshiro256** (Blackman & Vigna): a fast sequential generator for the IMU noise.
 class Rng {
  public:
   explicit Rng(std::uint64_t seed) {
     std::uint64_t z = seed;
-    for (auto& w : s_) w = mix64(z++);
+    for (auto& w : s_)
+      w = mix64(z++);
   }
   std::uint64_t next() {
     const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;

@@ -9,7 +9,8 @@ constexpr sensors::TimeNs kStartStamp = 1'700'000'000'000'000'000;  // 2023-11-1
 
 std::vector<Eigen::Vector2d> pts(std::initializer_list<std::pair<double, double>> xy) {
   std::vector<Eigen::Vector2d> out;
-  for (const auto& [x, y] : xy) out.emplace_back(x, y);
+  for (const auto& [x, y] : xy)
+    out.emplace_back(x, y);
   return out;
 }
 
@@ -19,9 +20,15 @@ SimPreset small_loop() {
   p.description = "30 s walk around one ~50 m courtyard loop, ending near the start";
   p.duration_s = 30;
   p.seed = 1;
-  p.trajectory.waypoints =
-      pts({{0, 0}, {7, -0.5}, {13, 0.5}, {17, 3.5}, {16.5, 8}, {11, 10}, {4, 10}, {-1.5, 7.5},
-           {-3, 3}});
+  p.trajectory.waypoints = pts({{0, 0},
+                                {7, -0.5},
+                                {13, 0.5},
+                                {17, 3.5},
+                                {16.5, 8},
+                                {11, 10},
+                                {4, 10},
+                                {-1.5, 7.5},
+                                {-3, 3}});
   p.trajectory.loops = 1.0;
   p.trajectory.nominal_duration = p.duration_s;
   p.layout.road_half_width = 2.5;  // a footpath: the courtyard is small
@@ -36,8 +43,17 @@ SimPreset campus_loop() {
   p.description = "120 s drive, two laps of a ~150 m campus loop (two revisits)";
   p.duration_s = 120;
   p.seed = 2;
-  p.trajectory.waypoints = pts({{0, 0}, {18, -2}, {36, 0}, {50, 6}, {54, 18}, {46, 28},
-                                {30, 30}, {16, 24}, {4, 27}, {-6, 20}, {-8, 8}});
+  p.trajectory.waypoints = pts({{0, 0},
+                                {18, -2},
+                                {36, 0},
+                                {50, 6},
+                                {54, 18},
+                                {46, 28},
+                                {30, 30},
+                                {16, 24},
+                                {4, 27},
+                                {-6, 20},
+                                {-8, 8}});
   p.trajectory.loops = 2.0;
   p.trajectory.nominal_duration = p.duration_s;
   p.layout.road_half_width = 3.5;
@@ -51,15 +67,28 @@ SimPreset long_drive() {
   p.description = "300 s drive, three laps of a ~360 m loop (>1 km)";
   p.duration_s = 300;
   p.seed = 3;
-  p.trajectory.waypoints =
-      pts({{0, 0},    {30, -4},  {60, -2},  {90, 4},   {115, 14}, {124, 36}, {112, 58},
-           {88, 66},  {64, 60},  {46, 48},  {26, 54},  {4, 60},   {-16, 50}, {-24, 28},
-           {-16, 8}});
+  p.trajectory.waypoints = pts({{0, 0},
+                                {30, -4},
+                                {60, -2},
+                                {90, 4},
+                                {115, 14},
+                                {124, 36},
+                                {112, 58},
+                                {88, 66},
+                                {64, 60},
+                                {46, 48},
+                                {26, 54},
+                                {4, 60},
+                                {-16, 50},
+                                {-24, 28},
+                                {-16, 8}});
   p.trajectory.loops = 3.0;
   p.trajectory.nominal_duration = p.duration_s;
   p.trajectory.height = 1.8;  // roof-mounted rig
   p.trajectory.bounce_amplitude = 0.01;
   p.trajectory.bounce_wavelength = 6.0;
+  p.trajectory.pitch_amplitude_deg = 1.0;  // a car body pitches and rolls less than a hand
+  p.trajectory.roll_amplitude_deg = 1.5;
   p.layout.road_half_width = 4.0;
   p.layout.building_setback = 3.0;
   p.road_sample_spacing_m = 2.0;
@@ -73,13 +102,13 @@ void apply_avia_rig(SimPreset& p) {
   // IMU: Avia's internal BMI088 datasheet densities, rounded up (as Kalibr users do).
   p.imu.rate_hz = 200;
   p.imu.noise.rate_hz = 200;
-  p.imu.noise.gyro_noise_density = 3.0e-4;     // BMI088: 0.014 °/s/√Hz = 2.4e-4 rad/s/√Hz
-  p.imu.noise.accel_noise_density = 2.0e-3;    // BMI088: 175 µg/√Hz = 1.7e-3 m/s²/√Hz
-  p.imu.noise.gyro_bias_random_walk = 2.0e-5;  // rad/s²/√Hz
-  p.imu.noise.accel_bias_random_walk = 3.0e-4; // m/s³/√Hz
+  p.imu.noise.gyro_noise_density = 3.0e-4;      // BMI088: 0.014 °/s/√Hz = 2.4e-4 rad/s/√Hz
+  p.imu.noise.accel_noise_density = 2.0e-3;     // BMI088: 175 µg/√Hz = 1.7e-3 m/s²/√Hz
+  p.imu.noise.gyro_bias_random_walk = 2.0e-5;   // rad/s²/√Hz
+  p.imu.noise.accel_bias_random_walk = 3.0e-4;  // m/s³/√Hz
   p.imu.initial_gyro_bias = Eigen::Vector3d(0.0020, -0.0015, 0.0010);  // rad/s
   p.imu.initial_accel_bias = Eigen::Vector3d(0.030, -0.020, 0.050);    // m/s²
-  p.imu.report_in_g = true;  // Livox IMUs report g
+  p.imu.report_in_g = true;                                            // Livox IMUs report g
   // Camera: FAST-LIVO2's 1280x1024 calibration (fx 1293.56944, fy 1293.3155,
   // cx 626.91359, cy 522.799224) at its scale 0.5; distortion k1, k2 of that calibration.
   auto& K = p.camera.intrinsics;
@@ -94,14 +123,16 @@ void apply_avia_rig(SimPreset& p) {
   // T_camera_lidar (Rcl, Pcl); T_imu_camera = T_imu_lidar · T_camera_lidar⁻¹.
   p.T_imu_lidar = core::SE3(core::SO3(), Eigen::Vector3d(0.04165, 0.02326, -0.0284));
   Eigen::Matrix3d Rcl;
-  Rcl << 0.00610193, -0.999863, -0.0154172, -0.00615449, 0.0153796, -0.999863, 0.999962,
-      0.00619598, -0.0060598;
+  Rcl << 0.00610193, -0.999863, -0.0154172, -0.00615449, 0.0153796, -0.999863, 0.999962, 0.00619598,
+      -0.0060598;
   const core::SE3 T_camera_lidar(core::SO3::from_matrix(Rcl),
                                  Eigen::Vector3d(0.0194384, 0.104689, -0.0251952));
   p.T_imu_camera = p.T_imu_lidar * T_camera_lidar.inverse();
 }
 
-std::vector<std::string> preset_names() { return {"small_loop", "campus_loop", "long_drive"}; }
+std::vector<std::string> preset_names() {
+  return {"small_loop", "campus_loop", "long_drive"};
+}
 
 SimPreset make_preset(const std::string& name) {
   SimPreset p;
@@ -113,7 +144,8 @@ SimPreset make_preset(const std::string& name) {
     p = long_drive();
   } else {
     std::string valid;
-    for (const auto& n : preset_names()) valid += (valid.empty() ? "" : ", ") + n;
+    for (const auto& n : preset_names())
+      valid += (valid.empty() ? "" : ", ") + n;
     throw core::InputError("unknown preset '" + name + "' (valid: " + valid + ")");
   }
   apply_avia_rig(p);

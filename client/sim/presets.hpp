@@ -19,8 +19,8 @@ namespace rmgs::sim {
 struct SimPreset {
   std::string name;
   std::string description;
-  double duration_s = 30;  // sensor stream length (the trajectory's nominal duration)
-  std::uint64_t seed = 1;  // drives the scene layout and every noise source
+  double duration_s = 30;              // sensor stream length (the trajectory's nominal duration)
+  std::uint64_t seed = 1;              // drives the scene layout and every noise source
   sensors::TimeNs start_stamp_ns = 0;  // time of the first IMU sample (ns since epoch)
 
   TrajectoryParams trajectory;  // waypoints = the road loop

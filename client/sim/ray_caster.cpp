@@ -79,7 +79,8 @@ RayCaster::RayCaster(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) 
   for (std::size_t i = 0; i < nt; ++i) {
     const Eigen::Vector3i& t = scene.triangles[i];
     if (t.minCoeff() < 0 || static_cast<std::size_t>(t.maxCoeff()) >= nv) {
-      throw std::invalid_argument("Scene: triangle " + std::to_string(i) + " has a bad vertex index");
+      throw std::invalid_argument("Scene: triangle " + std::to_string(i) +
+                                  " has a bad vertex index");
     }
     if (scene.triangle_material[i] >= scene.materials.size()) {
       throw std::invalid_argument("Scene: triangle " + std::to_string(i) + " has a bad material");
@@ -109,10 +110,12 @@ RayCaster::RayCaster(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) 
         geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), nt));
     check(impl_->device, "rtcSetNewGeometryBuffer");
     for (std::size_t i = 0; i < nv; ++i) {
-      for (int k = 0; k < 3; ++k) vb[3 * i + k] = scene.vertices[i][k];
+      for (int k = 0; k < 3; ++k)
+        vb[3 * i + k] = scene.vertices[i][k];
     }
     for (std::size_t i = 0; i < nt; ++i) {
-      for (int k = 0; k < 3; ++k) ib[3 * i + k] = static_cast<unsigned>(scene.triangles[i][k]);
+      for (int k = 0; k < 3; ++k)
+        ib[3 * i + k] = static_cast<unsigned>(scene.triangles[i][k]);
     }
     rtcCommitGeometry(geom);
     rtcAttachGeometry(impl_->rtc, geom);
@@ -124,7 +127,9 @@ RayCaster::RayCaster(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) 
 
 RayCaster::~RayCaster() = default;
 
-const Scene& RayCaster::scene() const { return impl_->scene; }
+const Scene& RayCaster::scene() const {
+  return impl_->scene;
+}
 
 Hit RayCaster::cast(const Ray& ray) const {
   RTCIntersectContext ctx;
@@ -148,6 +153,31 @@ bool RayCaster::occluded(const Ray& ray) const {
   return r.tfar < 0.0f;  // Embree sets tfar = -inf on an occlusion
 }
 
+namespace {
+
+// Packs up to 16 rays (m of them active) into an SoA packet; lanes past m and rays with a
+// negative max_range are masked off.
+void load16(const Ray* rays, std::size_t m, RTCRay16& p, int* valid) {
+  for (std::size_t k = 0; k < 16; ++k) {
+    const Ray& r = rays[std::min(k, m - 1)];
+    valid[k] = (k < m && r.max_range >= 0.0f) ? -1 : 0;
+    p.org_x[k] = r.origin.x();
+    p.org_y[k] = r.origin.y();
+    p.org_z[k] = r.origin.z();
+    p.dir_x[k] = r.direction.x();
+    p.dir_y[k] = r.direction.y();
+    p.dir_z[k] = r.direction.z();
+    p.tnear[k] = 0.0f;
+    p.tfar[k] = r.max_range;
+    p.time[k] = 0.0f;
+    p.mask[k] = 0xFFFFFFFFu;
+    p.id[k] = static_cast<unsigned>(k);
+    p.flags[k] = 0;
+  }
+}
+
+}  // namespace
+
 void RayCaster::Impl::cast_serial(const Ray* rays, std::size_t n, Hit* out, bool coherent) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -156,23 +186,9 @@ void RayCaster::Impl::cast_serial(const Ray* rays, std::size_t n, Hit* out, bool
   alignas(64) int valid[16];
   for (std::size_t base = 0; base < n; base += 16) {
     const std::size_t m = std::min<std::size_t>(16, n - base);
-    for (std::size_t k = 0; k < 16; ++k) {
-      const Ray& r = rays[base + std::min(k, m - 1)];
-      valid[k] = (k < m && r.max_range >= 0.0f) ? -1 : 0;
-      rh.ray.org_x[k] = r.origin.x();
-      rh.ray.org_y[k] = r.origin.y();
-      rh.ray.org_z[k] = r.origin.z();
-      rh.ray.dir_x[k] = r.direction.x();
-      rh.ray.dir_y[k] = r.direction.y();
-      rh.ray.dir_z[k] = r.direction.z();
-      rh.ray.tnear[k] = 0.0f;
-      rh.ray.tfar[k] = r.max_range;
-      rh.ray.time[k] = 0.0f;
-      rh.ray.mask[k] = 0xFFFFFFFFu;
-      rh.ray.id[k] = static_cast<unsigned>(k);
-      rh.ray.flags[k] = 0;
+    load16(rays + base, m, rh.ray, valid);
+    for (std::size_t k = 0; k < 16; ++k)
       rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-    }
     rtcIntersect16(valid, rtc, &ctx, &rh);
     for (std::size_t k = 0; k < m; ++k) {
       RTCRay ray;
@@ -188,7 +204,23 @@ void RayCaster::Impl::cast_serial(const Ray* rays, std::size_t n, Hit* out, bool
   }
 }
 
-void RayCaster::cast(const Ray* rays, std::size_t n, Hit* out) const { cast(rays, n, out, false); }
+void RayCaster::occluded(const Ray* rays, std::size_t n, std::uint8_t* out) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  alignas(64) RTCRay16 p;
+  alignas(64) int valid[16];
+  for (std::size_t base = 0; base < n; base += 16) {
+    const std::size_t m = std::min<std::size_t>(16, n - base);
+    load16(rays + base, m, p, valid);
+    rtcOccluded16(valid, impl_->rtc, &ctx, &p);
+    for (std::size_t k = 0; k < m; ++k)
+      out[base + k] = valid[k] && p.tfar[k] < 0.0f ? 1 : 0;
+  }
+}
+
+void RayCaster::cast(const Ray* rays, std::size_t n, Hit* out) const {
+  cast(rays, n, out, false);
+}
 
 void RayCaster::cast(const Ray* rays, std::size_t n, Hit* out, bool coherent) const {
   constexpr std::size_t kParallelMin = 4096, kGrain = 1024;
@@ -216,8 +248,12 @@ SurfaceSample RayCaster::surface(const Hit& hit, float footprint) const {
   return sample_surface(s.materials[hit.material], uv, hit.normal, footprint);
 }
 
-Eigen::Vector3f RayCaster::albedo(const Hit& hit) const { return surface(hit).albedo; }
+Eigen::Vector3f RayCaster::albedo(const Hit& hit) const {
+  return surface(hit).albedo;
+}
 
-float RayCaster::reflectivity(const Hit& hit) const { return surface(hit).reflectivity; }
+float RayCaster::reflectivity(const Hit& hit) const {
+  return surface(hit).reflectivity;
+}
 
 }  // namespace rmgs::sim

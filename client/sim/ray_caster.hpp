@@ -45,6 +45,9 @@ class RayCaster {
   void cast(const Ray* rays, std::size_t n, Hit* out, bool coherent) const;
   // True if anything lies along the ray within (0, max_range] (shadow rays; cheaper).
   bool occluded(const Ray& ray) const;
+  // Batched occlusion on the calling thread (packets of 16): out[i] = 1 if rays[i] is
+  // blocked, else 0 (also 0 for a ray with negative max_range).
+  void occluded(const Ray* rays, std::size_t n, std::uint8_t* out) const;
 
   // Albedo (linear RGB [0,1]) and LiDAR reflectivity ([0,1]) at a hit, from its material's
   // procedural texture.

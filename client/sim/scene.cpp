@@ -16,7 +16,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-Vector2f xy(const Vector3d& p) { return Vector2f(static_cast<float>(p.x()), static_cast<float>(p.y())); }
+Vector2f xy(const Vector3d& p) {
+  return Vector2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
+}
 
 double point_segment_distance(const Vector2d& p, const Vector2d& a, const Vector2d& b) {
   const Vector2d ab = b - a;
@@ -145,7 +147,8 @@ RoadCenterline::Sample RoadCenterline::at(double s) const {
   s = std::fmod(s, total);
   if (s < 0) s += total;
   auto it = std::upper_bound(cumulative_.begin(), cumulative_.end(), s);
-  std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - cumulative_.begin() - 1, 0));
+  std::size_t i =
+      static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - cumulative_.begin() - 1, 0));
   i = std::min(i, points_.size() - 1);
   const Vector2d& a = points_[i];
   const Vector2d& b = points_[(i + 1) % points_.size()];
@@ -177,7 +180,8 @@ std::vector<Vector2d> rounded_rectangle_centerline(double size_x, double size_y,
   if (total <= 0 || spacing <= 0) throw std::invalid_argument("degenerate rounded rectangle");
   // Pieces counter-clockwise from the start of the bottom straight (heading +x).
   const double len[4] = {lx, ly, lx, ly};
-  const Vector2d corner[4] = {{hx - r, -hy + r}, {hx - r, hy - r}, {-hx + r, hy - r}, {-hx + r, -hy + r}};
+  const Vector2d corner[4] = {
+      {hx - r, -hy + r}, {hx - r, hy - r}, {-hx + r, hy - r}, {-hx + r, -hy + r}};
   const Vector2d start[4] = {{-hx + r, -hy}, {hx, -hy + r}, {hx - r, hy}, {-hx, hy - r}};
   const Vector2d dir[4] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
   const int n = std::max(8, static_cast<int>(std::lround(total / spacing)));

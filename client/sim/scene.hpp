@@ -24,7 +24,7 @@ struct Material {
   Eigen::Vector3f base_rgb{0.5f, 0.5f, 0.5f};  // linear [0,1]
   float reflectivity = 0.5f;                   // LiDAR reflectivity in [0,1]
   std::uint32_t pattern_seed = 0;  // selects the pattern variant (style = seed % styles)
-  float road_half_width = 4.0f;     // kRoad only: lateral offset (m) of the road edges
+  float road_half_width = 4.0f;    // kRoad only: lateral offset (m) of the road edges
 };
 
 struct CampusLayout {

@@ -54,8 +54,7 @@ Trajectory::Trajectory(const TrajectoryParams& params)
   T_scene_world_ = core::SE3(core::SO3(), Eigen::Vector3d(0, 0, params.height));
 }
 
-void Trajectory::path_parameter(double t, double& u, double& du, double& ddu,
-                                double& dddu) const {
+void Trajectory::path_parameter(double t, double& u, double& du, double& ddu, double& dddu) const {
   const double rate = speed_ / curve_.length();  // loops per second at cruise
   const double T = params_.ramp_duration;
   const double tau = (t - params_.static_duration) / T;
@@ -85,7 +84,8 @@ void Trajectory::channels(double u, Channels& c) const {
   double h[4], b[4];
   sine(params_.height_amplitude, k_height_, u, h);
   sine(params_.bounce_amplitude, k_bounce_, u, b);
-  for (int k = 0; k < 4; ++k) c.z[k] = h[k] + b[k];
+  for (int k = 0; k < 4; ++k)
+    c.z[k] = h[k] + b[k];
   c.z[0] += params_.height;
   sine(params_.pitch_amplitude_deg * kDeg, k_pitch_, u, c.pitch);
   sine(params_.roll_amplitude_deg * kDeg, k_roll_, u, c.roll);
@@ -129,16 +129,17 @@ TrajectoryState Trajectory::state(double t) const {
   const double sr = std::sin(ph[0]), cr = std::cos(ph[0]);
   s.angular_velocity = Eigen::Vector3d(ph[1] - ps[1] * sp, th[1] * cr + ps[1] * cp * sr,
                                        -th[1] * sr + ps[1] * cp * cr);
-  s.angular_acceleration = Eigen::Vector3d(
-      ph[2] - ps[2] * sp - ps[1] * cp * th[1],
-      th[2] * cr - th[1] * sr * ph[1] + ps[2] * cp * sr - ps[1] * sp * th[1] * sr +
-          ps[1] * cp * cr * ph[1],
-      -th[2] * sr - th[1] * cr * ph[1] + ps[2] * cp * cr - ps[1] * sp * th[1] * cr -
-          ps[1] * cp * sr * ph[1]);
+  s.angular_acceleration = Eigen::Vector3d(ph[2] - ps[2] * sp - ps[1] * cp * th[1],
+                                           th[2] * cr - th[1] * sr * ph[1] + ps[2] * cp * sr -
+                                               ps[1] * sp * th[1] * sr + ps[1] * cp * cr * ph[1],
+                                           -th[2] * sr - th[1] * cr * ph[1] + ps[2] * cp * cr -
+                                               ps[1] * sp * th[1] * cr - ps[1] * cp * sr * ph[1]);
   return s;
 }
 
-core::SE3 Trajectory::pose_world(double t) const { return state(t).T_world_imu; }
+core::SE3 Trajectory::pose_world(double t) const {
+  return state(t).T_world_imu;
+}
 
 core::SE3 Trajectory::pose_scene(double t) const {
   return T_scene_world_ * state(t).T_world_imu;

@@ -24,12 +24,12 @@ namespace rmgs::sim {
 struct TrajectoryParams {
   // The road loop in any planar frame (metres); the curve is moved to start at the origin.
   std::vector<Eigen::Vector2d> waypoints;
-  int harmonics = 0;              // of the loop curve; 0 = automatic
-  double loops = 1.0;             // loops travelled in `nominal_duration`
-  double nominal_duration = 30;   // s; sets the cruise speed with `loops`
-  double static_duration = 2.5;   // s at rest at the start
-  double ramp_duration = 3.0;     // s from rest to cruise speed
-  double height = 1.5;            // IMU height above the road, m
+  int harmonics = 0;                // of the loop curve; 0 = automatic
+  double loops = 1.0;               // loops travelled in `nominal_duration`
+  double nominal_duration = 30;     // s; sets the cruise speed with `loops`
+  double static_duration = 2.5;     // s at rest at the start
+  double ramp_duration = 3.0;       // s from rest to cruise speed
+  double height = 1.5;              // IMU height above the ground plane z = 0, m
   double height_amplitude = 0.15;   // slow height undulation, m
   double height_wavelength = 25.0;  // m of path per period
   double bounce_amplitude = 0.02;   // fast bounce (gait / suspension), m
@@ -42,10 +42,10 @@ struct TrajectoryParams {
 
 // The state of the IMU frame I at one time, in the world frame W.
 struct TrajectoryState {
-  double t = 0;                                        // s since the start
-  core::SE3 T_world_imu;                               // pose
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      // m/s, world
-  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  // m/s², world
+  double t = 0;                                                    // s since the start
+  core::SE3 T_world_imu;                                           // pose
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();              // m/s, world
+  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();          // m/s², world
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();      // rad/s, IMU frame
   Eigen::Vector3d angular_acceleration = Eigen::Vector3d::Zero();  // rad/s², IMU frame
 };
@@ -63,7 +63,7 @@ class Trajectory {
   const LoopCurve& curve() const { return curve_; }
   const TrajectoryParams& params() const { return params_; }
   double loop_length() const { return curve_.length(); }  // m
-  double cruise_speed() const { return speed_; }           // mean m/s along the loop
+  double cruise_speed() const { return speed_; }          // mean m/s along the loop
   // Loops travelled at time t, and its first three time derivatives.
   void path_parameter(double t, double& u, double& du, double& ddu, double& dddu) const;
 
@@ -73,8 +73,8 @@ class Trajectory {
 
   TrajectoryParams params_;
   LoopCurve curve_;
-  double speed_ = 0;                     // m/s
-  double k_height_ = 0, k_bounce_ = 0;   // cycles per loop (integers: the loop closes)
+  double speed_ = 0;                    // m/s
+  double k_height_ = 0, k_bounce_ = 0;  // cycles per loop (integers: the loop closes)
   double k_pitch_ = 0, k_roll_ = 0;
   core::SE3 T_scene_world_;
 };

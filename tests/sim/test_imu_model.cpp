@@ -36,12 +36,14 @@ Nav add(const Nav& x, const Nav& d, double h) {
   return y;
 }
 
-TEST(ImuModel, IntegratingNoiseFreeImuReproducesGroundTruth) {
+// Integrates noise-free IMU samples for 1 s from the ground-truth state at t0 and returns
+// the final position error (m); velocity and rotation errors are checked inside.
+double integration_error(double t0) {
   const SimPreset preset = make_preset("small_loop");
   const Trajectory traj(preset.trajectory);
   ImuModel imu(preset.imu, 7, /*noise_free=*/true);
   const double dt = 1.0 / preset.imu.rate_hz;
-  const int k0 = static_cast<int>(std::lround(3.0 / dt));  // in the ramp: accelerating
+  const int k0 = static_cast<int>(std::lround(t0 / dt));
   const int steps = static_cast<int>(std::lround(1.0 / dt));
   std::vector<sensors::ImuSample> samples;
   for (int k = k0; k <= k0 + steps; ++k) {
@@ -61,7 +63,8 @@ TEST(ImuModel, IntegratingNoiseFreeImuReproducesGroundTruth) {
     const Nav d4 = derivative(add(x, d3, dt), w1, f1);
     Nav next;
     next.q.coeffs() =
-        x.q.coeffs() + dt / 6 * (d1.q.coeffs() + 2 * d2.q.coeffs() + 2 * d3.q.coeffs() + d4.q.coeffs());
+        x.q.coeffs() +
+        dt / 6 * (d1.q.coeffs() + 2 * d2.q.coeffs() + 2 * d3.q.coeffs() + d4.q.coeffs());
     next.q.normalize();
     next.p = x.p + dt / 6 * (d1.p + 2 * d2.p + 2 * d3.p + d4.p);
     next.v = x.v + dt / 6 * (d1.v + 2 * d2.v + 2 * d3.v + d4.v);
@@ -69,9 +72,14 @@ TEST(ImuModel, IntegratingNoiseFreeImuReproducesGroundTruth) {
   }
   const TrajectoryState s1 = traj.state((k0 + steps) * dt);
   EXPECT_GT((s1.T_world_imu.translation() - s0.T_world_imu.translation()).norm(), 0.3);
-  EXPECT_LT((x.p - s1.T_world_imu.translation()).norm(), 0.01);
   EXPECT_LT((x.v - s1.velocity).norm(), 0.01);
   EXPECT_LT(x.q.angularDistance(s1.T_world_imu.rotation().quaternion()), 1e-3);
+  return (x.p - s1.T_world_imu.translation()).norm();
+}
+
+TEST(ImuModel, IntegratingNoiseFreeImuReproducesGroundTruth) {
+  EXPECT_LT(integration_error(3.0), 0.01);   // accelerating out of the static phase
+  EXPECT_LT(integration_error(12.0), 0.01);  // cruising through a turn
 }
 
 TEST(ImuModel, NoiseMatchesTheDocumentedDensities) {

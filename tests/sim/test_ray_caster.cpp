@@ -32,12 +32,14 @@ float point_triangle_distance(const Vector3f& p, const Vector3f& a, const Vector
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
   if (d3 >= 0 && d4 <= d3) return static_cast<float>((P - B).norm());
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return static_cast<float>((P - (A + d1 / (d1 - d3) * ab)).norm());
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return static_cast<float>((P - (A + d1 / (d1 - d3) * ab)).norm());
   const Eigen::Vector3d cp = P - C;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
   if (d6 >= 0 && d5 <= d6) return static_cast<float>((P - C).norm());
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return static_cast<float>((P - (A + d2 / (d2 - d6) * ac)).norm());
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return static_cast<float>((P - (A + d2 / (d2 - d6) * ac)).norm());
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
     return static_cast<float>((P - (B + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (C - B))).norm());
@@ -55,7 +57,8 @@ std::vector<Ray> random_campus_rays(const CampusLayout& layout, std::size_t n, s
     const auto c = road.at(uni() * road.length());
     r.origin = Vector3f(c.point.x(), c.point.y(), 0.5f + 1.5f * uni());
     Vector3f d;
-    do d = Vector3f(2 * uni() - 1, 2 * uni() - 1, 2 * uni() - 1);
+    do
+      d = Vector3f(2 * uni() - 1, 2 * uni() - 1, 2 * uni() - 1);
     while (d.norm() > 1 || d.norm() < 0.1f);
     r.direction = d.normalized();
     r.max_range = 100.0f;
@@ -91,7 +94,7 @@ TEST(RayCaster, HitsBoxFacesAtExactDistance) {
     EXPECT_NEAR((h.point - (c.o + c.dist * c.d)).norm(), 0.0f, 1e-5f);
     EXPECT_NEAR((h.normal - c.n).norm(), 0.0f, 1e-6f);
   }
-  EXPECT_FALSE(caster.cast({{-5.0f, 3.0f, 1.0f}, {1, 0, 0}}).valid);  // passes beside
+  EXPECT_FALSE(caster.cast({{-5.0f, 3.0f, 1.0f}, {1, 0, 0}}).valid);        // passes beside
   EXPECT_FALSE(caster.cast({{-5.0f, 0.0f, 1.0f}, {1, 0, 0}, 3.9f}).valid);  // out of range
   EXPECT_TRUE(caster.cast({{-5.0f, 0.0f, 1.0f}, {1, 0, 0}, 4.1f}).valid);
 }
@@ -150,7 +153,8 @@ TEST(RayCaster, BatchedEqualsSingleAndIsThreadSafe) {
     std::vector<Hit> batch(n);
     caster.cast(rays.data(), n, batch.data());
     std::vector<Hit> concurrent(n);
-    tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) { concurrent[i] = caster.cast(rays[i]); });
+    tbb::parallel_for(std::size_t{0}, n,
+                      [&](std::size_t i) { concurrent[i] = caster.cast(rays[i]); });
     for (std::size_t i = 0; i < n; ++i) {
       const Hit single = caster.cast(rays[i]);
       ASSERT_EQ(batch[i].valid, single.valid) << i;

@@ -26,7 +26,8 @@ TEST(Scene, AddBoxIsClosedAndCounterClockwise) {
   // Every face normal (from the CCW winding) points away from the box centre.
   const Eigen::Vector3f centre(1.0f, 2.0f, 2.0f);
   for (const auto& t : scene.triangles) {
-    const Eigen::Vector3f a = scene.vertices[t[0]], b = scene.vertices[t[1]], c = scene.vertices[t[2]];
+    const Eigen::Vector3f a = scene.vertices[t[0]], b = scene.vertices[t[1]],
+                          c = scene.vertices[t[2]];
     const Eigen::Vector3f n = (b - a).cross(c - a);
     EXPECT_GT(n.dot((a + b + c) / 3.0f - centre), 0.0f);
   }
@@ -63,8 +64,10 @@ TEST(Scene, BuildCampusIsDeterministic) {
   ASSERT_EQ(a.vertices.size(), b.vertices.size());
   ASSERT_EQ(a.triangles.size(), b.triangles.size());
   ASSERT_EQ(a.materials.size(), b.materials.size());
-  for (std::size_t i = 0; i < a.vertices.size(); ++i) ASSERT_EQ(a.vertices[i], b.vertices[i]) << i;
-  for (std::size_t i = 0; i < a.triangles.size(); ++i) ASSERT_EQ(a.triangles[i], b.triangles[i]);
+  for (std::size_t i = 0; i < a.vertices.size(); ++i)
+    ASSERT_EQ(a.vertices[i], b.vertices[i]) << i;
+  for (std::size_t i = 0; i < a.triangles.size(); ++i)
+    ASSERT_EQ(a.triangles[i], b.triangles[i]);
   EXPECT_EQ(a.triangle_material, b.triangle_material);
   for (std::size_t i = 0; i < a.materials.size(); ++i) {
     EXPECT_EQ(a.materials[i].pattern_seed, b.materials[i].pattern_seed);
@@ -80,11 +83,13 @@ TEST(Scene, CampusHasAllKindsAndModestSize) {
   EXPECT_LT(scene.triangle_count(), 500000u);
   EXPECT_GT(scene.triangle_count(), 5000u);
   std::set<SurfaceKind> kinds;
-  for (const auto m : scene.triangle_material) kinds.insert(scene.materials[m].kind);
+  for (const auto m : scene.triangle_material)
+    kinds.insert(scene.materials[m].kind);
   EXPECT_EQ(kinds.size(), 6u);
   // Buildings are 6-20 m tall (rooftop units add at most 2.5 m).
   float top = 0;
-  for (const auto& v : scene.vertices) top = std::max(top, v.z());
+  for (const auto& v : scene.vertices)
+    top = std::max(top, v.z());
   EXPECT_LE(top, 22.5f + 1e-3f);
   EXPECT_GE(top, 6.0f);
 }
@@ -110,7 +115,8 @@ TEST_P(RoadCorridor, IsFree) {
     const auto c = road.at(s);
     for (double l = -hw + 0.05; l <= hw - 0.05; l += (hw - 0.05) / 4) {
       const Eigen::Vector2d p = c.point + l * c.left;
-      const Hit down = caster.cast({Eigen::Vector3f(p.x(), p.y(), 50.0f), -Eigen::Vector3f::UnitZ()});
+      const Hit down =
+          caster.cast({Eigen::Vector3f(p.x(), p.y(), 50.0f), -Eigen::Vector3f::UnitZ()});
       ASSERT_TRUE(down.valid);
       EXPECT_EQ(scene.materials[down.material].kind, SurfaceKind::kRoad) << "s=" << s << " l=" << l;
       EXPECT_NEAR(down.point.z(), kRoadSurfaceHeight, 1e-4);
@@ -120,8 +126,9 @@ TEST_P(RoadCorridor, IsFree) {
     // Horizontally at 1 m height, nothing within the half-width on either side.
     for (const double side : {1.0, -1.0}) {
       const Eigen::Vector2d d = side * c.left;
-      const Hit h = caster.cast({Eigen::Vector3f(c.point.x(), c.point.y(), 1.0f),
-                                 Eigen::Vector3f(d.x(), d.y(), 0.0f), static_cast<float>(hw - 0.01)});
+      const Hit h =
+          caster.cast({Eigen::Vector3f(c.point.x(), c.point.y(), 1.0f),
+                       Eigen::Vector3f(d.x(), d.y(), 0.0f), static_cast<float>(hw - 0.01)});
       EXPECT_FALSE(h.valid) << "s=" << s;
     }
   }
@@ -145,7 +152,8 @@ TEST(Scene, LidarSeesStructuresAlongTheRoad) {
       for (double el = -38.5; el <= 38.5; el += 2.5) {
         const double a = az * M_PI / 180, e = el * M_PI / 180;
         const Eigen::Vector3f d = (std::cos(e) * (std::cos(a) * fwd + std::sin(a) * left) +
-                                   std::sin(e) * Eigen::Vector3f::UnitZ()).normalized();
+                                   std::sin(e) * Eigen::Vector3f::UnitZ())
+                                      .normalized();
         const Hit h = caster.cast({o, d, 100.0f});
         ++total;
         if (!h.valid) continue;

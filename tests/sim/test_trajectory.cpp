@@ -9,7 +9,9 @@
 namespace rmgs::sim {
 namespace {
 
-Trajectory small_loop_trajectory() { return Trajectory(make_preset("small_loop").trajectory); }
+Trajectory small_loop_trajectory() {
+  return Trajectory(make_preset("small_loop").trajectory);
+}
 
 TEST(Trajectory, StartsStaticAtTheWorldOrigin) {
   const Trajectory traj = small_loop_trajectory();
@@ -74,8 +76,8 @@ TEST(Trajectory, PresetLoopsCloseAndHaveTheAdvertisedLength) {
     const core::SE3 end = traj.pose_world(p.duration_s);
     EXPECT_LT(end.translation().norm(), 1e-6) << e.name;
     EXPECT_LT(end.rotation().log().norm(), 1e-6) << e.name;
-    // Drivable: no curve tighter than a 4 m radius.
-    EXPECT_LT(traj.curve().max_curvature(), 0.25) << e.name;
+    // Walkable / drivable: no curve tighter than a 3 m radius.
+    EXPECT_LT(traj.curve().max_curvature(), 1.0 / 3.0) << e.name;
   }
 }
 
@@ -84,7 +86,8 @@ TEST(LoopCurve, InterpolatesTheWaypointsUpToARigidMotion) {
   const LoopCurve c = LoopCurve::fit(w);
   // Distances between the interpolated points are those of the waypoints.
   std::vector<double> s(w.size() + 1, 0);
-  for (std::size_t j = 0; j < w.size(); ++j) s[j + 1] = s[j] + (w[(j + 1) % w.size()] - w[j]).norm();
+  for (std::size_t j = 0; j < w.size(); ++j)
+    s[j + 1] = s[j] + (w[(j + 1) % w.size()] - w[j]).norm();
   for (std::size_t j = 1; j < w.size(); ++j) {
     const double d = (c.point(s[j] / s.back()) - c.point(0)).norm();
     EXPECT_NEAR(d, (w[j] - w[0]).norm(), 1e-6);

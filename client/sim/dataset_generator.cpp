@@ -1,0 +1,188 @@
+#include "sim/dataset_generator.hpp"
+
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "core/error.hpp"
+#include "sim/camera_model.hpp"
+#include "sim/imu_model.hpp"
+#include "sim/lidar_model.hpp"
+#include "sim/manifest.hpp"
+#include "sim/ray_caster.hpp"
+#include "sim/scene.hpp"
+
+namespace rmgs::sim {
+namespace fs = std::filesystem;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// TUM line: seconds with all nine ns digits, then position and quaternion x y z w.
+std::string tum_line(sensors::TimeNs stamp, const core::SE3& T) {
+  const auto q = T.rotation().wxyz();
+  const Eigen::Vector3d& p = T.translation();
+  char buf[192];
+  std::snprintf(buf, sizeof buf, "%" PRId64 ".%09" PRId64 " %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n",
+                stamp / core::kNsPerSecond, stamp % core::kNsPerSecond, p.x(), p.y(), p.z(), q[1],
+                q[2], q[3], q[0]);
+  return buf;
+}
+
+void prepare_dir(const std::string& dir) {
+  if (dir.empty()) throw core::InputError("no output directory given");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw core::InputError("cannot create output directory " + dir + ": " + ec.message());
+  const fs::path probe = fs::path(dir) / ".rmgs-sim-write-test";
+  {
+    std::FILE* f = std::fopen(probe.c_str(), "wb");
+    if (!f) throw core::InputError("output directory " + dir + " is not writable");
+    std::fclose(f);
+  }
+  fs::remove(probe, ec);
+}
+
+}  // namespace
+
+bag::DatasetConfig sim_dataset_config() {
+  bag::DatasetConfig c;
+  c.name = "sim";
+  c.lidar_topic = "/livox/lidar";
+  c.imu_topic = "/livox/imu";
+  c.camera_topic = "/left_camera/image/compressed";
+  c.imu_accel_unit = sensors::AccelUnit::kG;
+  c.lidar_type = bag::kCustomMsgType;
+  c.imu_type = bag::kImuType;
+  c.camera_type = bag::kCompressedImageType;
+  return c;
+}
+
+sensors::SensorConfig make_sensor_config(const SimPreset& preset, bool camera) {
+  sensors::SensorConfig c;
+  c.name = "sim_" + preset.name;
+  c.has_camera = camera;
+  c.camera = preset.camera.intrinsics;
+  c.T_imu_lidar = preset.T_imu_lidar;
+  c.T_imu_camera = preset.T_imu_camera;
+  c.imu_noise = preset.imu.noise;
+  c.imu_noise.rate_hz = preset.imu.rate_hz;
+  c.accel_unit =
+      preset.imu.report_in_g ? sensors::AccelUnit::kG : sensors::AccelUnit::kMetersPerSecond2;
+  c.lidar_time_offset_ns = 0;  // one clock for all simulated sensors
+  c.camera_time_offset_ns = 0;
+  c.lidar_blind_range_m = 0.8;  // FAST-LIVO2 Avia: blind 0.8 m
+  return c;
+}
+
+SimPreset apply_overrides(SimPreset preset, const GeneratorOptions& options) {
+  if (options.seed) {
+    preset.seed = *options.seed;
+    preset.layout.seed = *options.seed;
+  }
+  if (options.duration_s) {
+    if (!(*options.duration_s > 0) || *options.duration_s > 24 * 3600)
+      throw core::InputError("duration must be in (0, 86400] s");
+    preset.duration_s = *options.duration_s;  // the motion (nominal duration) is unchanged
+  }
+  return preset;
+}
+
+GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOptions& options) {
+  const auto t_start = Clock::now();
+  SimPreset preset = apply_overrides(preset_in, options);
+  prepare_dir(options.out_dir);
+  const fs::path dir(options.out_dir);
+
+  const Trajectory traj(preset.trajectory);
+  // The road is the trajectory's own curve, so the path never crosses buildings.
+  preset.layout.road_centerline = traj.curve().sample(preset.road_sample_spacing_m);
+  const Scene scene = build_campus(preset.layout);
+  const RayCaster caster(scene);
+  GeneratorSummary sum;
+  sum.scene_wall_s = seconds_since(t_start);
+  sum.preset = preset.name;
+  sum.seed = preset.seed;
+
+  ImuModel imu(preset.imu, preset.seed, !options.noise);
+  const LidarModel lidar(caster, preset.lidar, preset.T_imu_lidar, preset.seed, !options.noise);
+  std::unique_ptr<CameraModel> camera;
+  if (options.camera)
+    camera = std::make_unique<CameraModel>(caster, preset.camera, preset.T_imu_camera);
+
+  const sensors::TimeNs t0 = preset.start_stamp_ns;
+  const sensors::TimeNs duration_ns = core::from_seconds(preset.duration_s);
+  const sensors::TimeNs imu_period = core::from_seconds(1.0 / preset.imu.rate_hz);
+  const sensors::TimeNs frame_period = lidar.scan_period_ns();
+  // Whole scans only (images are triggered with the scan starts); IMU and ground truth cover
+  // [0, duration], so the last scan's end is inside the IMU stream.
+  const std::int64_t frames = duration_ns / frame_period;
+  const std::int64_t imu_samples = duration_ns / imu_period + 1;
+
+  sum.bag_path = (dir / (preset.name + ".bag")).string();
+  std::string gt, held;
+  gt.reserve(static_cast<std::size_t>(imu_samples) * 96);
+  Eigen::Vector3d last_p = Eigen::Vector3d::Zero();
+  {
+    bag::BagWriter bag(sum.bag_path, sim_dataset_config(), options.compression);
+    std::int64_t next_imu = 0;
+    // Writes IMU samples with stamps <= until, in order (the stream is stamp ordered).
+    const auto write_imu_until = [&](sensors::TimeNs until) {
+      for (; next_imu < imu_samples && t0 + next_imu * imu_period <= until; ++next_imu) {
+        const sensors::TimeNs stamp = t0 + next_imu * imu_period;
+        const TrajectoryState s = traj.state(core::to_seconds(stamp - t0));
+        bag.write(imu.measure(s, stamp));
+        gt += tum_line(stamp, s.T_world_imu);
+        if (next_imu > 0) sum.path_length_m += (s.T_world_imu.translation() - last_p).norm();
+        last_p = s.T_world_imu.translation();
+        ++sum.imu_messages;
+      }
+    };
+    for (std::int64_t k = 0; k < frames; ++k) {
+      const sensors::TimeNs stamp = t0 + k * frame_period;
+      write_imu_until(stamp);
+      LidarScanStats st;
+      const sensors::LidarScan scan = lidar.scan(traj, t0, k, &st);
+      bag.write(scan);
+      ++sum.lidar_messages;
+      sum.lidar_points += st.returned;
+      sum.lidar_shots += st.shots;
+      if (camera) {
+        const sensors::CameraImage img = camera->capture(traj, t0, k);
+        bag.write(img);
+        ++sum.image_messages;
+        if (img.held_out) {
+          held += std::to_string(img.stamp) + "\n";
+          ++sum.held_out_images;
+        }
+      }
+      if (options.progress) options.progress(k + 1, frames);
+    }
+    write_imu_until(t0 + duration_ns);
+    bag.close();
+  }
+  sum.duration_s = core::to_seconds(duration_ns);
+  sum.bag_bytes = fs::file_size(sum.bag_path);
+
+  write_text_file((dir / "groundtruth.tum").string(), gt);
+  write_text_file((dir / "held_out.txt").string(), held);
+  write_text_file((dir / "sensors.yaml").string(),
+                  sensors::sensor_config_to_yaml(make_sensor_config(preset, options.camera)));
+  write_text_file((dir / "dataset.yaml").string(),
+                  bag::dataset_config_to_yaml(sim_dataset_config()));
+  write_text_file((dir / "manifest.json").string(),
+                  make_manifest(preset, options, traj, sum).dump(2) + "\n");
+  sum.wall_s = seconds_since(t_start);
+  return sum;
+}
+
+}  // namespace rmgs::sim
