@@ -126,16 +126,21 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
   out.points.reserve(shots.size());
   LidarScanStats st;
   st.shots = shots.size();
-  for (const Shot& s : shots) {
+  for (std::size_t k = 0; k < shots.size(); ++k) {
+    const Shot& s = shots[k];
     if (s.state == Shot::kReturned) {
       out.points.push_back(s.point);
-    } else if (s.state == Shot::kDropped) {
-      ++st.dropped;
-    } else {
-      ++st.no_hit;
+      ++st.returned;
+      continue;
+    }
+    ++(s.state == Shot::kDropped ? st.dropped : st.no_hit);
+    if (params_.zero_points_for_no_return) {
+      sensors::LidarPoint zero;
+      zero.offset_ns = offset_ns(static_cast<int>(k));
+      zero.ring = pattern_.line(first + k);
+      out.points.push_back(zero);
     }
   }
-  st.returned = out.points.size();
   if (stats) *stats = st;
   return out;
 }

@@ -3,10 +3,12 @@
 // sensor), with range noise, dropouts and reflectivity.
 //
 // Output points are in the LiDAR frame L (Livox: x forward, y left, z up), metres, with
-// offset_ns from the scan stamp (scan start). No-return shots are left out (the Livox
-// driver's zero points carry no information). Points nearer than the front-end's blind
-// range (0.8 m) ARE returned, as the real sensor returns them: the front-end drops them
-// using sensors.yaml's lidar_blind_range_m.
+// offset_ns from the scan stamp (scan start). By default every shot is in the scan, as the
+// Livox ROS driver publishes them: a no-return shot is a point at (0, 0, 0) with
+// reflectivity 0, so a scan has exactly the pattern's 24k points and FAST-LIVO2-style
+// consumers (which drop points inside the blind range) see what a real Avia bag holds. Points
+// nearer than the front-end's blind range (0.8 m) ARE returned, as the real sensor returns them:
+// the front-end drops them using sensors.yaml's lidar_blind_range_m.
 //
 // Detection: a return needs enough signal. For a Lambertian target the usable range grows
 // with the effective reflectivity ρ·cosθ as R_max = R₁₀ (ρ cosθ / 0.1)^γ, with γ fitted
@@ -26,21 +28,22 @@ namespace rmgs::sim {
 
 struct LidarParams {
   LivoxPatternParams pattern;
-  double scan_rate_hz = 10;         // Avia default: 10 Hz scans (24k points each)
-  double range_noise_m = 0.02;      // Avia spec: 2 cm range precision (1σ)
-  double bearing_noise_deg = 0.02;  // below FAST-LIVO2's 0.05° bearing-error budget
-  double range_10pct_m = 190;       // Avia spec: 190 m at 10 % reflectivity
-  double range_80pct_m = 450;       // Avia spec: 450 m at 80 % reflectivity
-  double min_range_m = 0.1;         // nothing nearer is reported at all
-  double base_dropout = 0.01;       // random lost shots
-  double grazing_cos = 0.08;        // below this |cos incidence| returns fade out
+  double scan_rate_hz = 10;               // Avia default: 10 Hz scans (24k points each)
+  double range_noise_m = 0.02;            // Avia spec: 2 cm range precision (1σ)
+  double bearing_noise_deg = 0.02;        // below FAST-LIVO2's 0.05° bearing-error budget
+  double range_10pct_m = 190;             // Avia spec: 190 m at 10 % reflectivity
+  double range_80pct_m = 450;             // Avia spec: 450 m at 80 % reflectivity
+  double min_range_m = 0.1;               // nothing nearer is reported at all
+  double base_dropout = 0.01;             // random lost shots
+  double grazing_cos = 0.08;              // below this |cos incidence| returns fade out
+  bool zero_points_for_no_return = true;  // as the Livox driver; false leaves them out
 };
 
 struct LidarScanStats {
-  std::size_t shots = 0;    // pattern directions cast
-  std::size_t no_hit = 0;   // ray hit nothing (sky) or beyond any range
-  std::size_t dropped = 0;  // hit but not detected
-  std::size_t returned = 0;
+  std::size_t shots = 0;     // pattern directions cast
+  std::size_t no_hit = 0;    // ray hit nothing (sky) or beyond any range
+  std::size_t dropped = 0;   // hit but not detected
+  std::size_t returned = 0;  // real returns (zero points excluded)
 };
 
 class LidarModel {

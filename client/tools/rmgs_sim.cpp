@@ -112,7 +112,7 @@ int main(int argc, char** argv) {
                   "preset        %s (seed %llu)\n"
                   "duration      %.2f s of sensor data\n"
                   "path length   %.1f m\n"
-                  "messages      %llu IMU, %llu LiDAR (%llu points), %llu images "
+                  "messages      %llu IMU, %llu LiDAR (%llu returns), %llu images "
                   "(%llu held out)\n"
                   "bag           %s (%.1f MB)\n"
                   "wall time     %.1f s (scene %.1f s), %.2fx real time\n",

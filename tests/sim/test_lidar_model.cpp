@@ -76,6 +76,11 @@ TEST(LivoxPattern, CoversTheAviaFieldOfViewAndKeepsFillingIt) {
   EXPECT_EQ(pattern.line(6 * 17 + 4), 4);
 }
 
+// A no-return shot, written as the Livox driver writes it.
+bool is_zero(const sensors::LidarPoint& p) {
+  return p.x == 0.f && p.y == 0.f && p.z == 0.f;
+}
+
 TEST(LidarModel, ScanHas24kShotsWithOffsetsOverTheScanAndAllLines) {
   const World& w = world();
   const LidarModel lidar(*w.caster, w.preset.lidar, w.preset.T_imu_lidar, 1, false);
@@ -87,6 +92,19 @@ TEST(LidarModel, ScanHas24kShotsWithOffsetsOverTheScanAndAllLines) {
   EXPECT_EQ(st.no_hit + st.dropped + st.returned, st.shots);
   EXPECT_GT(st.returned, 12000u);  // part of the upper field of view sees sky
   EXPECT_GT(st.dropped, 0u);
+  // Every shot is in the message, no-returns as zero points with reflectivity 0.
+  ASSERT_EQ(scan.points.size(), 24000u);
+  std::size_t zeros = 0;
+  for (const auto& p : scan.points)
+    if (is_zero(p)) {
+      ++zeros;
+      EXPECT_EQ(p.intensity, 0.f);
+    }
+  EXPECT_EQ(zeros, st.no_hit + st.dropped);
+  LidarParams without = w.preset.lidar;
+  without.zero_points_for_no_return = false;
+  const LidarModel sparse(*w.caster, without, w.preset.T_imu_lidar, 1, false);
+  EXPECT_EQ(sparse.scan(w.traj, kStart, 40).points.size(), st.returned);
   std::uint32_t min_off = UINT32_MAX, max_off = 0;
   std::set<int> lines;
   float min_i = 255, max_i = 0;
@@ -117,6 +135,7 @@ TEST(LidarModel, NoiseFreePointsLieOnTheSceneAtTheirOwnTimes) {
       w.traj.pose_scene(core::to_seconds(scan.stamp - kStart)) * w.preset.T_imu_lidar;
   for (std::size_t i = 0; i < scan.points.size(); i += 37) {
     const auto& p = scan.points[i];
+    if (is_zero(p)) continue;
     const double t = core::to_seconds(scan.stamp + p.offset_ns - kStart);
     const core::SE3 T = w.traj.pose_scene(t) * w.preset.T_imu_lidar;
     const Eigen::Vector3d p_l(p.x, p.y, p.z);
@@ -155,6 +174,8 @@ TEST(LidarModel, RangeNoiseHasTheConfiguredSigmaAndIsDeterministic) {
   int n = 0;
   for (std::size_t i = 0; i < a.points.size(); ++i) {
     ASSERT_EQ(a.points[i].offset_ns, b.points[i].offset_ns);
+    ASSERT_EQ(is_zero(a.points[i]), is_zero(b.points[i]));
+    if (is_zero(a.points[i])) continue;
     const double ra = std::sqrt(a.points[i].x * a.points[i].x + a.points[i].y * a.points[i].y +
                                 a.points[i].z * a.points[i].z);
     const double rb = std::sqrt(b.points[i].x * b.points[i].x + b.points[i].y * b.points[i].y +
