@@ -67,7 +67,7 @@ std::string dataset_config_to_yaml(const DatasetConfig& c) {
   YAML::Emitter e;
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << c.name;
-  e << YAML::Key << "reorder_window_s" << YAML::Value << c.reorder_window_s;
+  e << YAML::Key << "reorder_window_s" << YAML::Value << core::format_number(c.reorder_window_s);
   if (!c.lidar_topic.empty()) {
     e << YAML::Key << "lidar" << YAML::Value << YAML::BeginMap;
     e << YAML::Key << "topic" << YAML::Value << c.lidar_topic;

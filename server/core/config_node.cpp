@@ -1,5 +1,6 @@
 #include "core/config_node.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
@@ -42,6 +43,12 @@ template <class T>
 struct IsVector<std::vector<T>> : std::true_type {};
 
 }  // namespace
+
+std::string format_number(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, r.ptr);
+}
 
 ConfigNode::ConfigNode(YAML::Node node, std::string file, std::string path,
                        std::shared_ptr<Usage> usage)

@@ -18,6 +18,10 @@
 
 namespace rmgs::core {
 
+// The shortest decimal text that reads back to exactly `v` (0.02326, not
+// 0.023259999999999999), for writing YAML that people read and programs load losslessly.
+std::string format_number(double v);
+
 class ConfigNode {
  public:
   // Throws ConfigError when the file is missing or not valid YAML.

@@ -55,14 +55,22 @@ const char* accel_unit_name(AccelUnit u) {
   return "auto";
 }
 
+std::string num(double v) {
+  return core::format_number(v);
+}
+
 void emit_pose(YAML::Emitter& e, const char* key, const core::SE3& T) {
   const auto q = T.rotation().wxyz();
   const auto& t = T.translation();
   e << YAML::Key << key << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "translation" << YAML::Value << YAML::Flow << YAML::BeginSeq << t.x() << t.y()
-    << t.z() << YAML::EndSeq;
-  e << YAML::Key << "rotation_wxyz" << YAML::Value << YAML::Flow << YAML::BeginSeq << q[0] << q[1]
-    << q[2] << q[3] << YAML::EndSeq;
+  e << YAML::Key << "translation" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double v : {t.x(), t.y(), t.z()})
+    e << num(v);
+  e << YAML::EndSeq;
+  e << YAML::Key << "rotation_wxyz" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double v : q)
+    e << num(v);
+  e << YAML::EndSeq;
   e << YAML::EndMap;
 }
 
@@ -132,7 +140,6 @@ SensorConfig load_sensor_config(const std::string& path) {
 
 std::string sensor_config_to_yaml(const SensorConfig& c) {
   YAML::Emitter e;
-  e.SetDoublePrecision(17);
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << c.name;
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
@@ -142,11 +149,13 @@ std::string sensor_config_to_yaml(const SensorConfig& c) {
     e << YAML::Key << "model" << YAML::Value << "pinhole";
     e << YAML::Key << "width" << YAML::Value << K.width;
     e << YAML::Key << "height" << YAML::Value << K.height;
-    e << YAML::Key << "fx" << YAML::Value << K.fx << YAML::Key << "fy" << YAML::Value << K.fy;
-    e << YAML::Key << "cx" << YAML::Value << K.cx << YAML::Key << "cy" << YAML::Value << K.cy;
+    e << YAML::Key << "fx" << YAML::Value << num(K.fx) << YAML::Key << "fy" << YAML::Value
+      << num(K.fy);
+    e << YAML::Key << "cx" << YAML::Value << num(K.cx) << YAML::Key << "cy" << YAML::Value
+      << num(K.cy);
     e << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginSeq;
     for (double d : K.distortion)
-      e << d;
+      e << num(d);
     e << YAML::EndSeq;
   }
   e << YAML::EndMap;
@@ -157,18 +166,18 @@ std::string sensor_config_to_yaml(const SensorConfig& c) {
   const auto& N = c.imu_noise;
   e << YAML::Key << "imu" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "accel_unit" << YAML::Value << accel_unit_name(c.accel_unit);
-  e << YAML::Key << "rate_hz" << YAML::Value << N.rate_hz;
-  e << YAML::Key << "gyro_noise_density" << YAML::Value << N.gyro_noise_density;
-  e << YAML::Key << "accel_noise_density" << YAML::Value << N.accel_noise_density;
-  e << YAML::Key << "gyro_bias_random_walk" << YAML::Value << N.gyro_bias_random_walk;
-  e << YAML::Key << "accel_bias_random_walk" << YAML::Value << N.accel_bias_random_walk;
+  e << YAML::Key << "rate_hz" << YAML::Value << num(N.rate_hz);
+  e << YAML::Key << "gyro_noise_density" << YAML::Value << num(N.gyro_noise_density);
+  e << YAML::Key << "accel_noise_density" << YAML::Value << num(N.accel_noise_density);
+  e << YAML::Key << "gyro_bias_random_walk" << YAML::Value << num(N.gyro_bias_random_walk);
+  e << YAML::Key << "accel_bias_random_walk" << YAML::Value << num(N.accel_bias_random_walk);
   e << YAML::EndMap;
   e << YAML::Key << "time_offsets" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "lidar_ns" << YAML::Value << c.lidar_time_offset_ns;
   e << YAML::Key << "camera_ns" << YAML::Value << c.camera_time_offset_ns;
   e << YAML::EndMap;
   e << YAML::Key << "lidar" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "blind_range_m" << YAML::Value << c.lidar_blind_range_m;
+  e << YAML::Key << "blind_range_m" << YAML::Value << num(c.lidar_blind_range_m);
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -90,3 +90,14 @@ TEST(ConfigNode, BadFileAndBadYaml) {
   EXPECT_NE(error_of([] { ConfigNode::from_string("- 1\n- 2\n", "seq.yaml"); }).find("mapping"),
             std::string::npos);
 }
+
+TEST(FormatNumber, ShortestTextThatReadsBackExactly) {
+  EXPECT_EQ(rmgs::core::format_number(0.02326), "0.02326");
+  EXPECT_EQ(rmgs::core::format_number(200.0), "200");
+  EXPECT_EQ(rmgs::core::format_number(-1e-5), "-1e-05");
+  for (double v : {0.1 + 0.2, 646.78472, 1.0 / 3.0, -0.4930665907800898}) {
+    const auto root =
+        rmgs::core::ConfigNode::from_string("v: " + rmgs::core::format_number(v), "n");
+    EXPECT_EQ(root.get<double>("v"), v);
+  }
+}
