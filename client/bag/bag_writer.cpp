@@ -40,8 +40,9 @@ struct BagWriter::Impl {
   }
 
   template <class M>
-  void write_message(const std::string& topic, core::TimeNs stamp, const M& msg) {
-    const ros::Time t = detail::to_ros_time(stamp);
+  void write_message(const std::string& topic, core::TimeNs stamp, core::TimeNs record_time,
+                     const M& msg) {
+    const ros::Time t = detail::to_ros_time(record_time != 0 ? record_time : stamp);
     try {
       bag.write(topic, t, msg);
     } catch (const std::exception& e) {
@@ -82,33 +83,34 @@ BagWriter::~BagWriter() {
   }
 }
 
-void BagWriter::write(const sensors::ImuSample& s) {
+void BagWriter::write(const sensors::ImuSample& s, core::TimeNs record_time) {
   Impl& d = *impl_;
   const auto& topic = d.topic_for(d.dataset.imu_topic, d.dataset.imu_type, kImuType, "imu");
-  d.write_message(topic, s.stamp, detail::imu_to_ros(s, d.dataset.imu_accel_unit, d.imu_seq++));
+  d.write_message(topic, s.stamp, record_time,
+                  detail::imu_to_ros(s, d.dataset.imu_accel_unit, d.imu_seq++));
 }
 
-void BagWriter::write(const sensors::LidarScan& s) {
+void BagWriter::write(const sensors::LidarScan& s, core::TimeNs record_time) {
   Impl& d = *impl_;
   const auto& topic =
       d.topic_for(d.dataset.lidar_topic, d.dataset.lidar_type, kCustomMsgType, "lidar");
-  d.write_message(topic, s.stamp, detail::scan_to_ros(s, d.lidar_seq++));
+  d.write_message(topic, s.stamp, record_time, detail::scan_to_ros(s, d.lidar_seq++));
 }
 
-void BagWriter::write(const sensors::CameraImage& s) {
+void BagWriter::write(const sensors::CameraImage& s, core::TimeNs record_time) {
   Impl& d = *impl_;
   const bool compressed =
       s.encoding == sensors::ImageEncoding::kJpeg || s.encoding == sensors::ImageEncoding::kPng;
   const auto& topic = d.topic_for(d.dataset.camera_topic, d.dataset.camera_type,
                                   compressed ? kCompressedImageType : kImageType, "camera");
   if (compressed)
-    d.write_message(topic, s.stamp, detail::compressed_to_ros(s, d.camera_seq++));
+    d.write_message(topic, s.stamp, record_time, detail::compressed_to_ros(s, d.camera_seq++));
   else
-    d.write_message(topic, s.stamp, detail::raw_to_ros(s, d.camera_seq++));
+    d.write_message(topic, s.stamp, record_time, detail::raw_to_ros(s, d.camera_seq++));
 }
 
 void BagWriter::write(const sensors::SensorPacket& p) {
-  std::visit([this](const auto& v) { write(v); }, p);
+  std::visit([this](const auto& v) { write(v, 0); }, p);
 }
 
 void BagWriter::close() {

@@ -22,16 +22,18 @@ class BagWriter {
   BagWriter(const BagWriter&) = delete;
   BagWriter& operator=(const BagWriter&) = delete;
 
-  // The header stamp and the bag (record) time are the packet stamp (ns, > 0). IMU
+  // The header stamp is the packet stamp (ns, > 0); the bag (record) time is `record_time`,
+  // or the stamp when it is 0. A recorder writes a message when it arrives, so a faithful
+  // bag records a LiDAR scan at its end, not its start stamp. IMU
   // accelerations are rescaled to the dataset's accel unit when the sample's unit and the
   // dataset's are both known, else written as given. LiDAR: CustomMsg timebase = scan
   // stamp, offset_time per point, reflectivity = intensity rounded and clamped to 0..255.
   // Throws core::InputError when the dataset has no topic for the sensor, its configured
   // type differs from what would be written, a stamp is out of ROS range, a raw image's
   // size does not match width x height, or the file cannot be written.
-  void write(const sensors::ImuSample& s);
-  void write(const sensors::LidarScan& s);
-  void write(const sensors::CameraImage& s);
+  void write(const sensors::ImuSample& s, core::TimeNs record_time = 0);
+  void write(const sensors::LidarScan& s, core::TimeNs record_time = 0);
+  void write(const sensors::CameraImage& s, core::TimeNs record_time = 0);
   void write(const sensors::SensorPacket& p);
   // Writes the index; idempotent. The destructor closes too, but swallows errors.
   void close();

@@ -152,7 +152,8 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
       write_imu_until(stamp);
       LidarScanStats st;
       const sensors::LidarScan scan = lidar.scan(traj, t0, k, &st);
-      bag.write(scan);
+      // Recorded when the scan is complete, as a recorder on a real Avia writes it.
+      bag.write(scan, stamp + frame_period);
       ++sum.lidar_messages;
       sum.lidar_points += st.returned;
       sum.lidar_shots += st.shots;

@@ -273,3 +273,39 @@ TEST(RoundTripSpeed, TenHertzScansOf24kPointsWriteFasterThanRealTime) {
 
 }  // namespace
 }  // namespace rmgs::bag
+
+namespace rmgs::bag {
+namespace {
+
+// A scan recorded at its end (as a real recorder writes it) comes out by its start stamp,
+// before the IMU samples recorded while it was being measured.
+TEST(BagRoundTrip, ScanRecordedAtItsEndIsReadInStampOrder) {
+  const auto path = temp_bag("late");
+  {
+    BagWriter w(path.string(), livo2_dataset());
+    ImuSample imu;
+    imu.unit = AccelUnit::kG;
+    imu.accel = {0, 0, 1};
+    for (int i = 0; i < 5; ++i) {
+      imu.stamp = kT0 + i * 25'000'000;  // 0, 25, 50, 75, 100 ms
+      if (i == 4) w.write(make_scan(kT0 + 10'000'000, 8), kT0 + 110'000'000);
+      w.write(imu);
+    }
+  }
+  DatasetConfig no_camera = livo2_dataset();
+  no_camera.camera_topic.clear();
+  BagReader r(path.string(), no_camera);
+  std::vector<core::TimeNs> stamps;
+  std::vector<bool> is_scan;
+  while (auto p = r.next()) {
+    stamps.push_back(sensors::packet_stamp(*p));
+    is_scan.push_back(std::holds_alternative<LidarScan>(*p));
+  }
+  ASSERT_EQ(stamps.size(), 6u);
+  EXPECT_TRUE(std::is_sorted(stamps.begin(), stamps.end()));
+  EXPECT_TRUE(is_scan[1]) << "the scan (10 ms) belongs between the IMU at 0 and at 25 ms";
+  EXPECT_EQ(r.end_stamp(), kT0 + 110'000'000) << "the index holds the record time";
+}
+
+}  // namespace
+}  // namespace rmgs::bag
