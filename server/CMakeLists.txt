@@ -1,2 +1,5 @@
 add_subdirectory(core)
 add_subdirectory(sensors)
+add_subdirectory(map)
+add_subdirectory(render)
+add_subdirectory(storage)

@@ -33,7 +33,10 @@ endfunction()
 rmgs_test_folder(core LIBS rmgs_core)
 rmgs_test_folder(sensors LIBS rmgs_sensors)
 rmgs_test_folder(bag LIBS rmgs_bag)
-rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag)
+rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag rmgs_map)
+rmgs_test_folder(map LIBS rmgs_map)
+rmgs_test_folder(render LIBS rmgs_render)
+rmgs_test_folder(storage LIBS rmgs_storage rmgs_render)
 rmgs_test_folder(cuda LIBS rmgs_cuda)
 
 # End to end: the simulator's bag opened by ROS's own Python rosbag (FAST-LIVO2 names,

@@ -1,0 +1,34 @@
+// Gaussians sampled on the simulator's scene surfaces, as a map built from the views along a
+// trajectory would hold them: a realistic, reproducible input for rasterizer benchmarks and
+// mapping tests (a "ground-truth" splat map of the scene).
+#pragma once
+
+#include <cstdint>
+
+#include "map/gaussians.hpp"
+#include "sensors/sensor_config.hpp"
+#include "sim/ray_caster.hpp"
+#include "sim/trajectory.hpp"
+
+namespace rmgs::sim {
+
+struct SceneGaussianParams {
+  std::size_t count = 100000;  // Gaussians in total (fewer if rays miss)
+  int views = 40;              // viewpoints spread evenly over the trajectory's duration
+  double duration_s = 30;      // trajectory time covered by the views
+  double max_range_m = 60;     // hits farther than this are not used
+  int sh_degree = 3;           // higher coefficients small and random
+  float opacity = 0.8f;
+  std::uint64_t seed = 7;
+};
+
+// Casts `count` rays through random pixels of the camera at `views` poses along the
+// trajectory (camera pose = T_world_imu(t) · T_imu_camera) and puts one flat Gaussian at each
+// hit: mean on the surface (world frame), thin along the normal, tangent size matched to
+// the ray spacing so neighbours overlap, DC colour from the surface albedo.
+map::Gaussians sample_scene_gaussians(const RayCaster& caster, const Trajectory& trajectory,
+                                      const sensors::CameraIntrinsics& camera,
+                                      const core::SE3& T_imu_camera,
+                                      const SceneGaussianParams& params);
+
+}  // namespace rmgs::sim
