@@ -1,0 +1,221 @@
+// rmgs-bench-raster: forward and forward+backward times of a render backend at 640×512 and
+// 1280×1024 for 100k, 300k and 1M Gaussians, on Gaussians sampled from the simulator's
+// campus (or loaded from a PLY), seen from a pose on the trajectory. Prints a markdown
+// table naming the machine; the last line is fwd_bwd_ms_300k_640x512=<ms>.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "render/backend.hpp"
+#include "sim/presets.hpp"
+#include "sim/scene_gaussians.hpp"
+#include "storage/gaussian_ply.hpp"
+
+namespace {
+
+using namespace rmgs;
+
+struct Options {
+  std::string backend = "cpu";
+  std::string ply;
+  std::vector<std::size_t> counts{100000, 300000, 1000000};
+  int repeat = 5;
+};
+
+void usage() {
+  std::printf(
+      "usage: rmgs-bench-raster [--backend cpu|cuda|auto] [--ply FILE] [--counts a,b,c] "
+      "[--repeat N]\n"
+      "  --backend  render backend (default cpu)\n"
+      "  --ply      Gaussians from an INRIA 3DGS PLY instead of the simulator's campus; the\n"
+      "             camera looks at its bounding box and counts larger than the file repeat it\n"
+      "  --counts   Gaussian counts (default 100000,300000,1000000)\n"
+      "  --repeat   timed runs per cell, median reported (default 5)\n");
+}
+
+std::string machine() {
+  std::ifstream f("/proc/cpuinfo");
+  std::string line, model = "unknown CPU";
+  while (std::getline(f, line))
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
+    }
+  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " threads";
+}
+
+template <class F>
+double median_ms(int repeat, F&& f) {
+  std::vector<double> ms;
+  f();  // warm-up: allocations, caches
+  for (int i = 0; i < repeat; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                     .count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms[ms.size() / 2];
+}
+
+// The campus seen from the simulator's small_loop camera at t = 12 s.
+struct CampusScene {
+  sim::SimPreset preset = sim::make_preset("small_loop");
+  sim::Trajectory traj{preset.trajectory};
+  sim::Scene scene;
+  std::unique_ptr<sim::RayCaster> caster;
+  CampusScene() {
+    preset.layout.road_centerline = traj.curve().sample(preset.road_sample_spacing_m);
+    scene = sim::build_campus(preset.layout);
+    caster = std::make_unique<sim::RayCaster>(scene);
+  }
+  core::SE3 T_camera_world() const {
+    return (traj.pose_world(12.0) * preset.T_imu_camera).inverse();
+  }
+};
+
+render::Camera make_camera(int w, int h, const core::SE3& T_camera_world) {
+  render::Camera c;
+  c.width = w;
+  c.height = h;
+  // FAST-LIVO2's camera: 1280×1024 with f = 1293.6; half of it at 640×512.
+  const double s = w / 1280.0;
+  c.fx = 1293.56944 * s;
+  c.fy = 1293.3155 * s;
+  c.cx = 0.5 * (w - 1);
+  c.cy = 0.5 * (h - 1);
+  c.T_camera_world = T_camera_world;
+  return c;
+}
+
+// A camera 1.5 bounding-box radii from the centre of `g`, looking at it.
+core::SE3 look_at_bounds(const map::Gaussians& g) {
+  Eigen::Vector3f lo = g.means.front(), hi = lo;
+  for (const auto& m : g.means) {
+    lo = lo.cwiseMin(m);
+    hi = hi.cwiseMax(m);
+  }
+  const Eigen::Vector3d c = (0.5f * (lo + hi)).cast<double>();
+  const double r = 0.5 * (hi - lo).norm();
+  const Eigen::Vector3d eye = c + Eigen::Vector3d(0.3, -1.0, 0.4).normalized() * 1.5 * r;
+  const Eigen::Vector3d z = (c - eye).normalized();
+  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d y = z.cross(x);
+  core::Mat3 R_wc;
+  R_wc << x, y, z;
+  return core::SE3(core::SO3::from_matrix(R_wc), eye).inverse();
+}
+
+// `base` repeated (with a small shift per copy) up to n Gaussians, or its first n.
+map::Gaussians resized(const map::Gaussians& base, std::size_t n) {
+  map::Gaussians out(base.sh_degree);
+  for (std::size_t copy = 0; out.size() < n; ++copy) {
+    map::Gaussians part = base;
+    if (part.size() > n - out.size()) {
+      std::vector<std::uint8_t> keep(part.size(), 0);
+      std::fill(keep.begin(), keep.begin() + (n - out.size()), 1);
+      part.keep_if(keep);
+    }
+    for (auto& m : part.means) m += Eigen::Vector3f(0.003f, 0.002f, 0.001f) * float(copy);
+    out.append(part);
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "rmgs-bench-raster: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--backend") {
+      o.backend = value();
+    } else if (a == "--ply") {
+      o.ply = value();
+    } else if (a == "--repeat") {
+      o.repeat = std::max(1, std::stoi(value()));
+    } else if (a == "--counts") {
+      o.counts.clear();
+      std::string v = value();
+      for (std::size_t p = 0; p <= v.size();) {
+        const std::size_t q = std::min(v.find(',', p), v.size());
+        o.counts.push_back(std::stoull(v.substr(p, q - p)));
+        p = q + 1;
+      }
+    } else if (a == "-h" || a == "--help") {
+      usage();
+      return 0;
+    } else {
+      std::fprintf(stderr, "rmgs-bench-raster: unknown option %s\n", a.c_str());
+      usage();
+      return 2;
+    }
+  }
+  try {
+    render::BackendConfig cfg;
+    cfg.kind = o.backend;
+    const std::size_t max_count = *std::max_element(o.counts.begin(), o.counts.end());
+    map::Gaussians base;
+    core::SE3 T_cw;
+    std::string source;
+    if (!o.ply.empty()) {
+      base = storage::read_gaussian_ply(o.ply);
+      T_cw = look_at_bounds(base);
+      source = o.ply;
+    } else {
+      CampusScene campus;
+      sim::SceneGaussianParams p;
+      p.count = max_count;
+      p.views = 60;
+      std::fprintf(stderr, "sampling %zu Gaussians on the simulator campus ...\n", max_count);
+      base = sim::sample_scene_gaussians(*campus.caster, campus.traj,
+                                         campus.preset.camera.intrinsics,
+                                         campus.preset.T_imu_camera, p);
+      T_cw = campus.T_camera_world();
+      source = "simulator campus (small_loop), SH degree 3";
+    }
+    std::printf("Rasterizer benchmark: %s backend on %s\n", o.backend.c_str(), machine().c_str());
+    std::printf("Gaussians: %s; median of %d runs\n\n", source.c_str(), o.repeat);
+    std::printf("| Gaussians | image | visible | forward ms | forward+backward ms |\n");
+    std::printf("|---|---|---|---|---|\n");
+    double key = -1;
+    for (std::size_t n : o.counts) {
+      auto backend = render::make_backend(cfg);
+      backend->add(resized(base, n), 0);
+      for (const auto& [w, h] : {std::pair{640, 512}, std::pair{1280, 1024}}) {
+        const render::Camera cam = make_camera(w, h, T_cw);
+        render::RenderImages img;
+        const double fwd = median_ms(o.repeat, [&] { img = backend->render(cam); });
+        const std::size_t visible =
+            std::count(img.visible.begin(), img.visible.end(), std::uint8_t{1});
+        // dL/dimage of an L1 loss against a grey image: the realistic dense gradient.
+        render::ImageGrads grads;
+        grads.rgb.resize(img.rgb.size());
+        for (std::size_t i = 0; i < img.rgb.size(); ++i)
+          grads.rgb[i] = (img.rgb[i] > 0.5f ? 1.f : -1.f) / float(img.rgb.size());
+        grads.depth.assign(img.depth.size(), 1e-6f);
+        const double fb = median_ms(o.repeat, [&] { backend->render_gradients(cam, grads); });
+        std::printf("| %zu | %dx%d | %zu | %.1f | %.1f |\n", n, w, h, visible, fwd, fb);
+        std::fflush(stdout);
+        if (n == 300000 && w == 640) key = fb;
+      }
+    }
+    if (key >= 0) std::printf("\nfwd_bwd_ms_300k_640x512=%.1f\n", key);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rmgs-bench-raster: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,56 @@
+#include "render/backend.hpp"
+
+#include "core/error.hpp"
+#include "render/cpu/cpu_backend.hpp"
+
+namespace rmgs::render {
+
+BackendConfig parse_backend_config(const core::ConfigNode& s) {
+  BackendConfig c;
+  c.kind = s.get_choice("backend", "auto", {"auto", "cpu", "cuda"});
+  c.deterministic = s.get_or<bool>("deterministic", false);
+  TrainingConfig& t = c.training;
+  if (auto l = s.optional_child("loss")) {
+    t.weights.rgb = l->get_in_range<double>("lambda_rgb", t.weights.rgb, 0.0, 100.0);
+    t.weights.ssim = l->get_in_range<double>("lambda_ssim", t.weights.ssim, 0.0, 100.0);
+    t.weights.depth = l->get_in_range<double>("lambda_depth", t.weights.depth, 0.0, 100.0);
+    t.support_alpha = l->get_in_range<double>("support_alpha", t.support_alpha, 0.0, 1.0);
+    t.erode_radius_px = l->get_in_range<int>("erode_radius_px", t.erode_radius_px, 0, 64);
+  }
+  if (auto a = s.optional_child("adam")) {
+    auto& A = t.adam;
+    const auto lr = [&](const char* key, float& v) {
+      v = static_cast<float>(a->get_in_range<double>(key, v, 0.0, 10.0));
+    };
+    lr("lr_means", A.lr_means);
+    lr("lr_log_scales", A.lr_log_scales);
+    lr("lr_rotations", A.lr_rotations);
+    lr("lr_opacity", A.lr_opacity);
+    lr("lr_sh_dc", A.lr_sh_dc);
+    lr("lr_sh_rest", A.lr_sh_rest);
+    A.beta1 = static_cast<float>(a->get_in_range<double>("beta1", A.beta1, 0.0, 0.999999));
+    A.beta2 = static_cast<float>(a->get_in_range<double>("beta2", A.beta2, 0.0, 0.999999999));
+    A.eps = static_cast<float>(a->get_in_range<double>("eps", A.eps, 0.0, 1.0));
+  }
+  if (s.has("background")) {
+    const auto b = s.get_fixed_list("background", 3);
+    for (int i = 0; i < 3; ++i) {
+      if (b[i] < 0 || b[i] > 1) s.fail("background", "components must be in [0, 1]");
+      t.background[i] = b[i];
+    }
+  }
+  s.check_no_unknown_keys();
+  return c;
+}
+
+std::unique_ptr<Backend> make_backend(const BackendConfig& config) {
+  if (config.kind == "cuda")
+    throw core::ConfigError(
+        "render.backend: 'cuda' was asked for, but this build has no CUDA render backend "
+        "(use 'cpu' or 'auto')");
+  if (config.kind != "cpu" && config.kind != "auto")
+    throw core::ConfigError("render.backend: '" + config.kind + "' is not one of auto, cpu, cuda");
+  return std::make_unique<cpu::CpuBackend>(config);
+}
+
+}  // namespace rmgs::render

@@ -1,0 +1,85 @@
+// The seam between the mapping logic and the number crunching (DESIGN.md §5). A Backend
+// owns the optimization state of one Gaussian map — parameters, Adam moments, segment
+// tags, frozen flags — in its own memory (host for CPU, device for CUDA), and is driven in
+// whole operations. One thread (the map actor) calls it; it is not thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/config_node.hpp"
+#include "core/se3.hpp"
+#include "map/gaussians.hpp"
+#include "render/camera.hpp"
+#include "render/images.hpp"
+#include "render/training_config.hpp"
+
+namespace rmgs::render {
+
+// One supervised view: an undistorted keyframe image and, optionally, its LiDAR depth.
+struct TrainingView {
+  Camera camera;
+  std::vector<float> rgb;          // target, linear [0, 1], 3 per pixel, row-major
+  std::vector<float> depth;        // target depth (camera z, m), 0 = no measurement; may be empty
+  std::vector<std::uint8_t> mask;  // pixels allowed to supervise (non-zero); empty = all
+};
+
+struct TrainStepStats {
+  double loss = 0;  // mean over the views of the weighted loss
+  std::size_t views = 0;
+  std::size_t visible = 0;        // Gaussians that touched a pixel in some view
+  std::size_t updated = 0;        // visible and not frozen: the ones Adam moved
+  std::size_t masked_pixels = 0;  // supervised pixels over all views (after erosion)
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual std::string name() const = 0;
+  virtual std::size_t size() const = 0;
+
+  // Appends Gaussians tagged with `segment`; they start trainable with zero Adam state.
+  // Throws std::invalid_argument if their SH degree differs from the map's (the first
+  // add fixes it) or their arrays are inconsistent.
+  virtual void add(const map::Gaussians& g, std::uint32_t segment) = 0;
+  // Removes every Gaussian with remove[i] != 0, and its optimizer state.
+  virtual void remove(const std::vector<std::uint8_t>& remove) = 0;
+  // Moves a segment rigidly: mean p → T p, rotation q → q_T ⊗ q (scales and colours keep).
+  virtual void transform_segment(std::uint32_t segment, const core::SE3& T) = 0;
+  // Frozen Gaussians render but are never updated.
+  virtual void set_segment_frozen(std::uint32_t segment, bool frozen) = 0;
+
+  virtual RenderImages render(const Camera& camera) = 0;
+  // Forward, then backward of a caller-given dL/d(images): the gradients with respect to
+  // the current Gaussians (all of them, frozen or not). For parity tests between backends
+  // and for benchmarks; `images`, when given, receives the forward result.
+  virtual GaussianGrads render_gradients(const Camera& camera, const ImageGrads& dL_dimages,
+                                         RenderImages* images = nullptr) = 0;
+  // Forward, masked loss, backward for every view, then one sparse Adam step on the
+  // Gaussians visible in any view and not frozen. Throws std::invalid_argument on a view
+  // whose image sizes do not match its camera.
+  virtual TrainStepStats train_step(const std::vector<const TrainingView*>& views) = 0;
+
+  // Copies of the current parameters and of the segment tag of each Gaussian.
+  virtual map::Gaussians snapshot() const = 0;
+  virtual std::vector<std::uint32_t> segment_ids() const = 0;
+};
+
+// `render:` section of a config: backend kind and training settings.
+struct BackendConfig {
+  std::string kind = "auto";   // auto | cpu | cuda
+  bool deterministic = false;  // fixed reduction order (tests); slower
+  TrainingConfig training;
+};
+
+// Reads the keys of a `render` section and checks it has no others.
+BackendConfig parse_backend_config(const core::ConfigNode& section);
+
+// kind "cpu" → the CPU reference backend; "auto" → CUDA when this build has it and a GPU
+// is present, else CPU; "cuda" → CUDA, or core::ConfigError saying why it is unavailable
+// (not built, or no device).
+std::unique_ptr<Backend> make_backend(const BackendConfig& config);
+
+}  // namespace rmgs::render

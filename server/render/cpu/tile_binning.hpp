@@ -1,0 +1,57 @@
+// 16x16 screen tiles and the per-tile lists of the Gaussians that overlap them.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace rmgs::render::cpu {
+
+constexpr int kTileSize = 16;  // pixels, as in 3DGS
+
+// Tiles [x0, x1) x [y0, y1) that hold a pixel centre within the box mean ± radius.
+struct TileRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  int count() const { return empty() ? 0 : (x1 - x0) * (y1 - y0); }
+};
+
+template <class T>
+inline TileRect tile_rect(T u, T v, int radius, int tiles_x, int tiles_y) {
+  const auto clampi = [](int a, int hi) { return a < 0 ? 0 : (a > hi ? hi : a); };
+  // floor() of a huge value would overflow int: clamp in T first.
+  const auto tile_of = [](T p) {
+    const T t = std::floor(p / T(kTileSize));
+    return t < T(-1) ? -1 : (t > T(1 << 20) ? (1 << 20) : static_cast<int>(t));
+  };
+  TileRect r;
+  r.x0 = clampi(tile_of(u - T(radius)), tiles_x);
+  r.x1 = clampi(tile_of(u + T(radius)) + 1, tiles_x);
+  r.y0 = clampi(tile_of(v - T(radius)), tiles_y);
+  r.y1 = clampi(tile_of(v + T(radius)) + 1, tiles_y);
+  return r;
+}
+
+// Per-tile lists in compressed form. Each (tile, Gaussian) overlap is an "entry"; entries
+// of tile t are [tile_offsets[t], tile_offsets[t + 1]), sorted front to back by depth
+// (ties by Gaussian index). Each entry also has a "slot" in Gaussian-major order:
+// the slots of Gaussian i are [gaussian_offsets[i], gaussian_offsets[i + 1]) in tile
+// order, which gives the backward pass a fixed-order per-Gaussian reduction.
+struct TileBins {
+  int tiles_x = 0, tiles_y = 0;
+  std::vector<std::uint32_t> tile_offsets;      // tiles + 1
+  std::vector<std::uint32_t> ids;               // Gaussian index per entry
+  std::vector<std::uint32_t> slots;             // Gaussian-major slot per entry
+  std::vector<std::uint32_t> gaussian_offsets;  // Gaussians + 1
+
+  int num_tiles() const { return tiles_x * tiles_y; }
+  std::size_t num_entries() const { return ids.size(); }
+};
+
+// Builds the bins for Gaussians with screen means (u, v), radii (0 = culled) and depths.
+template <class T>
+void bin_tiles(const std::vector<Eigen::Matrix<T, 2, 1>>& means2d, const std::vector<int>& radii,
+               const std::vector<T>& depths, int width, int height, TileBins& bins);
+
+}  // namespace rmgs::render::cpu
