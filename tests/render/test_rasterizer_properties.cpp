@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 
 #include "render/cpu/rasterizer.hpp"
 #include "test_rasterizer_scenes.hpp"
@@ -197,9 +198,26 @@ void time_scene(const Camera& cam, const map::Gaussians& g, const char* name) {
                   contrib / img.contributors.size());
     }
   }
-  std::printf("  100k Gaussians 640x512 float: forward %.1f ms, forward+backward %.1f ms\n", best_f,
-              best_fb);
+  std::printf("  %s, %zu Gaussians 640x512 float: forward %.1f ms, forward+backward %.1f ms\n",
+              name, g.size(), best_f, best_fb);
   std::printf("  (of which projection %.1f ms, binning %.1f ms)\n", best_p, best_b);
+  // One thread, CPU time of this thread: insensitive to other load on a shared machine.
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  const auto cpu_ms = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+  };
+  double f1 = 1e9, b1 = 1e9;
+  for (int rep = 0; rep < 3; ++rep) {
+    const double t0 = cpu_ms();
+    cpu::forward(g, cam, opt, &st);
+    const double t1 = cpu_ms();
+    cpu::backward(g, cam, opt, st, dL, grads);
+    f1 = std::min(f1, t1 - t0);
+    b1 = std::min(b1, cpu_ms() - t1);
+  }
+  std::printf("  1 thread CPU time: forward %.1f ms, backward %.1f ms\n", f1, b1);
 }
 
 // Volumetric clutter: random Gaussians filling the frustum, no surface to stop at.

@@ -54,7 +54,7 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
     // Per pixel: transmittance behind the current splat, the composite behind it
     // normalized by that transmittance (the 3DGS accum_rec), and the incoming gradients.
     T tr[kPix], ar[kPix], ag[kPix], ab[kPix], ad[kPix];
-    T gr[kPix], gg[kPix], gb[kPix], gd[kPix], gT[kPix], t_final[kPix];
+    T gr[kPix], gg[kPix], gb[kPix], gd[kPix], tgT[kPix];  // tgT = T_final dL/dT_final
     std::uint32_t taken[kPix];
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
@@ -72,15 +72,15 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
         const std::size_t p = std::size_t(py) * W + px;
         sc.taken[q] = st.n_taken[p];
         max_taken = std::max(max_taken, sc.taken[q]);
-        sc.tr[q] = sc.t_final[q] = st.final_T[p];
+        sc.tr[q] = st.final_T[p];
         sc.ar[q] = sc.ag[q] = sc.ab[q] = sc.ad[q] = T(0);
         sc.gr[q] = has_rgb ? dL.rgb[3 * p] : T(0);
         sc.gg[q] = has_rgb ? dL.rgb[3 * p + 1] : T(0);
         sc.gb[q] = has_rgb ? dL.rgb[3 * p + 2] : T(0);
         sc.gd[q] = has_depth ? dL.depth[p] : T(0);
         // dL/dT_final: through the background term and the alpha image (1 - T_final).
-        sc.gT[q] = sc.gr[q] * bg[0] + sc.gg[q] * bg[1] + sc.gb[q] * bg[2] -
-                   (has_alpha ? dL.alpha[p] : T(0));
+        sc.tgT[q] = sc.tr[q] * (sc.gr[q] * bg[0] + sc.gg[q] * bg[1] + sc.gb[q] * bg[2] -
+                                (has_alpha ? dL.alpha[p] : T(0)));
       }
     const std::uint32_t base = bins.tile_offsets[tile];
     for (int j = m - 1; j >= 0; --j) {
@@ -110,7 +110,7 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
           acc[kZ] += w * sc.gd[q];
           const T dalpha = tr_i * ((s.r - sc.ar[q]) * sc.gr[q] + (s.g - sc.ag[q]) * sc.gg[q] +
                                    (s.b - sc.ab[q]) * sc.gb[q] + (s.z - sc.ad[q]) * sc.gd[q]) -
-                           sc.t_final[q] / one_minus * sc.gT[q];
+                           sc.tgT[q] / one_minus;
           sc.ar[q] = alpha * s.r + one_minus * sc.ar[q];
           sc.ag[q] = alpha * s.g + one_minus * sc.ag[q];
           sc.ab[q] = alpha * s.b + one_minus * sc.ab[q];

@@ -1,0 +1,89 @@
+// The real splat file from another 3DGS implementation, rendered by our rasterizer from
+// viewpoints around its bounding box: the images must show a plausible object.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "gaussian_ply_test_util.hpp"
+#include "render/backend.hpp"
+#include "storage/gaussian_ply.hpp"
+
+namespace rmgs::storage {
+namespace {
+
+// A camera at `eye` looking at `target`, z up.
+render::Camera look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int w, int h) {
+  render::Camera c;
+  c.width = w;
+  c.height = h;
+  c.fx = c.fy = 0.9 * w;
+  c.cx = 0.5 * (w - 1);
+  c.cy = 0.5 * (h - 1);
+  const Eigen::Vector3d z = (target - eye).normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitX();
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  core::Mat3 R_wc;
+  R_wc << x, y, z;
+  c.T_camera_world = core::SE3(core::SO3::from_matrix(R_wc), eye).inverse();
+  return c;
+}
+
+void write_ppm(const std::string& path, const render::RenderImages& img) {
+  std::ofstream f(path, std::ios::binary);
+  f << "P6\n" << img.width << " " << img.height << "\n255\n";
+  for (float v : img.rgb)
+    f.put(static_cast<char>(std::lround(255.f * std::clamp(v, 0.f, 1.f))));
+}
+
+TEST(DonutRender, RendersAPlausibleObjectFromAllAround) {
+  if (!std::filesystem::exists(rmgs_ply_test::kDonut)) GTEST_SKIP() << "missing " << rmgs_ply_test::kDonut;
+  const map::Gaussians g = read_gaussian_ply(rmgs_ply_test::kDonut);
+  Eigen::Vector3f lo = g.means.front(), hi = lo;
+  for (const auto& m : g.means)
+    lo = lo.cwiseMin(m), hi = hi.cwiseMax(m);
+  const Eigen::Vector3d centre = (0.5f * (lo + hi)).cast<double>();
+  const double radius = 0.5 * (hi - lo).norm();
+  render::BackendConfig cfg;
+  cfg.kind = "cpu";
+  auto backend = render::make_backend(cfg);
+  backend->add(g, 0);
+  const std::string out_dir = std::string(RMGS_BINARY_DIR) + "/tests/donut_views";
+  std::filesystem::create_directories(out_dir);
+  for (int k = 0; k < 6; ++k) {
+    const double az = 2 * M_PI * k / 6, el = k % 2 ? 0.6 : -0.3;
+    const Eigen::Vector3d eye =
+        centre +
+        2.2 * radius *
+            Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
+    const render::RenderImages img = backend->render(look_at(eye, centre, 160, 120));
+    write_ppm(out_dir + "/view" + std::to_string(k) + ".ppm", img);
+    std::size_t covered = 0;
+    double sum = 0, sum2 = 0;
+    for (std::size_t p = 0; p < img.alpha.size(); ++p) {
+      if (img.alpha[p] < 0.5f) continue;
+      ++covered;
+      const double lum = (img.rgb[3 * p] + img.rgb[3 * p + 1] + img.rgb[3 * p + 2]) / 3.0;
+      sum += lum;
+      sum2 += lum * lum;
+    }
+    const double frac = double(covered) / img.alpha.size();
+    EXPECT_GT(frac, 0.05) << "view " << k << ": the object covers part of the image";
+    EXPECT_LT(frac, 0.95) << "view " << k << ": and not all of it";
+    const std::size_t centre_px = (img.height / 2) * img.width + img.width / 2;
+    const double mean = sum / std::max<std::size_t>(covered, 1);
+    const double var = sum2 / std::max<std::size_t>(covered, 1) - mean * mean;
+    EXPECT_GT(var, 1e-4) << "view " << k << ": textured, not flat";
+    EXPECT_GT(mean, 0.05) << "view " << k;
+    // The centre of a donut is its hole or its body; either way the depth there is sane.
+    if (img.alpha[centre_px] > 0.5f) {
+      EXPECT_NEAR(img.normalized_depth(centre_px), 2.2 * radius, 1.2 * radius);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rmgs::storage
