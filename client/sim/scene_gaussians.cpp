@@ -31,7 +31,7 @@ map::Gaussians sample_scene_gaussians(const RayCaster& caster, const Trajectory&
   std::vector<Hit> hits(per_view);
   std::vector<float> sh(coeffs * 3);
   for (int v = 0; v < p.views && out.size() < p.count; ++v) {
-    const double t = p.duration_s * (v + 0.5) / p.views;
+    const double t = p.t_begin_s + (p.t_end_s - p.t_begin_s) * (v + 0.5) / p.views;
     const core::SE3 T_scene_cam = trajectory.pose_scene(t) * T_imu_camera;
     for (auto& r : rays) {
       const double u = rng.uniform() * K.width, w = rng.uniform() * K.height;

@@ -14,8 +14,9 @@ namespace rmgs::sim {
 
 struct SceneGaussianParams {
   std::size_t count = 100000;  // Gaussians in total (fewer if rays miss)
-  int views = 40;              // viewpoints spread evenly over the trajectory's duration
-  double duration_s = 30;      // trajectory time covered by the views
+  int views = 40;              // viewpoints spread evenly over [t_begin_s, t_end_s]
+  double t_begin_s = 0;        // trajectory time of the first view
+  double t_end_s = 30;         // and of the last
   double max_range_m = 60;     // hits farther than this are not used
   int sh_degree = 3;           // higher coefficients small and random
   float opacity = 0.8f;
