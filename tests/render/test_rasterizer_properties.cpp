@@ -4,6 +4,7 @@
 #include <tbb/global_control.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -163,6 +164,36 @@ TEST(RasterizerProperties, EmptySceneAndPartialImageGrads) {
   only_alpha.alpha.pop_back();
   EXPECT_THROW(cpu::backward(g2, cam, cpu::RasterOptions{}, st, only_alpha, grads),
                std::invalid_argument);
+}
+
+TEST(RasterizerProperties, ExtremeGaussiansStayFinite) {
+  const Camera cam = test::make_camera(37, 23);
+  const core::SE3 Twc = cam.T_camera_world.inverse();
+  map::GaussiansT<double> g(1);
+  const std::vector<double> sh(12, 0.1);
+  const Eigen::Vector4d q(1, 0.3, 0, 0);
+  g.push_back(Twc * core::Vec3(0, 0, 3), Eigen::Vector3d::Constant(30.0), q, 0.0, sh);  // huge
+  g.push_back(Twc * core::Vec3(0.01, 0, cam.near_m * 1.001), Eigen::Vector3d::Constant(-2.0), q,
+              0.0, sh);  // at the near plane
+  g.push_back(Twc * core::Vec3(1e6, 0, 3), Eigen::Vector3d::Constant(-2.0), q, 0.0, sh);
+  g.push_back(Twc * core::Vec3(0, 0, 3), Eigen::Vector3d::Constant(-40.0), q, 0.0, sh);  // tiny
+  g.push_back(Twc * core::Vec3(0, 0, 3), Eigen::Vector3d::Constant(-2.0), Eigen::Vector4d::Zero(),
+              0.0, sh);  // zero quaternion: culled
+  cpu::ForwardState<double> st;
+  const auto img = cpu::forward(g, cam, cpu::RasterOptions{}, &st);
+  for (double v : img.rgb)
+    ASSERT_TRUE(std::isfinite(v));
+  for (double v : img.depth)
+    ASSERT_TRUE(std::isfinite(v));
+  EXPECT_EQ(img.radius_px[4], 0.f);
+  GaussianGradsT<double> grads;
+  cpu::backward(g, cam, cpu::RasterOptions{}, st,
+                random_image_grads<double>(cam.width, cam.height, 4), grads);
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (i != 0) {  // exp(30)-sized scales may legitimately overflow derivatives
+      EXPECT_TRUE(grads.params.means[i].allFinite()) << i;
+      EXPECT_TRUE(grads.params.log_scales[i].allFinite()) << i;
+    }
 }
 
 void time_scene(const Camera& cam, const map::Gaussians& g, const char* name) {

@@ -7,8 +7,16 @@
 #include <stdexcept>
 #include <string>
 
-#include "render/cpu/composite.hpp"
 #include "render/cpu/rasterizer.hpp"
+
+// GCC vectorizes the branch-free pixel loop below only when FP ops may not trap and the
+// selects may become plain stores (to thread-local scratch). After all library headers,
+// so it applies to this file's code and composite.hpp only.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-trapping-math", "allow-store-data-races")
+#endif
+
+#include "render/cpu/composite.hpp"
 
 namespace rmgs::render::cpu {
 
@@ -55,7 +63,7 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
     // normalized by that transmittance (the 3DGS accum_rec), and the incoming gradients.
     T tr[kPix], ar[kPix], ag[kPix], ab[kPix], ad[kPix];
     T gr[kPix], gg[kPix], gb[kPix], gd[kPix], tgT[kPix];  // tgT = T_final dL/dT_final
-    std::uint32_t taken[kPix];
+    T taken[kPix];  // as T: an all-T loop body is what GCC vectorizes
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
   tbb::parallel_for(0, bins.num_tiles(), [&](int tile) {
@@ -64,14 +72,17 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
     const int m = static_cast<int>(sc.splats.size());
     if (m == 0) return;
     const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, W, H);
-    std::fill(sc.taken, sc.taken + kPix, 0u);
-    std::uint32_t max_taken = 0;
+    std::fill(sc.taken, sc.taken + kPix, T(0));
+    std::int32_t max_taken = 0;
+    std::int32_t row_taken[kTileSize] = {};  // per tile row: max over its pixels
     for (int py = pr.y0; py < pr.y1; ++py)
       for (int px = pr.x0; px < pr.x1; ++px) {
         const int q = (py - pr.y0) * kTileSize + (px - pr.x0);
         const std::size_t p = std::size_t(py) * W + px;
-        sc.taken[q] = st.n_taken[p];
-        max_taken = std::max(max_taken, sc.taken[q]);
+        sc.taken[q] = T(st.n_taken[p]);
+        const std::int32_t t = static_cast<std::int32_t>(st.n_taken[p]);
+        max_taken = std::max(max_taken, t);
+        row_taken[py - pr.y0] = std::max(row_taken[py - pr.y0], t);
         sc.tr[q] = st.final_T[p];
         sc.ar[q] = sc.ag[q] = sc.ab[q] = sc.ad[q] = T(0);
         sc.gr[q] = has_rgb ? dL.rgb[3 * p] : T(0);
@@ -87,44 +98,67 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
       T acc[kNumGrads] = {};
       const Splat<T>& s = sc.splats[j];
       const detail::PixelRange box =
-          std::uint32_t(j) < max_taken ? detail::clip_box(pr, s) : detail::PixelRange{0, 0, 0, 0};
+          j < max_taken ? detail::clip_box(pr, s) : detail::PixelRange{0, 0, 0, 0};
+      const T jj = T(j);
       for (int py = box.y0; py < box.y1; ++py) {
+        if (j >= row_taken[py - pr.y0]) continue;  // behind every pixel's last Gaussian
         const T dy = s.my - T(py);
         const int row = (py - pr.y0) * kTileSize - pr.x0;
-        for (int px = box.x0; px < box.x1; ++px) {
-          const int q = row + px;
-          if (std::uint32_t(j) >= sc.taken[q]) continue;
-          const T dx = s.mx - T(px);
-          const T power = detail::power_at(s, dx, dy);
-          if (power > T(0) || power < s.min_power) continue;
-          const T G = std::exp(power);
-          const T oG = s.opacity * G;
-          const T alpha = std::min(Rules<T>::kMaxAlpha, oG);
-          if (alpha < Rules<T>::kMinAlpha) continue;
+        // Branch-free over the row (selects instead of skips) so the float path
+        // vectorizes; per-pixel terms go to `part` and are summed in pixel order below.
+        T part[kNumGrads][kTileSize];
+        const int x0 = box.x0, n_px = box.x1 - box.x0;
+        const int o = row + x0;  // pixel state of this row's first pixel
+        T* __restrict tr = sc.tr + o;
+        T* __restrict ar = sc.ar + o;
+        T* __restrict ag = sc.ag + o;
+        T* __restrict ab = sc.ab + o;
+        T* __restrict ad = sc.ad + o;
+        const T* __restrict gr = sc.gr + o;
+        const T* __restrict gg = sc.gg + o;
+        const T* __restrict gb = sc.gb + o;
+        const T* __restrict gd = sc.gd + o;
+        const T* __restrict tgT = sc.tgT + o;
+        const T* __restrict taken = sc.taken + o;
+        const Splat<T> sp = s;  // a local copy cannot alias the pixel state
+        for (int l = 0; l < n_px; ++l) {
+          const T dx = sp.mx - T(x0 + l);
+          const T power = detail::power_at(sp, dx, dy);
+          const T G = detail::exp_fast(power);
+          const T oG = sp.opacity * G;
+          const T alpha = oG < Rules<T>::kMaxAlpha ? oG : Rules<T>::kMaxAlpha;
+          // The masks as 0/1 products (bool '&' of mixed compares defeats the vectorizer).
+          const T okf = (jj < taken[l] ? T(1) : T(0)) * (power <= T(0) ? T(1) : T(0)) *
+                        (alpha >= Rules<T>::kMinAlpha ? T(1) : T(0));
+          const bool ok = okf != T(0);
           const T one_minus = T(1) - alpha;
-          const T tr_i = sc.tr[q] / one_minus;  // transmittance in front of splat j
-          const T w = alpha * tr_i;
-          acc[kR] += w * sc.gr[q];
-          acc[kG] += w * sc.gg[q];
-          acc[kB] += w * sc.gb[q];
-          acc[kZ] += w * sc.gd[q];
-          const T dalpha = tr_i * ((s.r - sc.ar[q]) * sc.gr[q] + (s.g - sc.ag[q]) * sc.gg[q] +
-                                   (s.b - sc.ab[q]) * sc.gb[q] + (s.z - sc.ad[q]) * sc.gd[q]) -
-                           sc.tgT[q] / one_minus;
-          sc.ar[q] = alpha * s.r + one_minus * sc.ar[q];
-          sc.ag[q] = alpha * s.g + one_minus * sc.ag[q];
-          sc.ab[q] = alpha * s.b + one_minus * sc.ab[q];
-          sc.ad[q] = alpha * s.z + one_minus * sc.ad[q];
-          sc.tr[q] = tr_i;
-          if (oG >= Rules<T>::kMaxAlpha) continue;  // alpha clamped: flat in o and G
-          acc[kOpacity] += G * dalpha;
-          const T dpow = oG * dalpha;
-          acc[kMx] -= dpow * (s.ca * dx + s.cb * dy);
-          acc[kMy] -= dpow * (s.cc * dy + s.cb * dx);
-          acc[kCa] -= T(0.5) * dpow * dx * dx;
-          acc[kCb] -= dpow * dx * dy;
-          acc[kCc] -= T(0.5) * dpow * dy * dy;
+          const T tr_i = tr[l] / one_minus;  // transmittance in front of splat j
+          const T w = okf * (alpha * tr_i);
+          part[kR][l] = w * gr[l];
+          part[kG][l] = w * gg[l];
+          part[kB][l] = w * gb[l];
+          part[kZ][l] = w * gd[l];
+          const T dalpha = tr_i * ((sp.r - ar[l]) * gr[l] + (sp.g - ag[l]) * gg[l] +
+                                   (sp.b - ab[l]) * gb[l] + (sp.z - ad[l]) * gd[l]) -
+                           tgT[l] / one_minus;
+          ar[l] = ok ? alpha * sp.r + one_minus * ar[l] : ar[l];
+          ag[l] = ok ? alpha * sp.g + one_minus * ag[l] : ag[l];
+          ab[l] = ok ? alpha * sp.b + one_minus * ab[l] : ab[l];
+          ad[l] = ok ? alpha * sp.z + one_minus * ad[l] : ad[l];
+          tr[l] = ok ? tr_i : tr[l];
+          // Where alpha is clamped it is flat in o and G.
+          const T da = okf * (oG < Rules<T>::kMaxAlpha ? T(1) : T(0)) * dalpha;
+          part[kOpacity][l] = G * da;
+          const T dpow = oG * da;
+          part[kMx][l] = -(dpow * (sp.ca * dx + sp.cb * dy));
+          part[kMy][l] = -(dpow * (sp.cc * dy + sp.cb * dx));
+          part[kCa][l] = -(T(0.5) * dpow * dx * dx);
+          part[kCb][l] = -(dpow * dx * dy);
+          part[kCc][l] = -(T(0.5) * dpow * dy * dy);
         }
+        for (int k = 0; k < kNumGrads; ++k)
+          for (int l = 0; l < n_px; ++l)
+            acc[k] += part[k][l];
       }
       std::copy(acc, acc + kNumGrads,
                 slot_grads.get() + std::size_t(bins.slots[base + j]) * kNumGrads);

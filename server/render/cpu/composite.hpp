@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "render/cpu/projection.hpp"
@@ -76,6 +78,29 @@ inline T power_at(const Splat<T>& s, T dx, T dy) {
   return T(-0.5) * (s.ca * dx * dx + s.cc * dy * dy) - s.cb * dx * dy;
 }
 
+// exp() for the compositing loops. float: branch-free (so loops over it vectorize), with
+// relative error ~1e-7 over the range used (x <= 0); double: std::exp (reference path).
+inline double exp_fast(double x) {
+  return std::exp(x);
+}
+inline float exp_fast(float x) {
+  x = x < -87.f ? -87.f : (x > 88.f ? 88.f : x);
+  const float n = (x * 1.44269504f + 12582912.f) - 12582912.f;  // round(x / ln 2)
+  const float r = (x - n * 0.693359375f) + n * 2.12194440e-4f;  // Cody-Waite: x - n ln 2
+  float p = 1.f / 5040.f;
+  p = p * r + 1.f / 720.f;
+  p = p * r + 1.f / 120.f;
+  p = p * r + 1.f / 24.f;
+  p = p * r + 1.f / 6.f;
+  p = p * r + 0.5f;
+  p = p * r + 1.f;
+  p = p * r + 1.f;
+  const std::int32_t bits = (static_cast<std::int32_t>(n) + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
 // Tile t's pixel range [x0, x1) x [y0, y1), clipped to the image.
 struct PixelRange {
   int x0, y0, x1, y1;
@@ -86,19 +111,23 @@ inline PixelRange tile_pixels(int tile, int tiles_x, int width, int height) {
           std::min(height, (ty + 1) * kTileSize)};
 }
 
+// ceil(v) and floor(v) + 1, clamped to [a, b] before the int cast (v may be huge).
+template <class T>
+inline int ceil_in(T v, int a, int b) {
+  return v <= T(a) ? a : (v >= T(b) ? b : static_cast<int>(std::ceil(v)));
+}
+template <class T>
+inline int floor1_in(T v, int a, int b) {
+  return v < T(a) ? a : (v >= T(b - 1) ? b : static_cast<int>(std::floor(v)) + 1);
+}
+
 // The pixels [x0, x1) x [y0, y1) of `pr` inside the splat's alpha >= 1/255 box (empty
 // when x1 <= x0 or y1 <= y0).
 template <class T>
 inline PixelRange clip_box(const PixelRange& pr, const Splat<T>& s) {
   if (s.ex < T(0)) return {0, 0, 0, 0};
-  const auto lo = [](T v, int a, int b) {  // ceil(v) clamped to [a, b] before the int cast
-    return v <= T(a) ? a : (v >= T(b) ? b : static_cast<int>(std::ceil(v)));
-  };
-  const auto hi = [](T v, int a, int b) {  // floor(v) + 1 clamped to [a, b]
-    return v < T(a) ? a : (v >= T(b - 1) ? b : static_cast<int>(std::floor(v)) + 1);
-  };
-  return {lo(s.mx - s.ex, pr.x0, pr.x1), lo(s.my - s.ey, pr.y0, pr.y1),
-          hi(s.mx + s.ex, pr.x0, pr.x1), hi(s.my + s.ey, pr.y0, pr.y1)};
+  return {ceil_in(s.mx - s.ex, pr.x0, pr.x1), ceil_in(s.my - s.ey, pr.y0, pr.y1),
+          floor1_in(s.mx + s.ex, pr.x0, pr.x1), floor1_in(s.my + s.ey, pr.y0, pr.y1)};
 }
 
 }  // namespace rmgs::render::cpu::detail

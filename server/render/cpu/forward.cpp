@@ -76,7 +76,7 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
           if (sc.done[q]) continue;
           const T power = detail::power_at(s, s.mx - T(px), dy);
           if (power > T(0) || power < s.min_power) continue;
-          const T alpha = std::min(Rules<T>::kMaxAlpha, s.opacity * std::exp(power));
+          const T alpha = std::min(Rules<T>::kMaxAlpha, s.opacity * detail::exp_fast(power));
           if (alpha < Rules<T>::kMinAlpha) continue;
           const T next = sc.tr[q] * (T(1) - alpha);
           if (next < Rules<T>::kMinTransmittance) {

@@ -126,7 +126,10 @@ void project(const map::GaussiansT<T>& g, const Camera& cam, ProjectedT<T>& out)
       if (!(det > T(0))) continue;
       const T mid = T(0.5) * (e.a + e.c);
       const T lambda = mid + std::sqrt(std::max(T(0.1), mid * mid - det));
-      const int radius = static_cast<int>(std::ceil(T(3) * std::sqrt(lambda)));
+      const T r_px = std::ceil(T(3) * std::sqrt(lambda));
+      if (!(r_px > T(0))) continue;  // NaN from non-finite parameters
+      // Capped so the int cannot overflow; any cap beyond the image covers the same tiles.
+      const int radius = r_px < T(1 << 20) ? static_cast<int>(r_px) : (1 << 20);
       const T u = V.fx * p.x() / p.z() + V.cx, v = V.fy * p.y() / p.z() + V.cy;
       if (tile_rect(u, v, radius, tiles_x, tiles_y).empty()) continue;
 
