@@ -177,11 +177,11 @@ int main(int argc, char** argv) {
     } else {
       CampusScene campus;
       sim::SceneGaussianParams p;
-      // A live map around the benchmark view: sampled from views over the 2 s before it, so
-      // most of it is in the frustum (the case the optimizer meets every iteration).
+      // The local map in front of the benchmark view: sampled from views over the 0.5 s
+      // before it, so most of it is in the frustum (what the optimizer renders each step).
       p.count = max_count;
-      p.views = 20;
-      p.t_begin_s = 10.0;
+      p.views = 10;
+      p.t_begin_s = 11.5;
       p.t_end_s = 12.0;
       std::fprintf(stderr, "sampling %zu Gaussians on the simulator campus ...\n", max_count);
       base = sim::sample_scene_gaussians(*campus.caster, campus.traj,
