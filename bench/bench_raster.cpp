@@ -56,8 +56,8 @@ double median_ms(int repeat, F&& f) {
   for (int i = 0; i < repeat; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     f();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                     .count());
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
   std::sort(ms.begin(), ms.end());
   return ms[ms.size() / 2];
@@ -121,7 +121,8 @@ map::Gaussians resized(const map::Gaussians& base, std::size_t n) {
       std::fill(keep.begin(), keep.begin() + (n - out.size()), 1);
       part.keep_if(keep);
     }
-    for (auto& m : part.means) m += Eigen::Vector3f(0.003f, 0.002f, 0.001f) * float(copy);
+    for (auto& m : part.means)
+      m += Eigen::Vector3f(0.003f, 0.002f, 0.001f) * float(copy);
     out.append(part);
   }
   return out;
@@ -184,9 +185,9 @@ int main(int argc, char** argv) {
       p.t_begin_s = 11.5;
       p.t_end_s = 12.0;
       std::fprintf(stderr, "sampling %zu Gaussians on the simulator campus ...\n", max_count);
-      base = sim::sample_scene_gaussians(*campus.caster, campus.traj,
-                                         campus.preset.camera.intrinsics,
-                                         campus.preset.T_imu_camera, p);
+      base =
+          sim::sample_scene_gaussians(*campus.caster, campus.traj, campus.preset.camera.intrinsics,
+                                      campus.preset.T_imu_camera, p);
       T_cw = campus.T_camera_world();
       source = "simulator campus (small_loop), SH degree 3";
     }

@@ -40,7 +40,8 @@ void write_ppm(const std::string& path, const render::RenderImages& img) {
 }
 
 TEST(DonutRender, RendersAPlausibleObjectFromAllAround) {
-  if (!std::filesystem::exists(rmgs_ply_test::kDonut)) GTEST_SKIP() << "missing " << rmgs_ply_test::kDonut;
+  if (!std::filesystem::exists(rmgs_ply_test::kDonut))
+    GTEST_SKIP() << "missing " << rmgs_ply_test::kDonut;
   const map::Gaussians g = read_gaussian_ply(rmgs_ply_test::kDonut);
   Eigen::Vector3f lo = g.means.front(), hi = lo;
   for (const auto& m : g.means)
