@@ -30,7 +30,16 @@ void gather_tile(const ProjectedT<T>& proj, const TileBins& bins, int tile,
                  std::vector<Splat<T>>& out) {
   const std::uint32_t b = bins.tile_offsets[tile], e = bins.tile_offsets[tile + 1];
   out.resize(e - b);
+  constexpr std::uint32_t kAhead = 8;  // entries: their Gaussians are scattered in memory
   for (std::uint32_t k = b; k < e; ++k) {
+    if (k + kAhead < e) {
+      const std::uint32_t f = bins.ids[k + kAhead];
+      __builtin_prefetch(&proj.means2d[f]);
+      __builtin_prefetch(&proj.conics[f]);
+      __builtin_prefetch(&proj.colors[f]);
+      __builtin_prefetch(&proj.opacities[f]);
+      __builtin_prefetch(&proj.depths[f]);
+    }
     const std::uint32_t i = bins.ids[k];
     const auto& cn = proj.conics[i];
     const auto& col = proj.colors[i];

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "render/cpu/huge_pages.hpp"
 #include "render/cpu/spherical_harmonics.hpp"
 #include "render/cpu/tile_binning.hpp"
 
@@ -12,6 +13,13 @@ namespace rmgs::render::cpu {
 
 template <class T>
 void ProjectedT<T>::resize(std::size_t n) {
+  detail::reserve_huge(means2d, n);
+  detail::reserve_huge(conics, n);
+  detail::reserve_huge(depths, n);
+  detail::reserve_huge(colors, n);
+  detail::reserve_huge(color_clamped, n);
+  detail::reserve_huge(opacities, n);
+  detail::reserve_huge(radii, n);
   means2d.assign(n, Vec2::Zero());
   conics.assign(n, {T(0), T(0), T(0)});
   depths.assign(n, T(0));
@@ -23,6 +31,11 @@ void ProjectedT<T>::resize(std::size_t n) {
 
 template <class T>
 void ScreenGradsT<T>::resize(std::size_t n) {
+  detail::reserve_huge(means2d, n);
+  detail::reserve_huge(conics, n);
+  detail::reserve_huge(depths, n);
+  detail::reserve_huge(colors, n);
+  detail::reserve_huge(opacities, n);
   means2d.assign(n, Eigen::Matrix<T, 2, 1>::Zero());
   conics.assign(n, {T(0), T(0), T(0)});
   depths.assign(n, T(0));
@@ -160,9 +173,15 @@ void project_backward(const map::GaussiansT<T>& g, const Camera& cam, const Proj
                       const ScreenGradsT<T>& sg, GaussianGradsT<T>& out) {
   const std::size_t n = g.size();
   out.params = map::GaussiansT<T>(g.sh_degree);
+  detail::reserve_huge(out.params.means, n);
+  detail::reserve_huge(out.params.log_scales, n);
+  detail::reserve_huge(out.params.rotations, n);
+  detail::reserve_huge(out.params.opacity_logits, n);
+  detail::reserve_huge(out.params.sh, n * std::size_t(g.sh_coeffs()) * 3);
   out.params.resize(n);
   std::fill(out.params.rotations.begin(), out.params.rotations.end(),
             Eigen::Matrix<T, 4, 1>::Zero());
+  detail::reserve_huge(out.means2d, n);
   out.means2d = sg.means2d;
   const ViewT<T> V(cam);
   const int K = g.sh_coeffs();

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "render/cpu/huge_pages.hpp"
+
 namespace rmgs::render::cpu {
 
 template <class T>
@@ -14,7 +16,9 @@ void bin_tiles(const std::vector<Eigen::Matrix<T, 2, 1>>& means2d, const std::ve
   bins.tiles_y = (height + kTileSize - 1) / kTileSize;
   const int num_tiles = bins.num_tiles();
 
-  std::vector<TileRect> rects(n);
+  std::vector<TileRect> rects;
+  detail::reserve_huge(rects, n);
+  rects.resize(n);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
     if (radii[i] > 0)
       rects[i] = tile_rect(means2d[i].x(), means2d[i].y(), radii[i], bins.tiles_x, bins.tiles_y);
@@ -56,6 +60,8 @@ void bin_tiles(const std::vector<Eigen::Matrix<T, 2, 1>>& means2d, const std::ve
   bins.tile_offsets[num_tiles] = acc;
 
   const std::size_t m = bins.gaussian_offsets[n];
+  detail::reserve_huge(bins.ids, m);
+  detail::reserve_huge(bins.slots, m);
   bins.ids.resize(m);
   bins.slots.resize(m);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {

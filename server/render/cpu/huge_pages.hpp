@@ -1,0 +1,65 @@
+// Internal to the CPU rasterizer: large scratch and output buffers backed by transparent
+// huge pages where the kernel offers them on request (THP "madvise" mode). Each pass
+// writes tens of MB of fresh memory; with 4 KiB pages its page faults cost as much as
+// the arithmetic (notably under virtualization). Only a placement hint: contents and
+// results are unaffected, and elsewhere (or if refused) these are plain allocations.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
+#include <new>
+#include <vector>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+namespace rmgs::render::cpu::detail {
+
+constexpr std::size_t kHugePage = std::size_t(2) << 20;
+
+// Asks for huge pages on the whole 2 MiB pages inside [p, p + bytes), not yet touched.
+inline void advise_huge(void* p, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (bytes < 2 * kHugePage) return;
+  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(p) + kHugePage - 1) & ~(kHugePage - 1);
+  const std::uintptr_t e = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHugePage - 1);
+  if (e > b) (void)madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+// Gives `v` capacity for n elements in fresh, huge-page-advised memory when it lacks it.
+// Drops v's contents in that case: only for vectors about to be overwritten.
+template <class V>
+void reserve_huge(V& v, std::size_t n) {
+  if (v.capacity() >= n) return;
+  V fresh;
+  fresh.reserve(n);
+  advise_huge(fresh.data(), n * sizeof(typename V::value_type));
+  v.swap(fresh);
+}
+
+struct FreeDeleter {
+  void operator()(void* p) const { std::free(p); }
+};
+
+// An uninitialized array of n trivially constructible T.
+template <class T>
+std::unique_ptr<T[], FreeDeleter> alloc_uninit(std::size_t n) {
+  std::size_t bytes = std::max<std::size_t>(n, 1) * sizeof(T);
+  const bool huge = bytes >= 2 * kHugePage;
+  const std::size_t align = huge ? kHugePage : 64;
+  bytes = (bytes + align - 1) / align * align;  // aligned_alloc: a multiple of the alignment
+  void* p = std::aligned_alloc(align, bytes);
+  if (!p) throw std::bad_alloc();
+  if (huge) advise_huge(p, bytes);
+  return std::unique_ptr<T[], FreeDeleter>(static_cast<T*>(p));
+}
+
+}  // namespace rmgs::render::cpu::detail

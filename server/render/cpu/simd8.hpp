@@ -1,0 +1,95 @@
+// Internal to the CPU rasterizer: 8-lane float vectors (GCC vector extensions) for the
+// float compositing loops. The same source compiles to one AVX2 register per vector in
+// functions built with [[gnu::target("avx2")]] and to two SSE registers elsewhere; the
+// arithmetic is lane-wise IEEE float either way (no contraction: ISO mode), so results
+// do not depend on the code path. Every helper is always_inline so no vector crosses a
+// call boundary (no ABI dependence on the target).
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"  // vectors never cross a call (always_inline)
+#endif
+
+namespace rmgs::render::cpu::detail::simd {
+
+typedef float v8f __attribute__((vector_size(32)));
+typedef std::int32_t v8i __attribute__((vector_size(32)));
+
+#define RMGS_SIMD_INLINE inline __attribute__((always_inline))
+
+RMGS_SIMD_INLINE v8f load8(const float* p) {
+  v8f v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+RMGS_SIMD_INLINE void store8(float* p, v8f v) {
+  std::memcpy(p, &v, sizeof v);
+}
+RMGS_SIMD_INLINE v8i load8i(const std::int32_t* p) {
+  v8i v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+RMGS_SIMD_INLINE void store8i(std::int32_t* p, v8i v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
+RMGS_SIMD_INLINE v8f splat8(float x) {
+  return v8f{x, x, x, x, x, x, x, x};
+}
+RMGS_SIMD_INLINE v8i splat8i(std::int32_t x) {
+  return v8i{x, x, x, x, x, x, x, x};
+}
+RMGS_SIMD_INLINE v8f iota8() {
+  return v8f{0, 1, 2, 3, 4, 5, 6, 7};
+}
+RMGS_SIMD_INLINE v8i iota8i() {
+  return v8i{0, 1, 2, 3, 4, 5, 6, 7};
+}
+
+// Lane-wise m ? a : b with m a comparison result (all ones or zero per lane).
+RMGS_SIMD_INLINE v8f sel(v8i m, v8f a, v8f b) {
+  return m ? a : b;
+}
+RMGS_SIMD_INLINE v8i seli(v8i m, v8i a, v8i b) {
+  return m ? a : b;
+}
+RMGS_SIMD_INLINE v8f and_zero(v8i m, v8f a) {
+  return m ? a : splat8(0.f);
+}
+
+RMGS_SIMD_INLINE bool any(v8i m) {
+  std::int32_t r = 0;
+  for (int l = 0; l < 8; ++l)
+    r |= m[l];
+  return r != 0;
+}
+
+// Lane sum in a fixed order (pairwise), the same on every code path.
+RMGS_SIMD_INLINE float hsum(v8f v) {
+  return ((v[0] + v[4]) + (v[2] + v[6])) + ((v[1] + v[5]) + (v[3] + v[7]));
+}
+
+// Lane-wise detail::exp_fast(float): the same operations in the same order.
+RMGS_SIMD_INLINE v8f exp8(v8f x) {
+  x = sel(x < splat8(-87.f), splat8(-87.f), sel(x > splat8(88.f), splat8(88.f), x));
+  const v8f n = (x * 1.44269504f + 12582912.f) - 12582912.f;
+  const v8f r = (x - n * 0.693359375f) + n * 2.12194440e-4f;
+  v8f p = splat8(1.f / 5040.f);
+  p = p * r + 1.f / 720.f;
+  p = p * r + 1.f / 120.f;
+  p = p * r + 1.f / 24.f;
+  p = p * r + 1.f / 6.f;
+  p = p * r + 0.5f;
+  p = p * r + 1.f;
+  p = p * r + 1.f;
+  const v8i bits = (__builtin_convertvector(n, v8i) + 127) << 23;
+  v8f scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+}  // namespace rmgs::render::cpu::detail::simd
