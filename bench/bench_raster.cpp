@@ -167,30 +167,35 @@ int main(int argc, char** argv) {
   try {
     render::BackendConfig cfg;
     cfg.kind = o.backend;
-    const std::size_t max_count = *std::max_element(o.counts.begin(), o.counts.end());
-    map::Gaussians base;
+    // Each row on its own input: from a PLY, its first n Gaussians (repeated when short);
+    // on the campus, n Gaussians sampled over the same views, so the splats of a row
+    // cover the scene as a map of that size would.
+    std::unique_ptr<CampusScene> campus;
+    map::Gaussians ply;
     core::SE3 T_cw;
     std::string source;
     if (!o.ply.empty()) {
-      base = storage::read_gaussian_ply(o.ply);
-      T_cw = look_at_bounds(base);
+      ply = storage::read_gaussian_ply(o.ply);
+      T_cw = look_at_bounds(ply);
       source = o.ply;
     } else {
-      CampusScene campus;
-      sim::SceneGaussianParams p;
+      campus = std::make_unique<CampusScene>();
+      T_cw = campus->T_camera_world();
+      source = "simulator campus (small_loop), SH degree 3";
+    }
+    const auto gaussians = [&](std::size_t n) {
+      if (!campus) return resized(ply, n);
       // The local map in front of the benchmark view: sampled from views over the 0.5 s
       // before it, so most of it is in the frustum (what the optimizer renders each step).
-      p.count = max_count;
+      sim::SceneGaussianParams p;
+      p.count = n;
       p.views = 10;
       p.t_begin_s = 11.5;
       p.t_end_s = 12.0;
-      std::fprintf(stderr, "sampling %zu Gaussians on the simulator campus ...\n", max_count);
-      base =
-          sim::sample_scene_gaussians(*campus.caster, campus.traj, campus.preset.camera.intrinsics,
-                                      campus.preset.T_imu_camera, p);
-      T_cw = campus.T_camera_world();
-      source = "simulator campus (small_loop), SH degree 3";
-    }
+      return sim::sample_scene_gaussians(*campus->caster, campus->traj,
+                                         campus->preset.camera.intrinsics,
+                                         campus->preset.T_imu_camera, p);
+    };
     std::printf("Rasterizer benchmark: %s backend on %s\n", o.backend.c_str(), machine().c_str());
     std::printf("Gaussians: %s; median of %d runs\n\n", source.c_str(), o.repeat);
     std::printf("| Gaussians | image | visible | forward ms | forward+backward ms |\n");
@@ -198,7 +203,7 @@ int main(int argc, char** argv) {
     double key = -1;
     for (std::size_t n : o.counts) {
       auto backend = render::make_backend(cfg);
-      backend->add(resized(base, n), 0);
+      backend->add(gaussians(n), 0);
       for (const auto& [w, h] : {std::pair{640, 512}, std::pair{1280, 1024}}) {
         const render::Camera cam = make_camera(w, h, T_cw);
         render::RenderImages img;

@@ -179,15 +179,9 @@ RMGS_SIMD_INLINE void bwd_tile_f32(const BwdTileF& c, int tile, BwdScratchF& sc)
 
 // Only where AVX2 is there at run time (x86; the binary stays portable): elsewhere the
 // generic loop of the caller runs, as fast as before on such machines.
-#if defined(__x86_64__) || defined(__i386__)
-#define RMGS_RASTER_AVX2 1
+#ifdef RMGS_RASTER_AVX2
 [[gnu::target("avx2")]] void bwd_tile_avx2(const BwdTileF& c, int tile, BwdScratchF& sc) {
   bwd_tile_f32(c, tile, sc);
-}
-
-bool cpu_has_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
 }
 #endif
 
@@ -213,7 +207,7 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
   bool fast = false;  // the float kernel ran
 #ifdef RMGS_RASTER_AVX2
   if constexpr (std::is_same_v<T, float>) {
-    if (cpu_has_avx2()) {
+    if (detail::simd::cpu_has_avx2()) {
       const BwdTileF ctx{&st.proj,
                          &bins,
                          &st,

@@ -121,15 +121,9 @@ RMGS_SIMD_INLINE void fwd_tile_f32(const FwdTileF& c, int tile, FwdScratchF& sc)
 
 // Only where AVX2 is there at run time (x86; the binary stays portable): elsewhere the
 // generic loop of the caller runs, as fast as before on such machines.
-#if defined(__x86_64__) || defined(__i386__)
-#define RMGS_RASTER_AVX2 1
+#ifdef RMGS_RASTER_AVX2
 [[gnu::target("avx2")]] void fwd_tile_avx2(const FwdTileF& c, int tile, FwdScratchF& sc) {
   fwd_tile_f32(c, tile, sc);
-}
-
-bool cpu_has_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
 }
 #endif
 
@@ -174,7 +168,7 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
   bool fast = false;  // the float kernel ran
 #ifdef RMGS_RASTER_AVX2
   if constexpr (std::is_same_v<T, float>) {
-    if (cpu_has_avx2()) {
+    if (detail::simd::cpu_has_avx2()) {
       const FwdTileF ctx{&proj, &bins, used.data(), &img, &st, {bg[0], bg[1], bg[2]}, W, H};
       tbb::enumerable_thread_specific<FwdScratchF> scratch;
       tbb::parallel_for(0, bins.num_tiles(),

@@ -15,6 +15,16 @@
 
 namespace rmgs::render::cpu::detail::simd {
 
+// Whether the AVX2 builds of the pixel kernels may run here (checked once, at run time, so
+// the binary stays portable). Kernels exist only where RMGS_RASTER_AVX2 is defined.
+#if defined(__x86_64__) || defined(__i386__)
+#define RMGS_RASTER_AVX2 1
+inline bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
+
 typedef float v8f __attribute__((vector_size(32)));
 typedef std::int32_t v8i __attribute__((vector_size(32)));
 
