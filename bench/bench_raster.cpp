@@ -102,13 +102,7 @@ core::SE3 look_at_bounds(const map::Gaussians& g) {
   }
   const Eigen::Vector3d c = (0.5f * (lo + hi)).cast<double>();
   const double r = 0.5 * (hi - lo).norm();
-  const Eigen::Vector3d eye = c + Eigen::Vector3d(0.3, -1.0, 0.4).normalized() * 1.5 * r;
-  const Eigen::Vector3d z = (c - eye).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  core::Mat3 R_wc;
-  R_wc << x, y, z;
-  return core::SE3(core::SO3::from_matrix(R_wc), eye).inverse();
+  return render::look_at(c + Eigen::Vector3d(0.3, -1.0, 0.4).normalized() * 1.5 * r, c);
 }
 
 // `base` repeated (with a small shift per copy) up to n Gaussians, or its first n.

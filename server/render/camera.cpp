@@ -16,4 +16,14 @@ void Camera::check() const {
     throw std::invalid_argument("render::Camera: need 0 < near < far");
 }
 
+core::SE3 look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
+  x = x.norm() < 1e-9 ? Eigen::Vector3d::UnitX() : x.normalized();
+  const Eigen::Vector3d y = z.cross(x);
+  core::Mat3 R_world_camera;
+  R_world_camera << x, y, z;
+  return core::SE3(core::SO3::from_matrix(R_world_camera), eye).inverse();
+}
+
 }  // namespace rmgs::render

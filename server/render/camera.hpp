@@ -20,4 +20,9 @@ struct Camera {
   void check() const;
 };
 
+// T_camera_world of a camera at `eye` (world, metres) whose optical axis points at
+// `target`, with image "down" towards -z of the world (z up); for a view straight up or
+// down, world x is the image's right.
+core::SE3 look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);
+
 }  // namespace rmgs::render

@@ -8,6 +8,7 @@
 
 #include "bag/bag_reader.hpp"
 #include "bag/bag_writer.hpp"
+#include "bag_test_util.hpp"
 #include "core/error.hpp"
 
 namespace rmgs::bag {
@@ -18,27 +19,10 @@ using ::testing::HasSubstr;
 
 constexpr core::TimeNs kT0 = 1700000000'000000000;
 
-fs::path temp_path(const std::string& stem) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::temp_directory_path() / "rmgs_test_bag";
-  fs::create_directories(dir);
-  return dir / (std::string("Errors_") + info->name() + "_" + stem);
-}
-
-DatasetConfig dataset() {
-  DatasetConfig d;
-  d.name = "test";
-  d.lidar_topic = "/livox/lidar";
-  d.imu_topic = "/livox/imu";
-  d.camera_topic = "/left_camera/image/compressed";
-  d.imu_accel_unit = sensors::AccelUnit::kG;
-  return d;
-}
-
 // A small valid bag with all three sensors; returns its path.
 fs::path write_good_bag(BagCompression compression = BagCompression::kNone) {
-  const auto path = temp_path("good.bag");
-  BagWriter w(path.string(), dataset(), compression);
+  const auto path = test::temp_bag("good.bag");
+  BagWriter w(path.string(), test::livo2_dataset(), compression);
   for (int i = 0; i < 20; ++i) {
     sensors::ImuSample s;
     s.stamp = kT0 + i * 5'000'000;
@@ -79,19 +63,19 @@ void dump(const fs::path& p, const std::vector<char>& bytes, std::size_t n) {
 }
 
 TEST(Errors, TheGoodBagReadsWithoutError) {
-  EXPECT_EQ(read_error(write_good_bag(), dataset()), "");
+  EXPECT_EQ(read_error(write_good_bag(), test::livo2_dataset()), "");
 }
 
 TEST(Errors, MissingFile) {
-  const auto e = read_error("/nonexistent/dir/x.bag", dataset());
+  const auto e = read_error("/nonexistent/dir/x.bag", test::livo2_dataset());
   EXPECT_THAT(e, HasSubstr("/nonexistent/dir/x.bag"));
   EXPECT_THAT(e, HasSubstr("file not found"));
 }
 
 TEST(Errors, NotABag) {
-  const auto path = temp_path("text.bag");
+  const auto path = test::temp_bag("text.bag");
   std::ofstream(path) << "hello, not a bag\n";
-  EXPECT_THAT(read_error(path, dataset()), HasSubstr("cannot be read as a ROS1 bag"));
+  EXPECT_THAT(read_error(path, test::livo2_dataset()), HasSubstr("cannot be read as a ROS1 bag"));
 }
 
 TEST(Errors, TruncatedFile) {
@@ -100,9 +84,9 @@ TEST(Errors, TruncatedFile) {
     ASSERT_GT(bytes.size(), 1000u);
     // Cut inside the chunk data, inside the index at the end, and a few bytes short.
     for (std::size_t n : {bytes.size() / 2, bytes.size() - 100, bytes.size() - 3}) {
-      const auto cut = temp_path("cut.bag");
+      const auto cut = test::temp_bag("cut.bag");
       dump(cut, bytes, n);
-      const auto e = read_error(cut, dataset());
+      const auto e = read_error(cut, test::livo2_dataset());
       EXPECT_THAT(e, HasSubstr(cut.string())) << n;
       EXPECT_THAT(e, HasSubstr("truncated or corrupt")) << n;
     }
@@ -115,9 +99,9 @@ TEST(Errors, CorruptCompressedChunkFailsPerMessage) {
     auto bytes = slurp(write_good_bag(compression));
     for (std::size_t i = bytes.size() / 3; i < bytes.size() / 3 + 64; ++i)
       bytes[i] = static_cast<char>(bytes[i] ^ 0x5A);
-    const auto path = temp_path("corrupt.bag");
+    const auto path = test::temp_bag("corrupt.bag");
     dump(path, bytes, bytes.size());
-    BagReader r(path.string(), dataset());
+    BagReader r(path.string(), test::livo2_dataset());
     try {
       r.next();
       FAIL() << "expected an InputError";
@@ -129,7 +113,7 @@ TEST(Errors, CorruptCompressedChunkFailsPerMessage) {
 }
 
 TEST(Errors, MissingTopicListsTheTopicsPresent) {
-  DatasetConfig d = dataset();
+  DatasetConfig d = test::livo2_dataset();
   d.camera_topic = "/camera/nope";
   const auto e = read_error(write_good_bag(), d);
   EXPECT_THAT(e, HasSubstr("camera topic '/camera/nope'"));
@@ -138,7 +122,7 @@ TEST(Errors, MissingTopicListsTheTopicsPresent) {
 }
 
 TEST(Errors, UnsupportedTypeOnATopic) {
-  DatasetConfig d = dataset();
+  DatasetConfig d = test::livo2_dataset();
   d.imu_topic = "/livox/lidar";  // a CustomMsg topic as IMU
   d.lidar_topic = "";
   const auto e = read_error(write_good_bag(), d);
@@ -147,7 +131,7 @@ TEST(Errors, UnsupportedTypeOnATopic) {
 }
 
 TEST(Errors, TypeDiffersFromTheConfiguredOne) {
-  DatasetConfig d = dataset();
+  DatasetConfig d = test::livo2_dataset();
   d.lidar_type = kPointCloud2Type;
   EXPECT_THAT(read_error(write_good_bag(), d),
               HasSubstr("has type livox_ros_driver/CustomMsg but the dataset config says "
@@ -165,15 +149,15 @@ TEST(Errors, Md5Mismatch) {
     ++hits;
   }
   ASSERT_GE(hits, 1u);
-  const auto path = temp_path("md5.bag");
+  const auto path = test::temp_bag("md5.bag");
   dump(path, bytes, bytes.size());
-  const auto e = read_error(path, dataset());
+  const auto e = read_error(path, test::livo2_dataset());
   EXPECT_THAT(e, HasSubstr("has MD5 00000000000000000000000000000000, expected " + md5));
 }
 
 TEST(Errors, UndecodableMessageNamesTopicAndIndexAndReadingGoesOn) {
-  const auto path = temp_path("badjpeg.bag");
-  DatasetConfig d = dataset();
+  const auto path = test::temp_bag("badjpeg.bag");
+  DatasetConfig d = test::livo2_dataset();
   d.lidar_topic = "";
   {
     BagWriter w(path.string(), d);
@@ -205,7 +189,7 @@ TEST(Errors, UndecodableMessageNamesTopicAndIndexAndReadingGoesOn) {
 
 TEST(WriterErrors, UnwritablePath) {
   try {
-    BagWriter w("/nonexistent/dir/out.bag", dataset());
+    BagWriter w("/nonexistent/dir/out.bag", test::livo2_dataset());
     FAIL() << "expected an InputError";
   } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("/nonexistent/dir/out.bag: cannot be written"));
@@ -213,9 +197,9 @@ TEST(WriterErrors, UnwritablePath) {
 }
 
 TEST(WriterErrors, BadPackets) {
-  DatasetConfig d = dataset();
+  DatasetConfig d = test::livo2_dataset();
   d.camera_topic = "";
-  BagWriter w(temp_path("w.bag").string(), d);
+  BagWriter w(test::temp_bag("w.bag").string(), d);
   sensors::ImuSample s;  // stamp 0
   EXPECT_THROW(w.write(s), core::InputError);
   sensors::CameraImage img;
@@ -229,9 +213,9 @@ TEST(WriterErrors, BadPackets) {
 }
 
 TEST(WriterErrors, RawImageSizeAndTypeConflicts) {
-  DatasetConfig d = dataset();
+  DatasetConfig d = test::livo2_dataset();
   d.camera_type = kCompressedImageType;
-  BagWriter w(temp_path("w.bag").string(), d);
+  BagWriter w(test::temp_bag("w.bag").string(), d);
   sensors::CameraImage raw;
   raw.stamp = kT0;
   raw.encoding = sensors::ImageEncoding::kRgb8;
@@ -240,7 +224,7 @@ TEST(WriterErrors, RawImageSizeAndTypeConflicts) {
   raw.data.resize(12);
   EXPECT_THROW(w.write(raw), core::InputError);  // the config wants CompressedImage
   d.camera_type = "auto";
-  BagWriter w2(temp_path("w2.bag").string(), d);
+  BagWriter w2(test::temp_bag("w2.bag").string(), d);
   raw.data.resize(11);
   EXPECT_THROW(w2.write(raw), core::InputError);  // 11 bytes for 2x2 rgb8
   raw.data.resize(12);

@@ -8,6 +8,7 @@
 #include "bag/bag_reader.hpp"
 #include "bag/bag_writer.hpp"
 #include "bag/dataset_config.hpp"
+#include "bag_test_util.hpp"
 
 namespace rmgs::bag {
 namespace {
@@ -20,26 +21,6 @@ using sensors::ImuSample;
 using sensors::LidarScan;
 
 constexpr core::TimeNs kT0 = 1700000000'000000000;
-
-fs::path temp_bag(const std::string& stem) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::temp_directory_path() / "rmgs_test_bag";
-  fs::create_directories(dir);
-  std::string name = std::string(info->test_suite_name()) + "_" + info->name() + "_" + stem;
-  for (char& c : name)
-    if (c == '/') c = '_';
-  return dir / (name + ".bag");
-}
-
-DatasetConfig livo2_dataset() {
-  DatasetConfig d;
-  d.name = "test";
-  d.lidar_topic = "/livox/lidar";
-  d.imu_topic = "/livox/imu";
-  d.camera_topic = "/left_camera/image/compressed";
-  d.imu_accel_unit = AccelUnit::kG;
-  return d;
-}
 
 // A JPEG header (SOI, JFIF APP0, baseline SOF0) with the given size, then EOI.
 std::vector<std::uint8_t> fake_jpeg(std::uint16_t w, std::uint16_t h, std::uint8_t fill) {
@@ -143,8 +124,8 @@ namespace {
 class RoundTrip : public ::testing::TestWithParam<BagCompression> {};
 
 TEST_P(RoundTrip, AllTypesComeBackEqualAndInTimeOrder) {
-  const auto path = temp_bag("all");
-  const DatasetConfig d = livo2_dataset();
+  const auto path = test::temp_bag("all.bag");
+  const DatasetConfig d = test::livo2_dataset();
   std::vector<sensors::SensorPacket> want;
   for (int i = 0; i < 60; ++i)  // 0.3 s of IMU at 200 Hz
     want.emplace_back(make_imu(kT0 + i * 5'000'000, i));
@@ -194,7 +175,7 @@ INSTANTIATE_TEST_SUITE_P(Compression, RoundTrip,
                          });
 
 TEST(RoundTripRaw, RawImagesAsSensorMsgsImage) {
-  const auto path = temp_bag("raw");
+  const auto path = test::temp_bag("raw.bag");
   DatasetConfig d;
   d.camera_topic = "/camera/image_raw";
   std::vector<sensors::SensorPacket> want;
@@ -225,9 +206,9 @@ TEST(RoundTripRaw, RawImagesAsSensorMsgsImage) {
 }
 
 TEST(RoundTripUnits, MetersPerSecondSamplesAreWrittenInTheDatasetUnit) {
-  const auto path = temp_bag("units");
-  DatasetConfig d = livo2_dataset();    // accel in g
-  d.lidar_topic = d.camera_topic = "";  // only IMU in this bag
+  const auto path = test::temp_bag("units.bag");
+  DatasetConfig d = test::livo2_dataset();  // accel in g
+  d.lidar_topic = d.camera_topic = "";      // only IMU in this bag
   ImuSample s = make_imu(kT0, 0);
   s.accel = {0, 0, sensors::kStandardGravity};
   s.unit = AccelUnit::kMetersPerSecond2;
@@ -243,8 +224,8 @@ TEST(RoundTripUnits, MetersPerSecondSamplesAreWrittenInTheDatasetUnit) {
 }
 
 TEST(RoundTripSpeed, TenHertzScansOf24kPointsWriteFasterThanRealTime) {
-  const auto path = temp_bag("speed");
-  DatasetConfig d = livo2_dataset();
+  const auto path = test::temp_bag("speed.bag");
+  DatasetConfig d = test::livo2_dataset();
   d.imu_topic = d.camera_topic = "";
   const LidarScan scan = make_scan(kT0, 24000);
   const auto t0 = std::chrono::steady_clock::now();
@@ -280,9 +261,9 @@ namespace {
 // A scan recorded at its end (as a real recorder writes it) comes out by its start stamp,
 // before the IMU samples recorded while it was being measured.
 TEST(BagRoundTrip, ScanRecordedAtItsEndIsReadInStampOrder) {
-  const auto path = temp_bag("late");
+  const auto path = test::temp_bag("late.bag");
   {
-    BagWriter w(path.string(), livo2_dataset());
+    BagWriter w(path.string(), test::livo2_dataset());
     ImuSample imu;
     imu.unit = AccelUnit::kG;
     imu.accel = {0, 0, 1};
@@ -292,7 +273,7 @@ TEST(BagRoundTrip, ScanRecordedAtItsEndIsReadInStampOrder) {
       w.write(imu);
     }
   }
-  DatasetConfig no_camera = livo2_dataset();
+  DatasetConfig no_camera = test::livo2_dataset();
   no_camera.camera_topic.clear();
   BagReader r(path.string(), no_camera);
   std::vector<core::TimeNs> stamps;

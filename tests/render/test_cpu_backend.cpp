@@ -140,3 +140,21 @@ TEST(CpuBackend, TrainingRecoversColoursAndLeavesFrozenSegmentsAlone) {
 
 }  // namespace
 }  // namespace rmgs::render
+
+namespace rmgs::render {
+namespace {
+
+TEST(LookAt, TargetOnTheOpticalAxisAndZUpIsImageUp) {
+  const Eigen::Vector3d eye(1, 2, 3), target(4, -2, 1);
+  const core::SE3 T = look_at(eye, target);
+  const Eigen::Vector3d p = T * target;
+  EXPECT_NEAR(p.x(), 0, 1e-12);
+  EXPECT_NEAR(p.y(), 0, 1e-12);
+  EXPECT_NEAR(p.z(), (target - eye).norm(), 1e-12);
+  EXPECT_LT((T * (target + Eigen::Vector3d::UnitZ())).y(), 0) << "world up is image up (-y)";
+  const core::SE3 down = look_at({0, 0, 5}, {0, 0, 0});
+  EXPECT_NEAR((down * Eigen::Vector3d(0, 0, 0)).z(), 5, 1e-12);
+}
+
+}  // namespace
+}  // namespace rmgs::render

@@ -13,22 +13,14 @@
 namespace rmgs::storage {
 namespace {
 
-// A camera at `eye` looking at `target`, z up.
-render::Camera look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int w, int h) {
+render::Camera view(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int w, int h) {
   render::Camera c;
   c.width = w;
   c.height = h;
   c.fx = c.fy = 0.9 * w;
   c.cx = 0.5 * (w - 1);
   c.cy = 0.5 * (h - 1);
-  const Eigen::Vector3d z = (target - eye).normalized();
-  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
-  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitX();
-  x.normalize();
-  const Eigen::Vector3d y = z.cross(x);
-  core::Mat3 R_wc;
-  R_wc << x, y, z;
-  c.T_camera_world = core::SE3(core::SO3::from_matrix(R_wc), eye).inverse();
+  c.T_camera_world = render::look_at(eye, target);
   return c;
 }
 
@@ -60,7 +52,7 @@ TEST(DonutRender, RendersAPlausibleObjectFromAllAround) {
         centre +
         2.2 * radius *
             Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
-    const render::RenderImages img = backend->render(look_at(eye, centre, 160, 120));
+    const render::RenderImages img = backend->render(view(eye, centre, 160, 120));
     write_ppm(out_dir + "/view" + std::to_string(k) + ".ppm", img);
     std::size_t covered = 0;
     double sum = 0, sum2 = 0;
