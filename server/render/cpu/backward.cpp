@@ -207,23 +207,19 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
   bool fast = false;  // the float kernel ran
 #ifdef RMGS_RASTER_AVX2
   if constexpr (std::is_same_v<T, float>) {
-    if (detail::simd::cpu_has_avx2()) {
-      const BwdTileF ctx{&st.proj,
-                         &bins,
-                         &st,
-                         &dL,
-                         has_rgb,
-                         has_depth,
-                         has_alpha,
-                         {bg[0], bg[1], bg[2]},
-                         W,
-                         H,
-                         slot_grads.get()};
-      tbb::enumerable_thread_specific<BwdScratchF> scratch;
-      tbb::parallel_for(0, bins.num_tiles(),
-                        [&](int tile) { bwd_tile_avx2(ctx, tile, scratch.local()); });
-      fast = true;
-    }
+    const BwdTileF ctx{&st.proj,
+                       &bins,
+                       &st,
+                       &dL,
+                       has_rgb,
+                       has_depth,
+                       has_alpha,
+                       {bg[0], bg[1], bg[2]},
+                       W,
+                       H,
+                       slot_grads.get()};
+    fast = detail::simd::for_tiles_avx2<BwdScratchF>(
+        bins.num_tiles(), [&](int tile, BwdScratchF& sc) { bwd_tile_avx2(ctx, tile, sc); });
   }
 #endif
   if (!fast) {

@@ -168,13 +168,9 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
   bool fast = false;  // the float kernel ran
 #ifdef RMGS_RASTER_AVX2
   if constexpr (std::is_same_v<T, float>) {
-    if (detail::simd::cpu_has_avx2()) {
-      const FwdTileF ctx{&proj, &bins, used.data(), &img, &st, {bg[0], bg[1], bg[2]}, W, H};
-      tbb::enumerable_thread_specific<FwdScratchF> scratch;
-      tbb::parallel_for(0, bins.num_tiles(),
-                        [&](int tile) { fwd_tile_avx2(ctx, tile, scratch.local()); });
-      fast = true;
-    }
+    const FwdTileF ctx{&proj, &bins, used.data(), &img, &st, {bg[0], bg[1], bg[2]}, W, H};
+    fast = detail::simd::for_tiles_avx2<FwdScratchF>(
+        bins.num_tiles(), [&](int tile, FwdScratchF& sc) { fwd_tile_avx2(ctx, tile, sc); });
   }
 #endif
   if (!fast) {

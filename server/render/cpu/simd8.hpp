@@ -9,6 +9,9 @@
 #include <cstdint>
 #include <cstring>
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wpsabi"  // vectors never cross a call (always_inline)
 #endif
@@ -24,6 +27,21 @@ inline bool cpu_has_avx2() {
   return has;
 }
 #endif
+
+// Runs kernel(tile, scratch) for every tile in parallel, each thread with its own Scratch,
+// when the AVX2 kernels may run; returns false otherwise (the caller runs its portable
+// loop). `kernel` must call a [[gnu::target("avx2")]] function.
+template <class Scratch, class Kernel>
+bool for_tiles_avx2([[maybe_unused]] int tiles, [[maybe_unused]] Kernel&& kernel) {
+#ifdef RMGS_RASTER_AVX2
+  if (!cpu_has_avx2()) return false;
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  tbb::parallel_for(0, tiles, [&](int tile) { kernel(tile, scratch.local()); });
+  return true;
+#else
+  return false;
+#endif
+}
 
 typedef float v8f __attribute__((vector_size(32)));
 typedef std::int32_t v8i __attribute__((vector_size(32)));
