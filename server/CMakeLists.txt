@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(sensors)
+add_subdirectory(frontend)
 add_subdirectory(map)
 add_subdirectory(render)
 add_subdirectory(storage)
