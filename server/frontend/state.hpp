@@ -21,13 +21,13 @@ using StateCov = Eigen::Matrix<double, kStateDim, kStateDim>;
 
 struct NavState {
   core::TimeNs stamp = 0;
-  core::SO3 R_world_imu;                                    // orientation of I in W
-  core::Vec3 p_world_imu = core::Vec3::Zero();              // position of I in W, m
-  core::Vec3 v_world = core::Vec3::Zero();                  // velocity of I in W, m/s
-  core::Vec3 gyro_bias = core::Vec3::Zero();                // rad/s, in I
-  core::Vec3 accel_bias = core::Vec3::Zero();               // m/s², in I
-  core::Vec3 gravity = core::Vec3(0, 0, -9.80665);          // in W, m/s²
-  double inv_exposure = 1.0;                                // camera inverse exposure (relative)
+  core::SO3 R_world_imu;                            // orientation of I in W
+  core::Vec3 p_world_imu = core::Vec3::Zero();      // position of I in W, m
+  core::Vec3 v_world = core::Vec3::Zero();          // velocity of I in W, m/s
+  core::Vec3 gyro_bias = core::Vec3::Zero();        // rad/s, in I
+  core::Vec3 accel_bias = core::Vec3::Zero();       // m/s², in I
+  core::Vec3 gravity = core::Vec3(0, 0, -9.80665);  // in W, m/s²
+  double inv_exposure = 1.0;                        // camera inverse exposure (relative)
 
   core::SE3 T_world_imu() const { return core::SE3(R_world_imu, p_world_imu); }
 

@@ -1,9 +1,54 @@
 #include "render/backend.hpp"
 
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
 #include "core/error.hpp"
 #include "render/cpu/cpu_backend.hpp"
 
 namespace rmgs::render {
+
+namespace {
+
+struct Registered {
+  BackendFactory make;
+  BackendAvailability unavailable_reason;
+};
+
+// Function-local statics: registrars in other libraries run during static initialization,
+// possibly before this file's globals would be constructed.
+std::mutex& registry_mutex() {
+  static std::mutex m;
+  return m;
+}
+std::map<std::string, Registered>& registry() {
+  static std::map<std::string, Registered> r;
+  return r;
+}
+
+// A copy of the entry for `kind`, or an empty one.
+Registered lookup(const std::string& kind) {
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  const auto it = registry().find(kind);
+  return it == registry().end() ? Registered{} : it->second;
+}
+
+}  // namespace
+
+void register_backend_factory(const std::string& kind, BackendFactory make,
+                              BackendAvailability unavailable_reason) {
+  if (kind == "cpu" || kind == "auto")
+    throw std::invalid_argument("register_backend_factory: '" + kind + "' is reserved");
+  if (!make || !unavailable_reason)
+    throw std::invalid_argument("register_backend_factory: empty function for '" + kind + "'");
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  registry()[kind] = Registered{std::move(make), std::move(unavailable_reason)};
+}
+
+bool has_backend_factory(const std::string& kind) {
+  return static_cast<bool>(lookup(kind).make);
+}
 
 BackendConfig parse_backend_config(const core::ConfigNode& s) {
   BackendConfig c;
@@ -44,12 +89,24 @@ BackendConfig parse_backend_config(const core::ConfigNode& s) {
 }
 
 std::unique_ptr<Backend> make_backend(const BackendConfig& config) {
-  if (config.kind == "cuda")
-    throw core::ConfigError(
-        "render.backend: 'cuda' was asked for, but this build has no CUDA render backend "
-        "(use 'cpu' or 'auto')");
-  if (config.kind != "cpu" && config.kind != "auto")
+  if (config.kind != "cpu" && config.kind != "auto" && config.kind != "cuda")
     throw core::ConfigError("render.backend: '" + config.kind + "' is not one of auto, cpu, cuda");
+  if (config.kind == "cuda" || config.kind == "auto") {
+    const Registered cuda = lookup("cuda");
+    if (cuda.make) {
+      const std::string why = cuda.unavailable_reason();
+      if (why.empty()) return cuda.make(config);
+      if (config.kind == "cuda")
+        throw core::ConfigError(
+            "render.backend: 'cuda' was asked for, but no CUDA device is usable (" + why +
+            "); use 'cpu' or 'auto'");
+    } else if (config.kind == "cuda") {
+      throw core::ConfigError(
+          "render.backend: 'cuda' was asked for, but this build has no CUDA render backend "
+          "(not built, or the program does not link rmgs_render_backends); use 'cpu' or "
+          "'auto'");
+    }
+  }
   return std::make_unique<cpu::CpuBackend>(config);
 }
 

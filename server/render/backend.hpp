@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -77,9 +78,27 @@ struct BackendConfig {
 // Reads the keys of a `render` section and checks it has no others.
 BackendConfig parse_backend_config(const core::ConfigNode& section);
 
-// kind "cpu" → the CPU reference backend; "auto" → CUDA when this build has it and a GPU
-// is present, else CPU; "cuda" → CUDA, or core::ConfigError saying why it is unavailable
-// (not built, or no device).
+// kind "cpu" → the CPU reference backend; "auto" → CUDA when a CUDA factory is registered
+// and reports a usable device, else CPU; "cuda" → CUDA, or core::ConfigError saying why it
+// is unavailable (not built / not linked, or no device, with the runtime's reason).
 std::unique_ptr<Backend> make_backend(const BackendConfig& config);
+
+// Registry of backends built outside this library. render must not depend on cuda/
+// (DESIGN.md §3: cuda depends on render), so the CUDA library registers itself: a static
+// registrar object in one of its translation units calls register_backend_factory() during
+// static initialization. Static archives drop object files nobody references, so a
+// consumer must link such a library whole-archive; the CMake target rmgs_render_backends
+// does that (link it to get every backend this build has).
+//
+// `make` builds the backend; `unavailable_reason` returns "" when the backend can be used
+// now (e.g. a device is present), else a human-readable reason (e.g. the CUDA runtime's
+// error string). Registering a kind again replaces the earlier entry; "cpu" and "auto"
+// are reserved (std::invalid_argument). Thread-safe; may be called before main().
+using BackendFactory = std::function<std::unique_ptr<Backend>(const BackendConfig&)>;
+using BackendAvailability = std::function<std::string()>;
+void register_backend_factory(const std::string& kind, BackendFactory make,
+                              BackendAvailability unavailable_reason);
+// Whether a factory for `kind` is registered (whether or not it is usable right now).
+bool has_backend_factory(const std::string& kind);
 
 }  // namespace rmgs::render

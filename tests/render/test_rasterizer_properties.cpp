@@ -216,7 +216,7 @@ void time_scene(const Camera& cam, const map::Gaussians& g, const char* name) {
     cpu::project(g, cam, proj);
     const auto t3 = clock::now();
     cpu::TileBins bins;
-    cpu::bin_tiles(proj.means2d, proj.radii, proj.depths, cam.width, cam.height, bins);
+    cpu::bin_tiles(proj, cam.width, cam.height, bins);
     best_p = std::min(best_p, ms(t3 - t2));
     best_b = std::min(best_b, ms(clock::now() - t3));
     best_f = std::min(best_f, ms(t1 - t0));

@@ -43,7 +43,7 @@ void check_grad_size(std::size_t got, std::size_t want, const char* what) {
 // Per splat, the per-pixel gradient terms accumulate lane-wise over its pixels, then the
 // lanes are summed in a fixed order: deterministic, and independent of the code path.
 struct BwdTileF {
-  const ProjectedT<float>* proj;
+  const std::vector<Splat<float>>* splats;
   const TileBins* bins;
   const ForwardState<float>* st;
   const ImageGradsT<float>* dL;
@@ -66,7 +66,7 @@ RMGS_SIMD_INLINE void bwd_tile_f32(const BwdTileF& c, int tile, BwdScratchF& sc)
   const TileBins& bins = *c.bins;
   const ForwardState<float>& st = *c.st;
   const ImageGradsT<float>& dL = *c.dL;
-  detail::gather_tile(*c.proj, bins, tile, sc.splats);
+  detail::gather_tile(*c.splats, bins, tile, sc.splats);
   const int m = static_cast<int>(sc.splats.size());
   if (m == 0) return;
   const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
@@ -147,7 +147,8 @@ RMGS_SIMD_INLINE void bwd_tile_f32(const BwdTileF& c, int tile, BwdScratchF& sc)
         const v8f gr = load8(sc.gr + o), gg = load8(sc.gg + o), gb = load8(sc.gb + o),
                   gd = load8(sc.gd + o), tgT = load8(sc.tgT + o);
         const v8f one_minus = 1.f - alpha;
-        const v8f tr_i = tr / one_minus;  // transmittance in front of splat j
+        const v8f inv_one_minus = 1.f / one_minus;  // one division for both uses
+        const v8f tr_i = tr * inv_one_minus;        // transmittance in front of splat j
         const v8f w = alpha * tr_i;
         acc[kR] += and_zero(ok, w * gr);
         acc[kG] += and_zero(ok, w * gg);
@@ -155,7 +156,7 @@ RMGS_SIMD_INLINE void bwd_tile_f32(const BwdTileF& c, int tile, BwdScratchF& sc)
         acc[kZ] += and_zero(ok, w * gd);
         const v8f dalpha =
             tr_i * ((sr - ar) * gr + (sg - ag) * gg + (sb - ab) * gb + (sz - ad) * gd) -
-            tgT / one_minus;
+            tgT * inv_one_minus;
         store8(sc.ar + o, sel(ok, alpha * sr + one_minus * ar, ar));
         store8(sc.ag + o, sel(ok, alpha * sg + one_minus * ag, ag));
         store8(sc.ab + o, sel(ok, alpha * sb + one_minus * ab, ab));
@@ -180,7 +181,7 @@ RMGS_SIMD_INLINE void bwd_tile_f32(const BwdTileF& c, int tile, BwdScratchF& sc)
 // Only where AVX2 is there at run time (x86; the binary stays portable): elsewhere the
 // generic loop of the caller runs, as fast as before on such machines.
 #ifdef RMGS_RASTER_AVX2
-[[gnu::target("avx2")]] void bwd_tile_avx2(const BwdTileF& c, int tile, BwdScratchF& sc) {
+[[RMGS_AVX2_TARGET]] void bwd_tile_avx2(const BwdTileF& c, int tile, BwdScratchF& sc) {
   bwd_tile_f32(c, tile, sc);
 }
 #endif
@@ -207,7 +208,7 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
   bool fast = false;  // the float kernel ran
 #ifdef RMGS_RASTER_AVX2
   if constexpr (std::is_same_v<T, float>) {
-    const BwdTileF ctx{&st.proj,
+    const BwdTileF ctx{&st.splats,
                        &bins,
                        &st,
                        &dL,
@@ -236,7 +237,7 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(0, bins.num_tiles(), [&](int tile) {
       Scratch& sc = scratch.local();
-      detail::gather_tile(st.proj, bins, tile, sc.splats);
+      detail::gather_tile(st.splats, bins, tile, sc.splats);
       const int m = static_cast<int>(sc.splats.size());
       if (m == 0) return;
       const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, W, H);

@@ -9,67 +9,22 @@
 #include <vector>
 
 #include "render/cpu/projection.hpp"
+#include "render/cpu/splat.hpp"
 #include "render/cpu/tile_binning.hpp"
 
 namespace rmgs::render::cpu::detail {
 
-// One list entry, gathered contiguously per tile so the pixel loop streams through memory.
+// Copies the packed splats of tile `tile`'s list, in list order, into `out`, so the pixel
+// loops stream through memory.
 template <class T>
-struct Splat {
-  T mx, my;      // screen mean, pixels
-  T ca, cb, cc;  // conic
-  T opacity;
-  T r, g, b;
-  T z;
-  T ex, ey;     // half extents (pixels) of the region where alpha >= 1/255; < 0: nowhere
-  T min_power;  // below it alpha < 1/255 for sure: skips exp() (conservative bound)
-};
-
-template <class T>
-void gather_tile(const ProjectedT<T>& proj, const TileBins& bins, int tile,
+void gather_tile(const std::vector<Splat<T>>& packed, const TileBins& bins, int tile,
                  std::vector<Splat<T>>& out) {
   const std::uint32_t b = bins.tile_offsets[tile], e = bins.tile_offsets[tile + 1];
   out.resize(e - b);
   constexpr std::uint32_t kAhead = 8;  // entries: their Gaussians are scattered in memory
   for (std::uint32_t k = b; k < e; ++k) {
-    if (k + kAhead < e) {
-      const std::uint32_t f = bins.ids[k + kAhead];
-      __builtin_prefetch(&proj.means2d[f]);
-      __builtin_prefetch(&proj.conics[f]);
-      __builtin_prefetch(&proj.colors[f]);
-      __builtin_prefetch(&proj.opacities[f]);
-      __builtin_prefetch(&proj.depths[f]);
-    }
-    const std::uint32_t i = bins.ids[k];
-    const auto& cn = proj.conics[i];
-    const auto& col = proj.colors[i];
-    Splat<T>& s = out[k - b];
-    s = {proj.means2d[i].x(),
-         proj.means2d[i].y(),
-         cn[0],
-         cn[1],
-         cn[2],
-         proj.opacities[i],
-         col[0],
-         col[1],
-         col[2],
-         proj.depths[i],
-         T(-1),
-         T(-1),
-         T(0)};
-    // alpha >= 1/255 needs power >= -ln(255 o): inside the ellipse dᵀ C d <= 2 ln(255 o),
-    // whose extents are sqrt(2 ln(255 o) Σ_xx), sqrt(2 ln(255 o) Σ_yy) with Σ = C⁻¹.
-    // Skipping pixels outside it is exact; the slack only absorbs rounding.
-    const T tau = std::log(T(255) * s.opacity);
-    const T det = s.ca * s.cc - s.cb * s.cb;
-    if (!(tau > T(0))) continue;
-    s.min_power = -tau * T(1.0001) - T(1e-4);
-    if (!(det > T(0)) || !(s.ca > T(0))) {
-      s.ex = s.ey = T(1e30);  // not positive definite: no bound, test every pixel
-      continue;
-    }
-    s.ex = std::sqrt(T(2) * tau * s.cc / det) * T(1.001) + T(0.01);
-    s.ey = std::sqrt(T(2) * tau * s.ca / det) * T(1.001) + T(0.01);
+    if (k + kAhead < e) __builtin_prefetch(&packed[bins.ids[k + kAhead]]);
+    out[k - b] = packed[bins.ids[k]];
   }
 }
 
@@ -88,7 +43,8 @@ inline T power_at(const Splat<T>& s, T dx, T dy) {
 }
 
 // exp() for the compositing loops. float: branch-free (so loops over it vectorize), with
-// relative error ~1e-7 over the range used (x <= 0); double: std::exp (reference path).
+// relative error < 3e-7 over the range used (x <= 0: the degree-6 Taylor polynomial on
+// |r| <= ln2/2 leaves r^7/7! < 1.3e-7); double: std::exp (reference path).
 inline double exp_fast(double x) {
   return std::exp(x);
 }
@@ -96,8 +52,7 @@ inline float exp_fast(float x) {
   x = x < -87.f ? -87.f : (x > 88.f ? 88.f : x);
   const float n = (x * 1.44269504f + 12582912.f) - 12582912.f;  // round(x / ln 2)
   const float r = (x - n * 0.693359375f) + n * 2.12194440e-4f;  // Cody-Waite: x - n ln 2
-  float p = 1.f / 5040.f;
-  p = p * r + 1.f / 720.f;
+  float p = 1.f / 720.f;
   p = p * r + 1.f / 120.f;
   p = p * r + 1.f / 24.f;
   p = p * r + 1.f / 6.f;

@@ -26,7 +26,7 @@ struct FwdScratchF {
 };
 
 struct FwdTileF {
-  const ProjectedT<float>* proj;
+  const std::vector<Splat<float>>* splats;
   const TileBins* bins;
   std::uint8_t* used;
   RenderImagesT<float>* img;
@@ -39,7 +39,7 @@ RMGS_SIMD_INLINE void fwd_tile_f32(const FwdTileF& c, int tile, FwdScratchF& sc)
   using namespace detail::simd;
   using R = Rules<float>;
   const TileBins& bins = *c.bins;
-  detail::gather_tile(*c.proj, bins, tile, sc.splats);
+  detail::gather_tile(*c.splats, bins, tile, sc.splats);
   const std::uint32_t base = bins.tile_offsets[tile];
   const int m = static_cast<int>(sc.splats.size());
   const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
@@ -122,7 +122,7 @@ RMGS_SIMD_INLINE void fwd_tile_f32(const FwdTileF& c, int tile, FwdScratchF& sc)
 // Only where AVX2 is there at run time (x86; the binary stays portable): elsewhere the
 // generic loop of the caller runs, as fast as before on such machines.
 #ifdef RMGS_RASTER_AVX2
-[[gnu::target("avx2")]] void fwd_tile_avx2(const FwdTileF& c, int tile, FwdScratchF& sc) {
+[[RMGS_AVX2_TARGET]] void fwd_tile_avx2(const FwdTileF& c, int tile, FwdScratchF& sc) {
   fwd_tile_f32(c, tile, sc);
 }
 #endif
@@ -140,7 +140,8 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
   st.width = W;
   st.height = H;
   if (state && &state->proj != &proj) st.proj = proj;
-  bin_tiles(proj.means2d, proj.radii, proj.depths, W, H, st.bins);
+  bin_tiles(proj, W, H, st.bins);
+  detail::pack_splats(proj, st.splats);
   const TileBins& bins = st.bins;
   detail::reserve_huge(st.final_T, npix);
   detail::reserve_huge(st.n_taken, npix);
@@ -168,7 +169,7 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
   bool fast = false;  // the float kernel ran
 #ifdef RMGS_RASTER_AVX2
   if constexpr (std::is_same_v<T, float>) {
-    const FwdTileF ctx{&proj, &bins, used.data(), &img, &st, {bg[0], bg[1], bg[2]}, W, H};
+    const FwdTileF ctx{&st.splats, &bins, used.data(), &img, &st, {bg[0], bg[1], bg[2]}, W, H};
     fast = detail::simd::for_tiles_avx2<FwdScratchF>(
         bins.num_tiles(), [&](int tile, FwdScratchF& sc) { fwd_tile_avx2(ctx, tile, sc); });
   }
@@ -183,7 +184,7 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(0, bins.num_tiles(), [&](int tile) {
       Scratch& sc = scratch.local();
-      detail::gather_tile(proj, bins, tile, sc.splats);
+      detail::gather_tile(st.splats, bins, tile, sc.splats);
       const std::uint32_t base = bins.tile_offsets[tile];
       const int m = static_cast<int>(sc.splats.size());
       const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, W, H);

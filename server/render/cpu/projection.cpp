@@ -20,11 +20,13 @@ void ProjectedT<T>::resize(std::size_t n) {
   detail::reserve_huge(color_clamped, n);
   detail::reserve_huge(opacities, n);
   detail::reserve_huge(radii, n);
+  detail::reserve_huge(extents, n);
   means2d.assign(n, Vec2::Zero());
   conics.assign(n, {T(0), T(0), T(0)});
   depths.assign(n, T(0));
   colors.assign(n, {T(0), T(0), T(0)});
   color_clamped.assign(n, 0);
+  extents.assign(n, {T(-1), T(-1), T(0)});
   opacities.assign(n, T(0));
   radii.assign(n, 0);
 }
@@ -121,6 +123,18 @@ Ewa<T> ewa(const map::GaussiansT<T>& g, std::size_t i, const ViewT<T>& V, const 
 }  // namespace
 
 template <class T>
+std::array<T, 3> alpha_extent(T a, T b, T c, T opacity) {
+  const T tau = std::log(T(255) * opacity);
+  if (!(tau > T(0))) return {T(-1), T(-1), T(0)};
+  const T min_power = -tau * T(1.0001) - T(1e-4);
+  const T det = a * c - b * b;
+  if (!(det > T(0)) || !(a > T(0)))
+    return {T(1e30), T(1e30), min_power};  // not positive definite: no bound
+  return {std::sqrt(T(2) * tau * c / det) * T(1.001) + T(0.01),
+          std::sqrt(T(2) * tau * a / det) * T(1.001) + T(0.01), min_power};
+}
+
+template <class T>
 void project(const map::GaussiansT<T>& g, const Camera& cam, ProjectedT<T>& out) {
   const std::size_t n = g.size();
   out.resize(n);
@@ -151,6 +165,8 @@ void project(const map::GaussiansT<T>& g, const Camera& cam, ProjectedT<T>& out)
       out.conics[i] = {e.c / det, -e.b / det, e.a / det};
       out.depths[i] = p.z();
       out.opacities[i] = T(1) / (T(1) + std::exp(-g.opacity_logits[i]));
+      const auto& cn = out.conics[i];
+      out.extents[i] = alpha_extent(cn[0], cn[1], cn[2], out.opacities[i]);
       const Vec3<T> dir = (g.means[i] - V.centre).normalized();
       sh_basis<T>(g.sh_degree, dir, Y);
       const T* sh = g.sh_of(i);
@@ -269,6 +285,8 @@ void project_backward(const map::GaussiansT<T>& g, const Camera& cam, const Proj
   });
 }
 
+template std::array<float, 3> alpha_extent<float>(float, float, float, float);
+template std::array<double, 3> alpha_extent<double>(double, double, double, double);
 template struct ProjectedT<float>;
 template struct ProjectedT<double>;
 template struct ScreenGradsT<float>;

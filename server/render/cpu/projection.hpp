@@ -23,10 +23,21 @@ struct ProjectedT {
   std::vector<std::uint8_t> color_clamped;  // bit c set where channel c was clamped at 0
   std::vector<T> opacities;                 // sigmoid(logit)
   std::vector<int> radii;                   // ceil(3 sqrt(λmax)) pixels; 0 = culled
+  // (ex, ey, min_power): half extents (px) of the box holding every pixel where
+  // alpha >= 1/255 (ex < 0: none), and an exponent below which alpha < 1/255 for sure.
+  std::vector<std::array<T, 3>> extents;
 
   std::size_t size() const { return means2d.size(); }
   void resize(std::size_t n);
 };
+
+// The alpha >= 1/255 region of a splat with conic (a, b, c) and opacity o, as stored in
+// ProjectedT::extents. alpha >= 1/255 needs power >= -ln(255 o): inside the ellipse
+// dᵀ C d <= 2 ln(255 o), whose extents are sqrt(2 ln(255 o) Σ_xx), sqrt(2 ln(255 o) Σ_yy)
+// with Σ = C⁻¹. Skipping pixels outside it is exact; the slack absorbs rounding (and the
+// finite-difference steps of the gradient tests).
+template <class T>
+std::array<T, 3> alpha_extent(T a, T b, T c, T opacity);
 
 // The camera in the scalar type, with the derived quantities both passes use.
 template <class T>

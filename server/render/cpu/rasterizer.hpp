@@ -20,6 +20,7 @@
 
 #include "render/camera.hpp"
 #include "render/cpu/projection.hpp"
+#include "render/cpu/splat.hpp"
 #include "render/cpu/tile_binning.hpp"
 #include "render/images.hpp"
 
@@ -37,10 +38,11 @@ struct RasterOptions {
 template <class T>
 struct ForwardState {
   int width = 0, height = 0;
-  ProjectedT<T> proj;                  // per-Gaussian screen-space data
-  TileBins bins;                       // per-tile depth-sorted lists
-  std::vector<T> final_T;              // per pixel: transmittance after the last Gaussian
-  std::vector<std::uint32_t> n_taken;  // per pixel: list entries up to the last one used
+  ProjectedT<T> proj;                    // per-Gaussian screen-space data
+  TileBins bins;                         // per-tile depth-sorted lists
+  std::vector<detail::Splat<T>> splats;  // per Gaussian: the compositing record
+  std::vector<T> final_T;                // per pixel: transmittance after the last Gaussian
+  std::vector<std::uint32_t> n_taken;    // per pixel: list entries up to the last one used
 };
 
 // Renders `g` into `cam`. When `state` is non-null it is filled for backward().

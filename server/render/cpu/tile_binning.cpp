@@ -3,15 +3,67 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstring>
 
 #include "render/cpu/huge_pages.hpp"
+#include "render/cpu/projection.hpp"
 
 namespace rmgs::render::cpu {
 
+namespace {
+
+// The visible Gaussians (radius > 0) front to back, ties by index. Sorting once here makes
+// every tile's list come out in depth order from the fill below, with no per-tile sort.
+// float: a stable LSD radix sort of the depth bits (positive floats order as their bits;
+// the near plane keeps visible depths > 0); double (tests only): a comparison sort.
+std::vector<std::uint32_t> depth_order(const std::vector<int>& radii,
+                                       const std::vector<float>& depths) {
+  std::vector<std::uint32_t> ids, tmp;
+  std::vector<std::uint32_t> keys, ktmp;
+  for (std::size_t i = 0; i < radii.size(); ++i)
+    if (radii[i] > 0) ids.push_back(static_cast<std::uint32_t>(i));
+  keys.resize(ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const float d = depths[ids[k]] > 0.f ? depths[ids[k]] : 0.f;
+    std::memcpy(&keys[k], &d, sizeof d);
+  }
+  tmp.resize(ids.size());
+  ktmp.resize(ids.size());
+  constexpr int kBits = 11, kBuckets = 1 << kBits;
+  for (int shift = 0; shift < 32; shift += kBits) {
+    std::uint32_t hist[kBuckets + 1] = {};
+    for (const std::uint32_t k : keys)
+      ++hist[((k >> shift) & (kBuckets - 1)) + 1];
+    for (int b = 0; b < kBuckets; ++b)
+      hist[b + 1] += hist[b];
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const std::uint32_t e = hist[(keys[k] >> shift) & (kBuckets - 1)]++;
+      tmp[e] = ids[k];
+      ktmp[e] = keys[k];
+    }
+    ids.swap(tmp);
+    keys.swap(ktmp);
+  }
+  return ids;
+}
+
+std::vector<std::uint32_t> depth_order(const std::vector<int>& radii,
+                                       const std::vector<double>& depths) {
+  std::vector<std::uint32_t> ids;
+  for (std::size_t i = 0; i < radii.size(); ++i)
+    if (radii[i] > 0) ids.push_back(static_cast<std::uint32_t>(i));
+  std::sort(ids.begin(), ids.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return depths[a] < depths[b] || (depths[a] == depths[b] && a < b);
+  });
+  return ids;
+}
+
+}  // namespace
+
 template <class T>
-void bin_tiles(const std::vector<Eigen::Matrix<T, 2, 1>>& means2d, const std::vector<int>& radii,
-               const std::vector<T>& depths, int width, int height, TileBins& bins) {
-  const std::size_t n = means2d.size();
+void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins) {
+  const auto& radii = proj.radii;
+  const std::size_t n = proj.size();
   bins.tiles_x = (width + kTileSize - 1) / kTileSize;
   bins.tiles_y = (height + kTileSize - 1) / kTileSize;
   const int num_tiles = bins.num_tiles();
@@ -20,28 +72,28 @@ void bin_tiles(const std::vector<Eigen::Matrix<T, 2, 1>>& means2d, const std::ve
   detail::reserve_huge(rects, n);
   rects.resize(n);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
-    if (radii[i] > 0)
-      rects[i] = tile_rect(means2d[i].x(), means2d[i].y(), radii[i], bins.tiles_x, bins.tiles_y);
+    if (radii[i] <= 0 || !(proj.extents[i][0] >= T(0))) return;
+    const T r = T(radii[i]);
+    rects[i] = tile_rect(proj.means2d[i].x(), proj.means2d[i].y(), std::min(r, proj.extents[i][0]),
+                         std::min(r, proj.extents[i][1]), bins.tiles_x, bins.tiles_y);
   });
+  const std::vector<std::uint32_t> order = depth_order(radii, proj.depths);
+  const std::size_t nv = order.size();
 
-  // Chunks of Gaussians count and fill in parallel; each chunk writes, per tile, after
-  // the entries of all earlier chunks, so the result equals a serial fill in Gaussian
-  // order (each tile's list sorted by index) whatever the chunking or thread count.
+  // Chunks of the depth order count and fill in parallel; each chunk writes, per tile,
+  // after the entries of all earlier chunks, so the result equals a serial fill in depth
+  // order whatever the chunking or thread count.
   constexpr std::size_t kChunk = 4096;
-  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  const std::size_t chunks = (nv + kChunk - 1) / kChunk;
   std::vector<std::uint32_t> counts(chunks * num_tiles, 0);  // [chunk][tile]
-  std::vector<std::uint32_t> chunk_entries(chunks + 1, 0);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::uint32_t* cnt = counts.data() + c * num_tiles;
-    std::uint32_t total = 0;
-    for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
-      const TileRect& r = rects[i];
-      total += r.count();
+    for (std::size_t k = c * kChunk; k < std::min(nv, (c + 1) * kChunk); ++k) {
+      const TileRect& r = rects[order[k]];
       for (int ty = r.y0; ty < r.y1; ++ty)
         for (int tx = r.x0; tx < r.x1; ++tx)
           ++cnt[ty * bins.tiles_x + tx];
     }
-    chunk_entries[c + 1] = total;
   });
   bins.gaussian_offsets.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i)
@@ -66,43 +118,21 @@ void bin_tiles(const std::vector<Eigen::Matrix<T, 2, 1>>& means2d, const std::ve
   bins.slots.resize(m);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::uint32_t* cursor = counts.data() + c * num_tiles;
-    for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+    for (std::size_t k = c * kChunk; k < std::min(nv, (c + 1) * kChunk); ++k) {
+      const std::uint32_t i = order[k];
       const TileRect& r = rects[i];
       std::uint32_t slot = bins.gaussian_offsets[i];
       for (int ty = r.y0; ty < r.y1; ++ty)
         for (int tx = r.x0; tx < r.x1; ++tx) {
           const std::uint32_t e = cursor[ty * bins.tiles_x + tx]++;
-          bins.ids[e] = static_cast<std::uint32_t>(i);
+          bins.ids[e] = i;
           bins.slots[e] = slot++;
         }
     }
   });
-
-  struct Key {
-    T depth;
-    std::uint32_t id, slot;
-  };
-  tbb::parallel_for(0, num_tiles, [&](int t) {
-    const std::uint32_t b = bins.tile_offsets[t], e = bins.tile_offsets[t + 1];
-    if (e - b < 2) return;
-    std::vector<Key> keys(e - b);
-    for (std::uint32_t k = b; k < e; ++k)
-      keys[k - b] = {depths[bins.ids[k]], bins.ids[k], bins.slots[k]};
-    std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& c) {
-      return a.depth < c.depth || (a.depth == c.depth && a.id < c.id);
-    });
-    for (std::uint32_t k = b; k < e; ++k) {
-      bins.ids[k] = keys[k - b].id;
-      bins.slots[k] = keys[k - b].slot;
-    }
-  });
 }
 
-template void bin_tiles<float>(const std::vector<Eigen::Matrix<float, 2, 1>>&,
-                               const std::vector<int>&, const std::vector<float>&, int, int,
-                               TileBins&);
-template void bin_tiles<double>(const std::vector<Eigen::Matrix<double, 2, 1>>&,
-                                const std::vector<int>&, const std::vector<double>&, int, int,
-                                TileBins&);
+template void bin_tiles<float>(const ProjectedT<float>&, int, int, TileBins&);
+template void bin_tiles<double>(const ProjectedT<double>&, int, int, TileBins&);
 
 }  // namespace rmgs::render::cpu

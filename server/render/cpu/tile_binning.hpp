@@ -18,7 +18,7 @@ struct TileRect {
 };
 
 template <class T>
-inline TileRect tile_rect(T u, T v, int radius, int tiles_x, int tiles_y) {
+inline TileRect tile_rect(T u, T v, T rx, T ry, int tiles_x, int tiles_y) {
   const auto clampi = [](int a, int hi) { return a < 0 ? 0 : (a > hi ? hi : a); };
   // floor() of a huge value would overflow int: clamp in T first.
   const auto tile_of = [](T p) {
@@ -26,11 +26,15 @@ inline TileRect tile_rect(T u, T v, int radius, int tiles_x, int tiles_y) {
     return t < T(-1) ? -1 : (t > T(1 << 20) ? (1 << 20) : static_cast<int>(t));
   };
   TileRect r;
-  r.x0 = clampi(tile_of(u - T(radius)), tiles_x);
-  r.x1 = clampi(tile_of(u + T(radius)) + 1, tiles_x);
-  r.y0 = clampi(tile_of(v - T(radius)), tiles_y);
-  r.y1 = clampi(tile_of(v + T(radius)) + 1, tiles_y);
+  r.x0 = clampi(tile_of(u - rx), tiles_x);
+  r.x1 = clampi(tile_of(u + rx) + 1, tiles_x);
+  r.y0 = clampi(tile_of(v - ry), tiles_y);
+  r.y1 = clampi(tile_of(v + ry) + 1, tiles_y);
   return r;
+}
+template <class T>
+inline TileRect tile_rect(T u, T v, int radius, int tiles_x, int tiles_y) {
+  return tile_rect(u, v, T(radius), T(radius), tiles_x, tiles_y);
 }
 
 // Per-tile lists in compressed form. Each (tile, Gaussian) overlap is an "entry"; entries
@@ -49,9 +53,13 @@ struct TileBins {
   std::size_t num_entries() const { return ids.size(); }
 };
 
-// Builds the bins for Gaussians with screen means (u, v), radii (0 = culled) and depths.
 template <class T>
-void bin_tiles(const std::vector<Eigen::Matrix<T, 2, 1>>& means2d, const std::vector<int>& radii,
-               const std::vector<T>& depths, int width, int height, TileBins& bins);
+struct ProjectedT;
+
+// Builds the bins of projected Gaussians (radius 0 = culled). A Gaussian is binned to the
+// tiles of its 3-sigma box cut to its alpha >= 1/255 box (ProjectedT::extents): the tiles
+// it can reach a pixel of, often far fewer than the 3-sigma square's.
+template <class T>
+void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins);
 
 }  // namespace rmgs::render::cpu
