@@ -43,9 +43,12 @@ struct Plane {
 // plane (only the centre is set). No allocation.
 void fit_plane(const VoxelPoint* pts, std::size_t n, double min_eigen_threshold, Plane* out);
 
-// The association of a world point to a plane, for the LiDAR update (FAST-LIVO2 pointWithVar
-// → ptpl): the residual r = nᵀp + d and its variance. The IESKF row is
-// H = nᵀ [−R_WI [p_I]×, I, 0 ...] with r as measurement, weight 1 / (sigma_l + eps).
+// The association of a world point to a plane, for the LiDAR update (FAST-LIVO2's ptpl): the
+// residual r = nᵀp + d and its variance. The IESKF row is H = nᵀ [−R_WI [p_I]×, I, 0 ...]
+// (nᵀ world_point_pose_jacobian(), point_covariance.hpp) with weight 1 / (sigma_l + eps)
+// (PAPER.md). sigma_l uses the covariance given to the test (in VoxelMap the world covariance
+// with pose noise); FAST-LIVO2 weights with the measurement part only, i.e.
+// 1 / (0.001 + sigma_plane + nᵀ R Σ_I Rᵀ n), which sigma_plane allows computing.
 struct PlaneMatch {
   core::Vec3 normal = core::Vec3::UnitZ();  // W, unit
   core::Vec3 centre = core::Vec3::Zero();   // W

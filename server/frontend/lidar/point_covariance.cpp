@@ -4,6 +4,8 @@
 
 namespace rmgs::frontend {
 
+static_assert(kPos == kRot + 3, "the [δθ, δp] block of the state covariance must be contiguous");
+
 LidarNoise parse_lidar_noise(const core::ConfigNode& s) {
   LidarNoise n;
   n.range_std_m = s.get_in_range<double>("range_std_m", n.range_std_m, 0.0, 10.0);
