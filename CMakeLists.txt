@@ -35,7 +35,7 @@ find_package(spdlog REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(embree 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -85,6 +85,24 @@ add_subdirectory(server)
 add_subdirectory(client)
 if(RMGS_HAVE_CUDA)
   add_subdirectory(cuda)
+endif()
+
+# Every render backend this build has, for executables and tests: rmgs_render (CPU) and,
+# when built, rmgs_cuda. rmgs_cuda registers itself with render::make_backend from a static
+# object that nothing references by name, and a static archive's unreferenced objects are
+# dropped by the linker, so it is linked WHOLE_ARCHIVE (CMake >= 3.24 LINK_LIBRARY
+# feature: --whole-archive ... --no-whole-archive around it). Link only this target, never
+# rmgs_cuda directly as well: CMake refuses one library with and without the feature.
+add_library(rmgs_render_backends INTERFACE)
+target_link_libraries(rmgs_render_backends INTERFACE rmgs_render)
+if(RMGS_HAVE_CUDA)
+  if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.24)
+    target_link_libraries(rmgs_render_backends INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,rmgs_cuda>")
+  else()  # GNU ld / lld spelling of the same
+    target_link_libraries(rmgs_render_backends INTERFACE
+      "-Wl,--whole-archive" rmgs_cuda "-Wl,--no-whole-archive")
+  endif()
+  target_compile_definitions(rmgs_render_backends INTERFACE RMGS_HAVE_CUDA_BACKEND=1)
 endif()
 
 if(RMGS_BUILD_TESTS)

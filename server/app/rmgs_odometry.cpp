@@ -1,0 +1,190 @@
+// rmgs-odometry: the front-end alone on a bag, as fast as possible: writes the estimated
+// IMU trajectory (TUM) and prints per-frame timing and memory.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bag/bag_reader.hpp"
+#include "bag/dataset_config.hpp"
+#include "core/config_node.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/progress_bar.hpp"
+#include "frontend/estimator.hpp"
+#include "sensors/sensor_config.hpp"
+#include "storage/tum_trajectory.hpp"
+
+namespace {
+
+using namespace rmgs;
+
+void usage(std::FILE* f) {
+  std::fprintf(f,
+               "usage: rmgs-odometry BAG --dataset D.yaml --sensors S.yaml --out est.tum\n"
+               "                     [--mode lio|livo] [--config F.yaml] [--log-level L]\n"
+               "  BAG          ROS1 bag with the dataset's IMU, LiDAR and camera topics\n"
+               "  --dataset    topic configuration (config/datasets/*.yaml)\n"
+               "  --sensors    rig calibration (config/sensors/*.yaml)\n"
+               "  --out        estimated T_world_imu per update, TUM (t tx ty tz qx qy qz qw)\n"
+               "  --mode       lio: LiDAR-inertial, updates at scan ends; livo (default):\n"
+               "               LiDAR-inertial-visual, updates at image times\n"
+               "  --config     YAML with a `frontend:` section (defaults: FAST-LIVO2 Avia)\n"
+               "  --log-level  trace|debug|info|warn|error (default info)\n");
+}
+
+struct Options {
+  std::string bag, dataset, sensors, out, mode, config, log_level = "info";
+};
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
+  return v[i];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "rmgs-odometry: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--dataset")
+      o.dataset = value();
+    else if (a == "--sensors")
+      o.sensors = value();
+    else if (a == "--out")
+      o.out = value();
+    else if (a == "--mode")
+      o.mode = value();
+    else if (a == "--config")
+      o.config = value();
+    else if (a == "--log-level")
+      o.log_level = value();
+    else if (a == "-h" || a == "--help") {
+      usage(stdout);
+      return 0;
+    } else if (!a.empty() && a[0] == '-') {
+      std::fprintf(stderr, "rmgs-odometry: unknown option %s\n", a.c_str());
+      usage(stderr);
+      return 2;
+    } else if (o.bag.empty()) {
+      o.bag = a;
+    } else {
+      std::fprintf(stderr, "rmgs-odometry: more than one bag given (%s)\n", a.c_str());
+      return 2;
+    }
+  }
+  if (o.bag.empty() || o.dataset.empty() || o.sensors.empty() || o.out.empty()) {
+    std::fprintf(stderr, "rmgs-odometry: BAG, --dataset, --sensors and --out are required\n");
+    usage(stderr);
+    return 2;
+  }
+  try {
+    core::init_logging(o.log_level);
+    frontend::FrontendConfig cfg;
+    if (!o.config.empty()) {
+      const core::ConfigNode root = core::ConfigNode::load_file(o.config);
+      cfg = frontend::parse_frontend_config(root.child("frontend"));
+    }
+    if (!o.mode.empty()) cfg.mode = frontend::parse_frontend_mode(o.mode);
+    const sensors::SensorConfig rig = sensors::load_sensor_config(o.sensors);
+    const bag::DatasetConfig dataset = bag::load_dataset_config(o.dataset);
+    bag::BagReader reader(o.bag, dataset);
+    frontend::Estimator est(cfg, rig);
+    std::printf("rmgs-odometry: %s, mode %s, rig %s\n", o.bag.c_str(), to_string(est.mode()),
+                rig.name.c_str());
+
+    using clock = std::chrono::steady_clock;
+    const auto ms = [](clock::duration d) {
+      return std::chrono::duration<double, std::milli>(d).count();
+    };
+    std::vector<double> frame_ms;
+    frontend::FrameTiming stage_sum;
+    storage::TumTrajectory traj;
+    std::vector<frontend::FrontendFrame> frames;
+    const auto take = [&](double spent) {
+      for (const auto& f : frames) {
+        traj.push_back({f.stamp, f.T_world_imu});
+        frame_ms.push_back(spent / double(frames.size()));
+        const auto& t = f.timing;
+        stage_sum.propagate += t.propagate;
+        stage_sum.undistort += t.undistort;
+        stage_sum.lio += t.lio;
+        stage_sum.visual += t.visual;
+        stage_sum.map += t.map;
+        stage_sum.image += t.image;
+        stage_sum.output += t.output;
+      }
+      frames.clear();
+    };
+    core::ProgressBar bar("odometry", reader.message_count());
+    const auto t0 = clock::now();
+    std::uint64_t n = 0;
+    core::TimeNs first = 0, last = 0;
+    while (auto p = reader.next()) {
+      const core::TimeNs s = sensors::packet_stamp(*p);
+      if (n == 0) first = s;
+      last = std::max(last, s);
+      const auto a = clock::now();
+      est.push(*p, &frames);
+      if (!frames.empty()) take(ms(clock::now() - a));
+      if (++n % 200 == 0) bar.update(n, "frames " + std::to_string(est.status().frames));
+    }
+    const auto a = clock::now();
+    est.finish(&frames);
+    if (!frames.empty()) take(ms(clock::now() - a));
+    bar.finish("frames " + std::to_string(est.status().frames));
+    const double wall_s = ms(clock::now() - t0) * 1e-3;
+    storage::write_tum_trajectory(o.out, traj);
+
+    const auto& st = est.status();
+    if (!st.initialized) throw core::InputError("the IMU never initialized: " + st.init_message);
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    double mean = 0;
+    for (double v : frame_ms)
+      mean += v;
+    mean = frame_ms.empty() ? 0 : mean / double(frame_ms.size());
+    const double duration_s = double(last - first) * 1e-9;
+    std::printf(
+        "\n| frames | mean ms | median ms | p99 ms | max ms | peak RSS MiB | map voxels "
+        "| x real time |\n|---|---|---|---|---|---|---|---|\n");
+    std::printf("| %zu | %.2f | %.2f | %.2f | %.2f | %.1f | %zu | %.1f |\n", frame_ms.size(), mean,
+                percentile(frame_ms, 0.5), percentile(frame_ms, 0.99),
+                frame_ms.empty() ? 0.0 : *std::max_element(frame_ms.begin(), frame_ms.end()),
+                double(ru.ru_maxrss) / 1024.0, st.map_voxels,
+                wall_s > 0 ? duration_s / wall_s : 0.0);
+    const double nf = frame_ms.empty() ? 1.0 : double(frame_ms.size());
+    std::printf(
+        "\nmean ms per stage: propagate %.2f, undistort %.2f, LiDAR update %.2f, visual "
+        "update %.2f, map update %.2f, image decode %.2f, frame output %.2f\n",
+        stage_sum.propagate / nf, stage_sum.undistort / nf, stage_sum.lio / nf,
+        stage_sum.visual / nf, stage_sum.map / nf, stage_sum.image / nf, stage_sum.output / nf);
+    std::printf(
+        "LiDAR updates rejected %llu, recoveries %llu, visual updates %llu, images "
+        "dropped %llu, LiDAR-only updates (camera timeout) %llu\n",
+        (unsigned long long)st.lio_rejected, (unsigned long long)st.recoveries,
+        (unsigned long long)st.visual_applied, (unsigned long long)st.images_dropped,
+        (unsigned long long)st.lidar_only_updates);
+    std::printf("trajectory: %s (%zu poses)\n", o.out.c_str(), traj.size());
+  } catch (const core::ConfigError& e) {
+    std::fprintf(stderr, "rmgs-odometry: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rmgs-odometry: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

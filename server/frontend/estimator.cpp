@@ -1,0 +1,230 @@
+#include "frontend/estimator.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "core/log.hpp"
+#include "frontend/lidar/point_covariance.hpp"
+#include "frontend/lio/lio_update.hpp"
+
+namespace rmgs::frontend {
+
+namespace {
+FrontendConfig effective(FrontendConfig c, const sensors::SensorConfig& rig) {
+  if (c.mode == FrontendMode::kLivo && !rig.has_camera) {
+    spdlog::warn("front-end: livo mode asked for, but rig '{}' has no camera: running lio",
+                 rig.name);
+    c.mode = FrontendMode::kLio;
+  }
+  return c;
+}
+}  // namespace
+
+Estimator::Estimator(const FrontendConfig& config, const sensors::SensorConfig& rig)
+    : config_(effective(config, rig)),
+      rig_(rig),
+      init_(config.imu_init, rig.accel_unit),
+      undistortion_(undistortion_config_from(rig)),
+      map_(config.voxel_map),
+      lidar_(rig.lidar_time_offset_ns),
+      undistorter_(rig.camera) {
+  status_.init_message = init_.status().message;
+}
+
+Estimator::~Estimator() = default;
+
+void Estimator::push(const sensors::SensorPacket& packet, std::vector<FrontendFrame>* out) {
+  if (const auto* s = std::get_if<sensors::ImuSample>(&packet))
+    on_imu(*s);
+  else if (const auto* l = std::get_if<sensors::LidarScan>(&packet))
+    on_lidar(*l);
+  else if (const auto* c = std::get_if<sensors::CameraImage>(&packet))
+    on_image(*c);
+  drain(out, false);
+}
+
+void Estimator::finish(std::vector<FrontendFrame>* out) {
+  drain(out, true);
+}
+
+void Estimator::on_imu(const sensors::ImuSample& s) {
+  if (s.stamp <= imu_latest_) return;  // out of order: the stream check upstream counts it
+  imu_latest_ = s.stamp;
+  imu_.push_back(s);
+  if (have_belief_) return;
+  if (init_.add(s)) {
+    const ImuInitResult& r = init_.result();
+    belief_ = last_good_ = r.belief;
+    propagator_ = std::make_unique<ImuPropagator>(config_.propagation, r.accel_scale);
+    have_belief_ = true;
+    status_.initialized = true;
+    status_.init_message = init_.status().message;
+    spdlog::info("front-end: IMU initialized from {} samples, |g| = {:.3f} m/s², accel in {}{}",
+                 r.samples_used, r.gravity_norm, r.unit == sensors::AccelUnit::kG ? "g" : "m/s²",
+                 r.forced ? " (timeout: the window was not static)" : "");
+  } else {
+    status_.init_message = init_.status().message;
+  }
+}
+
+void Estimator::on_lidar(const sensors::LidarScan& scan) {
+  lidar_.push(scan);
+  const core::TimeNs start = scan.stamp + rig_.lidar_time_offset_ns;
+  const core::TimeNs last = requests_.empty() ? last_update_ : requests_.back().t;
+  if (config_.mode == FrontendMode::kLio) {
+    const core::TimeNs end = scan.end_stamp() + rig_.lidar_time_offset_ns;
+    if (end > last) requests_.push_back({end, std::nullopt});
+    return;
+  }
+  // livo: without images the points pile up; after camera_timeout_s update on LiDAR alone.
+  const auto timeout = static_cast<core::TimeNs>(config_.camera_timeout_s * 1e9);
+  if (last != INT64_MIN && start - last > timeout) {
+    requests_.push_back({start, std::nullopt});
+    ++status_.lidar_only_updates;
+  }
+}
+
+void Estimator::on_image(const sensors::CameraImage& im) {
+  if (config_.mode != FrontendMode::kLivo) return;
+  const core::TimeNs t = im.stamp + rig_.camera_time_offset_ns;
+  const core::TimeNs last = requests_.empty() ? last_update_ : requests_.back().t;
+  if (t <= last) {
+    ++status_.images_dropped;
+    return;
+  }
+  requests_.push_back({t, im});
+}
+
+bool Estimator::ready(const Request& r) const {
+  return imu_latest_ >= r.t && lidar_.latest_time() >= r.t;
+}
+
+void Estimator::drain(std::vector<FrontendFrame>* out, bool final) {
+  while (!requests_.empty() && (final || ready(requests_.front()))) {
+    const Request r = std::move(requests_.front());
+    requests_.pop_front();
+    process(r, out);
+  }
+}
+
+void Estimator::recover(FrontendFrame& f, const char* why) {
+  const core::TimeNs t = belief_.x.stamp;
+  belief_ = last_good_;
+  belief_.x.stamp = t;
+  belief_.P *= 10.0;  // the reset state is less certain than when it was good
+  f.recovered = true;
+  f.note = why;
+  ++status_.recoveries;
+  spdlog::warn("front-end: {} at t = {:.3f} s: reset to the last good state", why,
+               double(t) * 1e-9);
+}
+
+void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
+  last_update_ = r.t;
+  if (!have_belief_ || r.t <= belief_.x.stamp) {
+    lidar_.cut(r.t);  // points before initialization cannot be placed
+    if (r.image) ++status_.images_dropped;
+    return;
+  }
+  using clock = std::chrono::steady_clock;
+  auto mark = clock::now();
+  const auto lap = [&mark] {
+    const auto now = clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - mark).count();
+    mark = now;
+    return ms;
+  };
+  FrontendFrame f;
+  // 1. Forward propagation to the update time, recording the IMU poses.
+  const std::vector<sensors::ImuSample> imu(imu_.begin(), imu_.end());
+  const PropagationResult prop = propagator_->propagate(belief_, imu, r.t);
+  while (imu_.size() > 1 && imu_[1].stamp <= r.t)
+    imu_.pop_front();  // keep the last sample at or before t: the next step starts from it
+  f.timing.propagate = lap();
+
+  // 2. Backward propagation of the points cut at t.
+  const sensors::LidarScan cut = lidar_.cut(r.t);
+  const UndistortedScan und = undistort_scan(cut, prop.poses, r.t, undistortion_);
+  std::vector<core::Vec3> pts(und.points.size());
+  std::vector<float> intensity(und.points.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    pts[i] = und.points[i].p_imu;
+    intensity[i] = und.points[i].intensity;
+  }
+  const LioScan scan = prepare_lio_scan(pts, rig_.T_imu_lidar, config_.lio, &intensity);
+  f.timing.undistort = lap();
+
+  // 3. LiDAR update.
+  const bool first_map = map_.num_voxels() == 0;
+  if (!first_map) {
+    const LioUpdateStats st = lio_update(scan, map_, config_.lio, belief_);
+    f.lio_accepted = st.accepted;
+    if (!st.accepted) {
+      f.note = st.reason;
+      ++status_.lio_rejected;
+    }
+  }
+  f.timing.lio = lap();
+  // 4. Divergence checks.
+  const double pos_std = std::sqrt(std::max(0.0, belief_.P.block<3, 3>(kPos, kPos).trace()));
+  if (!belief_.P.allFinite() || !belief_.x.p_world_imu.allFinite())
+    recover(f, "non-finite state");
+  else if (belief_.x.v_world.norm() > config_.max_speed_mps)
+    recover(f, "speed beyond max_speed_mps");
+  else if (pos_std > config_.max_position_std_m)
+    recover(f, "position uncertainty beyond max_position_std_m");
+
+  // 5. Map update with the points at the updated pose (also the frame's output points).
+  const std::vector<VoxelPoint> world_scan = world_voxel_points(scan, belief_);
+  if (!f.recovered && !world_scan.empty()) {
+    map_.update(world_scan);
+    map_.slide(belief_.x.p_world_imu);
+  }
+  if (f.lio_accepted || first_map) last_good_ = belief_;
+  f.timing.map = lap();
+
+  // 6. The frame: the downsampled points in W with their covariances and colours; the
+  // depth image from every point.
+  f.frame_id = next_frame_id_++;
+  f.stamp = r.t;
+  f.T_world_imu = belief_.x.T_world_imu();
+  f.pose_cov = belief_.P.topLeftCorner<6, 6>();
+  f.v_world = belief_.x.v_world;
+  f.points.resize(world_scan.size());
+  std::vector<core::Vec3> out_world(world_scan.size());
+  for (std::size_t i = 0; i < world_scan.size(); ++i) {
+    f.points[i].p_world = out_world[i] = world_scan[i].p;
+    f.points[i].cov_world = world_scan[i].cov;
+    f.points[i].intensity = scan.intensity[i];
+  }
+  f.timing.output = lap();
+  if (r.image) {
+    const cv::Mat rgb = undistorter_.rgb(*r.image);
+    f.timing.image = lap();
+    const core::SE3 T_cw = (f.T_world_imu * rig_.T_imu_camera).inverse();
+    f.width = rgb.cols;
+    f.height = rgb.rows;
+    f.rgb.assign(rgb.data, rgb.data + std::size_t(rgb.cols) * rgb.rows * 3);
+    std::vector<core::Vec3> all_world(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      all_world[i] = f.T_world_imu * pts[i];
+    f.depth = depth_image(rig_.camera, T_cw, all_world);
+    f.held_out = r.image->held_out;
+    std::vector<std::array<std::uint8_t, 3>> colors;
+    std::vector<std::uint8_t> colored;
+    color_points(rgb, rig_.camera, T_cw, out_world, f.depth, config_.color_occlusion_m, &colors,
+                 &colored);
+    for (std::size_t i = 0; i < out_world.size(); ++i) {
+      f.points[i].rgb = colors[i];
+      f.points[i].colored = colored[i] != 0;
+    }
+    f.timing.output += lap();
+  }
+  ++status_.frames;
+  if (!f.note.empty()) status_.last_note = f.note;
+  status_.map_voxels = map_.num_voxels();
+  if (status_.frames % 10 == 1) status_.map_bytes = map_.stats().bytes;  // a walk: not per frame
+  out->push_back(std::move(f));
+}
+
+}  // namespace rmgs::frontend

@@ -1,0 +1,89 @@
+// The sequential IESKF front-end (FAST-LIVO2's pipeline): IMU initialization, forward
+// propagation to each update time, undistortion of the LiDAR points cut at that time, the
+// LiDAR update against the voxel map, the visual update at image times, the map update,
+// and a FrontendFrame per update. Packets must come in stamp order per stream (the bag
+// reader and the service's synchronizer guarantee it); frames and units per DESIGN.md §4.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "frontend/camera_image.hpp"
+#include "frontend/frontend_config.hpp"
+#include "frontend/frontend_frame.hpp"
+#include "frontend/imu/imu_initializer.hpp"
+#include "frontend/imu/imu_propagation.hpp"
+#include "frontend/imu/undistortion.hpp"
+#include "frontend/lidar/voxel_map.hpp"
+#include "frontend/lidar_cut.hpp"
+#include "sensors/sensor_config.hpp"
+#include "sensors/types.hpp"
+
+namespace rmgs::frontend {
+
+struct EstimatorStatus {
+  bool initialized = false;
+  std::string init_message;  // the IMU initializer's progress while not initialized
+  std::uint64_t frames = 0;
+  std::uint64_t lio_rejected = 0;        // updates left at the propagated prior
+  std::uint64_t visual_applied = 0;      // updates refined by the visual update
+  std::uint64_t recoveries = 0;          // divergences reset to the last good state
+  std::uint64_t images_dropped = 0;      // before initialization or older than the state
+  std::uint64_t lidar_only_updates = 0;  // livo: camera timeouts
+  std::size_t map_voxels = 0;
+  std::size_t map_bytes = 0;
+  std::string last_note;
+};
+
+class Estimator {
+ public:
+  // Throws core::ConfigError when the config is invalid for the rig (e.g. livo without a
+  // camera falls back to lio with a warning instead).
+  Estimator(const FrontendConfig& config, const sensors::SensorConfig& rig);
+  ~Estimator();
+
+  // Feeds one packet; appends the frames that became ready to `out`.
+  void push(const sensors::SensorPacket& packet, std::vector<FrontendFrame>* out);
+  // Processes whatever is still pending (end of stream).
+  void finish(std::vector<FrontendFrame>* out);
+
+  const EstimatorStatus& status() const { return status_; }
+  FrontendMode mode() const { return config_.mode; }
+  // The latest state estimate (valid once initialized).
+  const Belief& belief() const { return belief_; }
+
+ private:
+  struct Request {
+    core::TimeNs t = 0;                         // update time, IMU clock
+    std::optional<sensors::CameraImage> image;  // livo image updates
+  };
+  void on_imu(const sensors::ImuSample& s);
+  void on_lidar(const sensors::LidarScan& s);
+  void on_image(const sensors::CameraImage& im);
+  void drain(std::vector<FrontendFrame>* out, bool final);
+  bool ready(const Request& r) const;
+  void process(const Request& r, std::vector<FrontendFrame>* out);
+  void recover(FrontendFrame& f, const char* why);
+
+  FrontendConfig config_;
+  sensors::SensorConfig rig_;
+  ImuInitializer init_;
+  std::unique_ptr<ImuPropagator> propagator_;
+  UndistortionConfig undistortion_;
+  VoxelMap map_;
+  LidarCutBuffer lidar_;
+  ImageUndistorter undistorter_;
+  std::deque<sensors::ImuSample> imu_;
+  std::deque<Request> requests_;
+  core::TimeNs imu_latest_ = INT64_MIN;
+  core::TimeNs last_update_ = INT64_MIN;
+  Belief belief_, last_good_;
+  bool have_belief_ = false;
+  std::uint64_t next_frame_id_ = 0;
+  EstimatorStatus status_;
+};
+
+}  // namespace rmgs::frontend

@@ -1,0 +1,67 @@
+// The LiDAR update of the IESKF (FAST-LIVO2's LIO update): iterated point-to-plane residuals
+// of the undistorted scan against the voxel map of planes, re-associated at every iterate.
+// Points are in I at the update time (undistortion.hpp); the map is in W. Units SI.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "core/config_node.hpp"
+#include "frontend/lidar/point_covariance.hpp"
+#include "frontend/lidar/voxel_map.hpp"
+#include "frontend/state.hpp"
+
+namespace rmgs::frontend {
+
+struct LioUpdateConfig {
+  int max_iterations = 5;          // FAST-LIVO2 Avia lio.max_iterations (PAPER.md: 5)
+  double converge_rot_deg = 0.01;  // stop when the step is below both (FAST-LIO epsi 1e-3 rad·m
+  double converge_pos_m = 0.001;   // class; chosen per component)
+  double downsample_m = 0.1;       // FAST-LIVO2 Avia preprocess filter_size_surf (0.1 m)
+  double weight_eps = 0.001;       // FAST-LIVO2: weight 1 / (0.001 + sigma_plane + nᵀΣn)
+  // Divergence checks (chosen): an update is rejected when fewer than min_matched_ratio of
+  // the points match a plane, or the weighted RMS residual per row exceeds max_rms_sigma.
+  double min_matched_ratio = 0.1;
+  double max_rms_sigma = 10.0;
+  LidarNoise noise;
+};
+
+// Reads a `lio` section (keys above; `noise` as a lidar_noise sub-section). Throws
+// core::ConfigError on unknown keys or out-of-range values.
+LioUpdateConfig parse_lio_update_config(const core::ConfigNode& section);
+
+// A downsampled scan ready for the update: points in I and their measurement covariances
+// Σ_I (constant during the update).
+struct LioScan {
+  std::vector<core::Vec3> points_imu;
+  std::vector<core::Mat3> cov_imu;
+  std::vector<float> intensity;  // as received, when given
+};
+
+// One point per downsample_m cube (the one closest to the cube centre), with Σ_I;
+// `intensity` (optional, one per point) is carried along.
+LioScan prepare_lio_scan(const std::vector<core::Vec3>& points_imu, const core::SE3& T_imu_lidar,
+                         const LioUpdateConfig& config,
+                         const std::vector<float>* intensity = nullptr);
+
+struct LioUpdateStats {
+  std::size_t points = 0;
+  std::size_t matched = 0;  // in the final iterate
+  int iterations = 0;
+  bool converged = false;
+  bool accepted = false;      // false: the belief was left at the prior (see reason)
+  double rms_residual_m = 0;  // of the matched points, final iterate
+  double rms_sigma = 0;       // sqrt(Σ w r² / rows): residuals in units of their sigma
+  const char* reason = "";    // why it was rejected
+};
+
+// Updates `belief` (the propagated prior at the scan's update time) in place. On rejection
+// the belief keeps the prior. Matching runs over the points in parallel (TBB).
+LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpdateConfig& config,
+                          Belief& belief);
+
+// The scan's points in W with their world covariances (measurement and pose uncertainty of
+// `belief`), for VoxelMap::update after the update.
+std::vector<VoxelPoint> world_voxel_points(const LioScan& scan, const Belief& belief);
+
+}  // namespace rmgs::frontend
