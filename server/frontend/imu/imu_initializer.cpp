@@ -3,7 +3,6 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
-#include <limits>
 #include <sstream>
 #include <stdexcept>
 

@@ -152,17 +152,21 @@ PropagationResult ImuPropagator::propagate(Belief& b, const std::vector<sensors:
 
   // Valid samples in time order; the head is the last one at or before the start (or the
   // first one when all are later).
+  PropagationResult r;
   std::vector<const sensors::ImuSample*> ordered;
   ordered.reserve(imu.size());
   for (const auto& s : imu) {
-    if (!ordered.empty() && s.stamp <= ordered.back()->stamp) continue;
+    if (!s.gyro.allFinite() || !s.accel.allFinite() ||
+        (!ordered.empty() && s.stamp <= ordered.back()->stamp)) {
+      ++r.skipped_samples;
+      continue;
+    }
     ordered.push_back(&s);
   }
   std::size_t head = 0;
   while (head + 1 < ordered.size() && ordered[head + 1]->stamp <= start)
     ++head;
 
-  PropagationResult r;
   const auto record = [&](const NavState& x, const ImuInput& u, double dt) {
     ImuPose pose;
     pose.stamp = x.stamp;

@@ -58,8 +58,9 @@ struct ImuPose {
   core::SO3 R_world_imu;
   core::Vec3 p_world_imu = core::Vec3::Zero();  // m, in W
   core::Vec3 v_world = core::Vec3::Zero();      // m/s, in W
-  core::Vec3 acc_world = core::Vec3::Zero();    // a_W = R_mid (a_m - ba) + g, m/s², in W
-  core::Vec3 angvel_imu = core::Vec3::Zero();   // ω_m - bg, rad/s, in I
+  // a_W = R_mid (a_m - ba) + g of the step starting here (R_mid = R for the last pose), m/s²
+  core::Vec3 acc_world = core::Vec3::Zero();
+  core::Vec3 angvel_imu = core::Vec3::Zero();  // ω_m - bg, rad/s, in I
 };
 
 // One step of the scheme above (x.stamp advances by dt).
@@ -73,22 +74,23 @@ StateCov propagation_noise(const PropagationConfig& c, const NavState& x, const 
 
 struct PropagationResult {
   // Poses at the start time, at every sample strictly inside (start, target) and at the
-  // target, in time order; the last one carries the last step's acc/ω for extrapolation.
+  // target, in time order; the last one holds the last sample's input for extrapolation.
   std::vector<ImuPose> poses;
-  int samples_used = 0;  // samples with stamp in (start, target]
-  int long_gaps = 0;     // steps longer than max_gap_s
+  int samples_used = 0;     // samples with stamp in (start, target]
+  int long_gaps = 0;        // steps longer than max_gap_s
+  int skipped_samples = 0;  // non-finite, or not later than their predecessor
 };
 
 class ImuPropagator {
  public:
   // `detected_accel_scale` converts kUnknown-unit accelerations to m/s² (from the IMU
-  // initializer); samples that declare their unit use it.
+  // initializer); samples that declare kG or kMetersPerSecond2 are converted by that unit.
   explicit ImuPropagator(const PropagationConfig& config = {}, double detected_accel_scale = 1.0);
 
   // Propagates `belief` (state and covariance) from belief.x.stamp to `target`
   // (≥ belief.x.stamp, else std::invalid_argument) through `imu`, sorted by stamp (samples
-  // not later than their predecessor are skipped). The step that ends at a sample uses the
-  // midpoint of it and its predecessor; the first step starts from the last sample at or
+  // not later than their predecessor, or non-finite, are skipped). The step that ends at a sample
+  // uses the midpoint of it and its predecessor; the first step starts from the last sample at or
   // before the start time (or, with none, the first sample) and the last step extrapolates
   // the last sample not after the target, as FAST-LIVO2. Samples after the target are
   // ignored. With no sample at all the state keeps its velocity and orientation (zero world
