@@ -186,7 +186,9 @@ Vector2d offset_point(const RoadCenterline& road, std::size_t i, double d) {
   return pts[i] + m * (d / std::max(m.dot(b), 0.5));
 }
 
-void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette& pal) {
+// No kerbs in `flush`: the road runs level with the ground there.
+void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette& pal,
+              const std::vector<Footprint>& flush) {
   const auto& pts = road.points();
   const auto& cum = road.cumulative();
   const std::size_t n = pts.size();
@@ -212,9 +214,13 @@ void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette
       // On the inside of a bend tighter than the kerb offset the mitred offsets fold back
       // over the road: drop those kerb pieces rather than put a kerb on the carriageway.
       bool folded = false;
-      for (const Vector2d& q : {ea, eb, oa, ob})
+      bool level = false;
+      for (const Vector2d& q : {ea, eb, oa, ob}) {
         folded |= road.distance(q) < hw - 1e-3;
-      if (folded) continue;
+        for (const Footprint& f : flush)
+          level |= contains(f, q);
+      }
+      if (folded || level) continue;
       const float fz = static_cast<float>(zc), fr = static_cast<float>(zr);
       const float w0 = static_cast<float>(side * hw),
                   w1 = static_cast<float>(side * (hw + kCurbWidth));
@@ -282,9 +288,12 @@ Scene build_campus(const CampusLayout& layout) {
   scene.add_quad({glo.x(), glo.y(), 0}, {ghi.x(), glo.y(), 0}, {ghi.x(), ghi.y(), 0},
                  {glo.x(), ghi.y(), 0}, glo.cast<float>(), Vector2f(ghi.x(), glo.y()),
                  ghi.cast<float>(), Vector2f(glo.x(), ghi.y()), pal.ground);
-  add_road(scene, road, hw, pal);
+  // Around corridors the road has no kerbs: from inside, the LiDAR sees no vertical face
+  // through the far opening.
+  add_road(scene, road, hw, pal, corridor_keep_clear(layout));
 
   Placer placer(road, hw);
+  add_corridors(scene, placer, layout);  // before anything else is placed: they keep off it
   // Buildings first: their 2 m mutual spacing must not be blocked by kerbside furniture.
   add_roadside_buildings(scene, placer, rng, pal, layout.building_setback);
   add_street_lamps(scene, placer, rng, pal);

@@ -66,6 +66,14 @@ class Placer {
 double distance_to_road(const Footprint& f, const RoadCenterline& road);
 bool overlaps(const Footprint& a, const Footprint& b, double margin);
 
+// The layout's corridors (campus_corridor.cpp): their geometry and materials, with
+// corridor_keep_clear occupied in the placer.
+void add_corridors(Scene& scene, Placer& placer, const CampusLayout& layout);
+// The ground the corridors keep clear of objects and kerbs: each corridor's footprint and
+// its clear-view zones beyond the ends. Throws std::invalid_argument on a bad corridor.
+std::vector<Footprint> corridor_keep_clear(const CampusLayout& layout);
+bool contains(const Footprint& f, const Eigen::Vector2d& p);
+
 // Roadside furniture and vegetation (campus_objects.cpp).
 void add_street_lamps(Scene& scene, Placer& placer, Rng& rng, const Palette& pal);
 void add_signs(Scene& scene, Placer& placer, Rng& rng, const Palette& pal);

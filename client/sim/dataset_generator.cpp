@@ -13,6 +13,7 @@
 #include "sim/imu_model.hpp"
 #include "sim/lidar_model.hpp"
 #include "sim/manifest.hpp"
+#include "sim/noise.hpp"
 #include "sim/ray_caster.hpp"
 #include "sim/scene.hpp"
 
@@ -52,15 +53,19 @@ void prepare_dir(const std::string& dir) {
   fs::remove(probe, ec);
 }
 
+sensors::AccelUnit accel_unit(const SimPreset& preset) {
+  return preset.imu.report_in_g ? sensors::AccelUnit::kG : sensors::AccelUnit::kMetersPerSecond2;
+}
+
 }  // namespace
 
-bag::DatasetConfig sim_dataset_config() {
+bag::DatasetConfig sim_dataset_config(sensors::AccelUnit accel_unit) {
   bag::DatasetConfig c;
   c.name = "sim";
   c.lidar_topic = "/livox/lidar";
   c.imu_topic = "/livox/imu";
   c.camera_topic = "/left_camera/image/compressed";
-  c.imu_accel_unit = sensors::AccelUnit::kG;
+  c.imu_accel_unit = accel_unit;
   c.lidar_type = bag::kCustomMsgType;
   c.imu_type = bag::kImuType;
   c.camera_type = bag::kCompressedImageType;
@@ -76,8 +81,7 @@ sensors::SensorConfig make_sensor_config(const SimPreset& preset, bool camera) {
   c.T_imu_camera = preset.T_imu_camera;
   c.imu_noise = preset.imu.noise;
   c.imu_noise.rate_hz = preset.imu.rate_hz;
-  c.accel_unit =
-      preset.imu.report_in_g ? sensors::AccelUnit::kG : sensors::AccelUnit::kMetersPerSecond2;
+  c.accel_unit = accel_unit(preset);
   c.lidar_time_offset_ns = 0;  // one clock for all simulated sensors
   c.camera_time_offset_ns = 0;
   c.lidar_blind_range_m = 0.8;  // FAST-LIVO2 Avia: blind 0.8 m
@@ -94,7 +98,29 @@ SimPreset apply_overrides(SimPreset preset, const GeneratorOptions& options) {
       throw core::InputError("duration must be in (0, 86400] s");
     preset.duration_s = *options.duration_s;  // the motion (nominal duration) is unchanged
   }
+  if (options.accel_unit) {
+    if (*options.accel_unit != sensors::AccelUnit::kG &&
+        *options.accel_unit != sensors::AccelUnit::kMetersPerSecond2)
+      throw core::InputError("accel unit must be g or m/s^2");
+    preset.imu.report_in_g = *options.accel_unit == sensors::AccelUnit::kG;
+  }
+  if (!(options.lidar_dropout >= 0 && options.lidar_dropout <= 1))
+    throw core::InputError("lidar dropout must be a fraction in [0, 1]");
+  if (const auto& b = options.camera_blackout) {
+    if (!(b->start_s >= 0) || !(b->duration_s > 0) || !std::isfinite(b->start_s + b->duration_s))
+      throw core::InputError("camera blackout needs a start >= 0 s and a duration > 0 s");
+  }
   return preset;
+}
+
+bool lidar_scan_dropped(std::uint64_t seed, std::int64_t index, double fraction) {
+  if (!(fraction > 0)) return false;
+  const std::uint64_t key = derive_seed(seed, 0x44524F50 /* "DROP" */);
+  return hashed_uniform(key, static_cast<std::uint64_t>(index)) < fraction;
+}
+
+bool in_camera_blackout(const std::optional<CameraBlackout>& blackout, double t) {
+  return blackout && t >= blackout->start_s && t < blackout->start_s + blackout->duration_s;
 }
 
 GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOptions& options) {
@@ -104,8 +130,7 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   const fs::path dir(options.out_dir);
 
   const Trajectory traj(preset.trajectory);
-  // The road is the trajectory's own curve, so the path never crosses buildings.
-  preset.layout.road_centerline = traj.curve().sample(preset.road_sample_spacing_m);
+  preset.layout = preset_layout(preset, traj);
   const Scene scene = build_campus(preset.layout);
   const RayCaster caster(scene);
   GeneratorSummary sum;
@@ -133,7 +158,7 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   gt.reserve(static_cast<std::size_t>(imu_samples) * 96);
   Eigen::Vector3d last_p = Eigen::Vector3d::Zero();
   {
-    bag::BagWriter bag(sum.bag_path, sim_dataset_config(), options.compression);
+    bag::BagWriter bag(sum.bag_path, sim_dataset_config(accel_unit(preset)), options.compression);
     std::int64_t next_imu = 0;
     // Writes IMU samples with stamps <= until, in order (the stream is stamp ordered).
     const auto write_imu_until = [&](sensors::TimeNs until) {
@@ -150,20 +175,29 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
     for (std::int64_t k = 0; k < frames; ++k) {
       const sensors::TimeNs stamp = t0 + k * frame_period;
       write_imu_until(stamp);
-      LidarScanStats st;
-      const sensors::LidarScan scan = lidar.scan(traj, t0, k, &st);
-      // Recorded when the scan is complete, as a recorder on a real Avia writes it.
-      bag.write(scan, stamp + frame_period);
-      ++sum.lidar_messages;
-      sum.lidar_points += st.returned;
-      sum.lidar_shots += st.shots;
+      if (lidar_scan_dropped(preset.seed, k, options.lidar_dropout)) {
+        ++sum.lidar_scans_dropped;
+      } else {
+        LidarScanStats st;
+        const sensors::LidarScan scan = lidar.scan(traj, t0, k, &st);
+        // Recorded when the scan is complete, as a recorder on a real Avia writes it.
+        bag.write(scan, stamp + frame_period);
+        ++sum.lidar_messages;
+        sum.lidar_points += st.returned;
+        sum.lidar_shots += st.shots;
+      }
       if (camera) {
-        const sensors::CameraImage img = camera->capture(traj, t0, k);
-        bag.write(img);
-        ++sum.image_messages;
-        if (img.held_out) {
-          held += std::to_string(img.stamp) + "\n";
-          ++sum.held_out_images;
+        if (in_camera_blackout(options.camera_blackout,
+                               core::to_seconds(k * camera->period_ns()))) {
+          ++sum.images_blacked_out;
+        } else {
+          const sensors::CameraImage img = camera->capture(traj, t0, k);
+          bag.write(img);
+          ++sum.image_messages;
+          if (img.held_out) {
+            held += std::to_string(img.stamp) + "\n";
+            ++sum.held_out_images;
+          }
         }
       }
       if (options.progress) options.progress(k + 1, frames);
@@ -179,7 +213,7 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   write_text_file((dir / "sensors.yaml").string(),
                   sensors::sensor_config_to_yaml(make_sensor_config(preset, options.camera)));
   write_text_file((dir / "dataset.yaml").string(),
-                  bag::dataset_config_to_yaml(sim_dataset_config()));
+                  bag::dataset_config_to_yaml(sim_dataset_config(accel_unit(preset))));
   write_text_file((dir / "manifest.json").string(),
                   make_manifest(preset, options, traj, sum).dump(2) + "\n");
   sum.wall_s = seconds_since(t_start);

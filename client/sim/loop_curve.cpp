@@ -77,6 +77,8 @@ LoopCurve LoopCurve::fit(const std::vector<Eigen::Vector2d>& waypoints, int harm
   Rt << std::cos(heading), std::sin(heading), -std::sin(heading), std::cos(heading);
   curve.coeff_.col(0) -= d[0];
   curve.coeff_ = Rt * curve.coeff_;
+  curve.waypoint_rotation_ = Rt;
+  curve.waypoint_origin_ = d[0];
 
   // Arc length by the trapezoid rule on |c'| (smooth and periodic: converges very fast).
   const int N = 4096;

@@ -21,6 +21,10 @@ class LoopCurve {
   // d[k] = k-th derivative of c with respect to u at u (k = 0..3), metres per u^k.
   void eval(double u, std::array<Eigen::Vector2d, 4>& d) const;
   Eigen::Vector2d point(double u) const;
+  // A point given in the waypoints' frame, moved by the same rigid motion as the curve.
+  Eigen::Vector2d from_waypoint_frame(const Eigen::Vector2d& p) const {
+    return waypoint_rotation_ * (p - waypoint_origin_);
+  }
 
   // Arc length of one loop (metres), by dense quadrature.
   double length() const { return length_; }
@@ -35,6 +39,9 @@ class LoopCurve {
   // Column 0: constant term; column 2k-1: cos(2πku) coefficient; column 2k: sin(2πku).
   Eigen::Matrix<double, 2, Eigen::Dynamic> coeff_;
   double length_ = 0;
+  // The rigid motion applied by fit(): curve frame = R (waypoint frame - origin).
+  Eigen::Matrix2d waypoint_rotation_ = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d waypoint_origin_ = Eigen::Vector2d::Zero();
 };
 
 }  // namespace rmgs::sim

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "sim/presets.hpp"
 
 namespace rmgs::sim {
 namespace {
@@ -103,6 +104,44 @@ json camera_json(const CameraParams& p) {
           {"shadows", s.shadows}};
 }
 
+json corridors_json(const std::vector<CorridorSpec>& corridors, const Trajectory& trajectory,
+                    double duration_s) {
+  json out = json::array();
+  for (const CorridorSpec& c : corridors) {
+    json passages = json::array();
+    for (const auto& [enter, leave] : corridor_passages(c, trajectory, duration_s))
+      passages.push_back(json::array({enter, leave}));
+    out.push_back({{"start_xy_m", json::array({c.start.x(), c.start.y()})},
+                   {"end_xy_m", json::array({c.end.x(), c.end.y()})},
+                   {"length_m", (c.end - c.start).norm()},
+                   {"width_m", c.width},
+                   {"height_m", c.height},
+                   {"wall_thickness_m", c.wall_thickness},
+                   {"clear_view_m", c.clear_view_m},
+                   {"imu_inside_s", passages}});
+  }
+  return out;
+}
+
+// Only written when an option differs from its default, so default runs keep the
+// manifest they always had.
+bool has_robustness_options(const GeneratorOptions& o) {
+  return o.accel_unit || o.lidar_dropout > 0 || o.camera_blackout;
+}
+
+json robustness_json(const SimPreset& preset, const GeneratorOptions& o,
+                     const GeneratorSummary& summary) {
+  json blackout = nullptr;
+  if (o.camera_blackout)
+    blackout = {{"start_s", o.camera_blackout->start_s},
+                {"duration_s", o.camera_blackout->duration_s}};
+  return {{"accel_unit", preset.imu.report_in_g ? "g" : "mps2"},
+          {"lidar_dropout", o.lidar_dropout},
+          {"lidar_scans_dropped", summary.lidar_scans_dropped},
+          {"camera_blackout", blackout},
+          {"images_blacked_out", summary.images_blacked_out}};
+}
+
 }  // namespace
 
 json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
@@ -140,6 +179,9 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
                 {"road_sample_spacing_m", preset.road_sample_spacing_m},
                 {"road_centerline_points", L.road_centerline.size()},
                 {"layout_seed", L.seed}};
+  if (!L.corridors.empty())
+    j["scene"]["corridors"] = corridors_json(L.corridors, trajectory, summary.duration_s);
+  if (has_robustness_options(options)) j["robustness"] = robustness_json(preset, options, summary);
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);
   j["camera_model"] = camera_json(preset.camera);

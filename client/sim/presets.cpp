@@ -1,5 +1,8 @@
 #include "sim/presets.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/error.hpp"
 
 namespace rmgs::sim {
@@ -95,7 +98,76 @@ SimPreset long_drive() {
   return p;
 }
 
+// A rounded-rectangle walk whose far side runs through a 30 m corridor (heading -x): the
+// loop starts half-way along the near side and closes there.
+SimPreset corridor() {
+  SimPreset p;
+  p.name = "corridor";
+  p.description =
+      "60 s walk around a ~84 m loop through a 30 m corridor: flat (LiDAR-degenerate), textured";
+  p.duration_s = 60;
+  p.seed = 4;
+  const double straight = 33, side = 1, radius = 2.5, spacing = 1.5;
+  const double size_x = straight + 2 * radius, size_y = side + 2 * radius;
+  // The centreline starts at the near straight's start; rotate it to start half-way along.
+  std::vector<Eigen::Vector2d> loop = rounded_rectangle_centerline(size_x, size_y, radius, spacing);
+  const double perimeter = 2 * (straight + side) + 2 * M_PI * radius;
+  const auto half_way = static_cast<std::ptrdiff_t>(
+      std::lround(0.5 * straight / perimeter * static_cast<double>(loop.size())));
+  std::rotate(loop.begin(), loop.begin() + half_way, loop.end());
+  p.trajectory.waypoints = loop;
+  p.trajectory.loops = 1.0;
+  p.trajectory.nominal_duration = p.duration_s;
+  p.layout.road_half_width = 2.0;  // a 4 m footpath
+  p.layout.building_setback = 2.0;
+  p.layout.extent_margin = 30.0;
+  CorridorSpec c;  // on the far straight, 1.5 m from either bend
+  c.start = {0.5 * straight - 1.5, 0.5 * size_y};
+  c.end = {-0.5 * straight + 1.5, 0.5 * size_y};
+  c.width = 3.0;
+  c.height = 3.0;
+  c.wall_thickness = 0.3;
+  c.clear_view_m = 40.0;
+  p.corridors = {c};
+  return p;
+}
+
 }  // namespace
+
+CampusLayout preset_layout(const SimPreset& preset, const Trajectory& trajectory) {
+  CampusLayout layout = preset.layout;
+  // The road is the trajectory's own curve, so the path never crosses buildings.
+  layout.road_centerline = trajectory.curve().sample(preset.road_sample_spacing_m);
+  layout.corridors.clear();
+  for (CorridorSpec c : preset.corridors) {
+    c.start = trajectory.curve().from_waypoint_frame(c.start);
+    c.end = trajectory.curve().from_waypoint_frame(c.end);
+    layout.corridors.push_back(c);
+  }
+  return layout;
+}
+
+std::vector<std::pair<double, double>> corridor_passages(const CorridorSpec& corridor,
+                                                         const Trajectory& trajectory,
+                                                         double duration_s) {
+  const Eigen::Vector2d d = corridor.end - corridor.start;
+  const double length = d.norm();
+  const Eigen::Vector2d axis = d / length, left(-axis.y(), axis.x());
+  std::vector<std::pair<double, double>> out;
+  bool inside = false;
+  const auto steps = static_cast<std::int64_t>(std::floor(duration_s * 100.0));
+  for (std::int64_t i = 0; i <= steps; ++i) {
+    const double t = 0.01 * static_cast<double>(i);
+    const Eigen::Vector3d p = trajectory.pose_scene(t).translation();
+    const Eigen::Vector2d q = p.head<2>() - corridor.start;
+    const bool in = q.dot(axis) >= 0 && q.dot(axis) <= length &&
+                    std::abs(q.dot(left)) <= 0.5 * corridor.width && p.z() < corridor.height;
+    if (in && !inside) out.emplace_back(t, t);
+    if (in) out.back().second = t;
+    inside = in;
+  }
+  return out;
+}
 
 void apply_avia_rig(SimPreset& p) {
   p.start_stamp_ns = kStartStamp;
@@ -131,7 +203,7 @@ void apply_avia_rig(SimPreset& p) {
 }
 
 std::vector<std::string> preset_names() {
-  return {"small_loop", "campus_loop", "long_drive"};
+  return {"small_loop", "campus_loop", "long_drive", "corridor"};
 }
 
 SimPreset make_preset(const std::string& name) {
@@ -142,6 +214,8 @@ SimPreset make_preset(const std::string& name) {
     p = campus_loop();
   } else if (name == "long_drive") {
     p = long_drive();
+  } else if (name == "corridor") {
+    p = corridor();
   } else {
     std::string valid;
     for (const auto& n : preset_names())

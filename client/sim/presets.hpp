@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/se3.hpp"
@@ -26,6 +27,9 @@ struct SimPreset {
   TrajectoryParams trajectory;  // waypoints = the road loop
   CampusLayout layout;          // road_centerline is filled from the trajectory's curve
   double road_sample_spacing_m = 1.0;
+  // Corridors in the waypoints' frame (TrajectoryParams::waypoints); preset_layout moves
+  // them with the trajectory's curve into the scene frame.
+  std::vector<CorridorSpec> corridors;
 
   ImuParams imu;
   LidarParams lidar;
@@ -34,10 +38,20 @@ struct SimPreset {
   core::SE3 T_imu_camera;
 };
 
-// In order: small_loop, campus_loop, long_drive.
+// In order: small_loop, campus_loop, long_drive, corridor.
 std::vector<std::string> preset_names();
 // Throws core::InputError naming the valid presets when `name` is unknown.
 SimPreset make_preset(const std::string& name);
+
+// The scene layout of a preset driven along `trajectory` (built from preset.trajectory):
+// the road is the trajectory's curve, the corridors are moved with it.
+CampusLayout preset_layout(const SimPreset& preset, const Trajectory& trajectory);
+
+// The intervals [enter, leave] (seconds from the stream start, sampled every 10 ms) in which
+// the IMU is inside `corridor` (scene frame) within the first `duration_s` seconds.
+std::vector<std::pair<double, double>> corridor_passages(const CorridorSpec& corridor,
+                                                         const Trajectory& trajectory,
+                                                         double duration_s);
 
 // The Avia + camera rig of FAST-LIVO2's handheld device (shared by all presets).
 void apply_avia_rig(SimPreset& p);

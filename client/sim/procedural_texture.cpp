@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sim/interior_texture.hpp"
+
 namespace rmgs::sim {
 namespace {
 
@@ -260,6 +262,9 @@ SurfaceSample sample_surface(const Material& material, const Eigen::Vector2f& uv
       break;
     case SurfaceKind::kTree:
       out = tree(material, uv, footprint);
+      break;
+    case SurfaceKind::kInterior:
+      out = interior_surface(material, uv, normal, footprint);
       break;
   }
   out.albedo = out.albedo.cwiseMax(0.0f).cwiseMin(1.0f);

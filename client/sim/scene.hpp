@@ -11,12 +11,13 @@ namespace rmgs::sim {
 
 // A procedural texture; albedo is a deterministic function of (material, surface point).
 enum class SurfaceKind : std::uint8_t {
-  kGround,   // grass / gravel noise
-  kRoad,     // asphalt noise with painted lane markings
-  kFacade,   // brick / panels with windows
-  kPole,     // painted metal
-  kClutter,  // boxes, benches, bins, parked cars
-  kTree,     // foliage
+  kGround,    // grass / gravel noise
+  kRoad,      // asphalt noise with painted lane markings
+  kFacade,    // brick / panels with windows
+  kPole,      // painted metal
+  kClutter,   // boxes, benches, bins, parked cars
+  kTree,      // foliage
+  kInterior,  // indoor surfaces: tiled walls with posters, floor tiles, ceiling panels
 };
 
 struct Material {
@@ -27,6 +28,20 @@ struct Material {
   float road_half_width = 4.0f;    // kRoad only: lateral offset (m) of the road edges
 };
 
+// A straight, closed-ceiling corridor (scene frame). Walls, floor and ceiling are flat:
+// inside it, LiDAR point-to-plane constraints along the axis vanish, while the interior
+// texture keeps the camera image rich. Both ends are open.
+struct CorridorSpec {
+  Eigen::Vector2d start{0, 0}, end{30, 0};  // ends of the axis (x, y), metres
+  double width = 3.0;                       // between the inner wall faces, m
+  double height = 3.0;                      // from the floor to the ceiling, m
+  double wall_thickness = 0.3;              // walls and ceiling slab, m
+  // Along the axis beyond each end nothing is placed for this many metres (within the
+  // view cone through the opening), so from inside the LiDAR sees no vertical surfaces
+  // through the far opening.
+  double clear_view_m = 0.0;
+};
+
 struct CampusLayout {
   // Closed road centreline (x, y) in metres; the last point connects to the first.
   std::vector<Eigen::Vector2d> road_centerline;
@@ -35,6 +50,8 @@ struct CampusLayout {
   double extent_margin = 40.0;    // objects populate this far beyond the road's bounding box;
                                   // the bare ground plane runs on 1 km further (horizon)
   std::uint64_t seed = 1;
+  // Corridors along the road (the road passes through them); objects keep off them.
+  std::vector<CorridorSpec> corridors;
 };
 
 // The ground plane is z = 0; the road surface lies this far above it (no z-fighting).

@@ -1,4 +1,5 @@
 // rmgs-sim: generates a synthetic LiDAR-IMU-camera dataset with ground truth (client/sim).
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -28,9 +29,10 @@ void print_presets(std::ostream& os) {
 void usage(std::ostream& os) {
   os << "Usage: rmgs-sim --preset NAME --out DIR [options]\n"
         "Generates a synthetic Livox Avia + IMU + camera dataset with ground truth:\n"
-        "  DIR/<preset>.bag   ROS1 bag (/livox/lidar CustomMsg 10 Hz, /livox/imu 200 Hz in g,\n"
+        "  DIR/<preset>.bag   ROS1 bag (/livox/lidar CustomMsg 10 Hz, /livox/imu 200 Hz in g*,\n"
         "                     /left_camera/image/compressed JPEG 10 Hz)\n"
         "  DIR/groundtruth.tum, sensors.yaml, dataset.yaml, held_out.txt, manifest.json\n"
+        "  (* or m/s^2 with --accel-unit mps2)\n"
         "\nOptions:\n"
         "  --preset NAME   one of the presets below (required)\n"
         "  --out DIR       output directory, created if missing (required)\n"
@@ -38,6 +40,11 @@ void usage(std::ostream& os) {
         "  --duration S    stream length in seconds (same motion; default: the preset's)\n"
         "  --no-noise      exact IMU and LiDAR ranges (for debugging)\n"
         "  --no-camera     no images\n"
+        "  --accel-unit U  IMU accelerations in the bag: g (default, as a Livox IMU) or mps2\n"
+        "  --lidar-dropout F\n"
+        "                  leave out a fraction F in [0, 1] of the LiDAR scans (seeded)\n"
+        "  --camera-blackout START:DURATION\n"
+        "                  no images from START for DURATION seconds (from the stream start)\n"
         "  --list          list the presets and exit\n"
         "  --help          this text\n"
         "\nPresets:\n";
@@ -48,6 +55,44 @@ void usage(std::ostream& os) {
 [[noreturn]] void fail(const std::string& msg) {
   std::cerr << "rmgs-sim: " << msg << "\n(see rmgs-sim --help)\n";
   std::exit(2);
+}
+
+// A finite decimal number, the whole string; fails with `what` otherwise.
+double parse_number(const std::string& v, const std::string& what) {
+  std::size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(v, &used);
+  } catch (const std::logic_error&) {
+    used = 0;
+  }
+  if (v.empty() || used != v.size() || !std::isfinite(x))
+    fail(what + ": '" + v + "' is not a number");
+  return x;
+}
+
+rmgs::sensors::AccelUnit parse_accel_unit(const std::string& v) {
+  if (v == "g") return rmgs::sensors::AccelUnit::kG;
+  if (v == "mps2") return rmgs::sensors::AccelUnit::kMetersPerSecond2;
+  fail("--accel-unit must be g or mps2, got '" + v + "'");
+}
+
+double parse_dropout(const std::string& v) {
+  const double f = parse_number(v, "--lidar-dropout");
+  if (f < 0 || f > 1) fail("--lidar-dropout must be a fraction in [0, 1], got " + v);
+  return f;
+}
+
+rmgs::sim::CameraBlackout parse_blackout(const std::string& v) {
+  const std::size_t colon = v.find(':');
+  if (colon == std::string::npos)
+    fail("--camera-blackout needs START:DURATION in seconds (e.g. 10:2), got '" + v + "'");
+  rmgs::sim::CameraBlackout b;
+  b.start_s = parse_number(v.substr(0, colon), "--camera-blackout START");
+  b.duration_s = parse_number(v.substr(colon + 1), "--camera-blackout DURATION");
+  if (b.start_s < 0) fail("--camera-blackout START must be >= 0 s, got '" + v + "'");
+  if (!(b.duration_s > 0)) fail("--camera-blackout DURATION must be > 0 s, got '" + v + "'");
+  return b;
 }
 
 }  // namespace
@@ -86,6 +131,12 @@ int main(int argc, char** argv) {
         opts.noise = false;
       } else if (a == "--no-camera") {
         opts.camera = false;
+      } else if (a == "--accel-unit") {
+        opts.accel_unit = parse_accel_unit(value());
+      } else if (a == "--lidar-dropout") {
+        opts.lidar_dropout = parse_dropout(value());
+      } else if (a == "--camera-blackout") {
+        opts.camera_blackout = parse_blackout(value());
       } else {
         fail("unknown option " + a);
       }
@@ -125,6 +176,14 @@ int main(int argc, char** argv) {
                   s.bag_bytes / 1e6, s.wall_s, s.scene_wall_s,
                   s.wall_s > 0 ? s.duration_s / s.wall_s : 0.0);
     std::cout << buf;
+    if (opts.accel_unit || opts.lidar_dropout > 0 || opts.camera_blackout) {
+      const bool in_g = rmgs::sim::apply_overrides(preset, opts).imu.report_in_g;
+      std::snprintf(buf, sizeof buf,
+                    "robustness    IMU in %s, %llu LiDAR scans dropped, %llu images blacked out\n",
+                    in_g ? "g" : "m/s^2", static_cast<unsigned long long>(s.lidar_scans_dropped),
+                    static_cast<unsigned long long>(s.images_blacked_out));
+      std::cout << buf;
+    }
   } catch (const rmgs::core::InputError& e) {
     std::cerr << "rmgs-sim: " << e.what() << "\n";
     return 1;

@@ -142,6 +142,9 @@ TEST(DatasetGenerator, ManifestSensorsAndDatasetLoadBack) {
   EXPECT_GE(m.at("path_length_m").get<double>(), 0.0);
   EXPECT_EQ(m.at("files").at("bag_bytes").get<std::uint64_t>(),
             fs::file_size(r.a / "small_loop.bag"));
+  // Default options and a preset without corridors: neither section is written.
+  EXPECT_FALSE(m.contains("robustness"));
+  EXPECT_FALSE(m.at("scene").contains("corridors"));
 
   const sensors::SensorConfig s = sensors::load_sensor_config((r.a / "sensors.yaml").string());
   const sensors::SensorConfig want = make_sensor_config(make_preset("small_loop"), true);
