@@ -102,7 +102,6 @@ if(RMGS_HAVE_CUDA)
     target_link_libraries(rmgs_render_backends INTERFACE
       "-Wl,--whole-archive" rmgs_cuda "-Wl,--no-whole-archive")
   endif()
-  target_compile_definitions(rmgs_render_backends INTERFACE RMGS_HAVE_CUDA_BACKEND=1)
 endif()
 
 if(RMGS_BUILD_TESTS)

@@ -8,6 +8,7 @@ foreach(src ${bench_srcs})
   target_compile_options(${exe} PRIVATE ${RMGS_WARNINGS})
   target_link_libraries(${exe} PRIVATE rmgs_sim rmgs_bag)
   if(stem STREQUAL "bench_raster")
-    target_link_libraries(${exe} PRIVATE rmgs_render rmgs_storage)
+    # rmgs_render_backends: every backend of this build (--backend cuda when built).
+    target_link_libraries(${exe} PRIVATE rmgs_render_backends rmgs_storage)
   endif()
 endforeach()

@@ -38,7 +38,10 @@ rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag rmgs_map)
 rmgs_test_folder(map LIBS rmgs_map)
 rmgs_test_folder(render LIBS rmgs_render)
 rmgs_test_folder(storage LIBS rmgs_storage rmgs_render)
-rmgs_test_folder(cuda LIBS rmgs_cuda)
+rmgs_test_folder(eval LIBS rmgs_eval)
+if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
+  rmgs_test_folder(cuda LIBS rmgs_render_backends)
+endif()
 
 # End to end: the simulator's bag opened by ROS's own Python rosbag (FAST-LIVO2 names,
 # types and MD5 sums), then read back by rmgs-bag.
@@ -47,4 +50,12 @@ if(TARGET rmgs-sim AND TARGET rmgs-bag)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/sim_bag_in_python_rosbag.sh
       ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_sim)
   set_tests_properties(integration.sim_bag_in_python_rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+
+# The front-end on a short simulated walk, lio and livo, ATE bounded (rmgs-eval).
+if(TARGET rmgs-sim AND TARGET rmgs-odometry AND TARGET rmgs-eval)
+  add_test(NAME integration.odometry_ate
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/odometry_ate.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_odometry 0.05)
+  set_tests_properties(integration.odometry_ate PROPERTIES TIMEOUT 600)
 endif()
