@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/allocator_tuning.hpp"
 #include "render/backend.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
@@ -158,6 +159,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  core::keep_freed_memory();  // per-call buffers are recycled, as in the server
   try {
     render::BackendConfig cfg;
     cfg.kind = o.backend;

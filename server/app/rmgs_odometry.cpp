@@ -10,6 +10,7 @@
 
 #include "bag/bag_reader.hpp"
 #include "bag/dataset_config.hpp"
+#include "core/allocator_tuning.hpp"
 #include "core/config_node.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
   }
   try {
     core::init_logging(o.log_level);
+    core::keep_freed_memory();
     frontend::FrontendConfig cfg;
     if (!o.config.empty()) {
       const core::ConfigNode root = core::ConfigNode::load_file(o.config);
