@@ -1,0 +1,292 @@
+#include "frontend/visual/photometric_update.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "frontend/visual/patch_equations.hpp"
+
+namespace rmgs::frontend {
+namespace {
+
+constexpr int kZCell = kPatchSize;  // z-buffer cell side, level-0 pixels
+
+// True when the depth image has a valid sample nearer than z − margin in the 5×5 window.
+bool hidden_by_depth(const cv::Mat& depth, const Eigen::Vector2d& u, double z, double margin) {
+  const int cx = static_cast<int>(std::lround(u.x())), cy = static_cast<int>(std::lround(u.y()));
+  for (int y = std::max(0, cy - 2); y <= std::min(depth.rows - 1, cy + 2); ++y) {
+    const float* row = depth.ptr<float>(y);
+    for (int x = std::max(0, cx - 2); x <= std::min(depth.cols - 1, cx + 2); ++x)
+      if (row[x] > 0 && row[x] < z - margin) return true;  // NaN compares false
+  }
+  return false;
+}
+
+}  // namespace
+
+PhotometricUpdate::PhotometricUpdate(VisualConfig config) : config_(config) {
+  validate(config_);
+}
+
+void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCamera& camera,
+                                       const VisualMap& map, const NavState& x,
+                                       const cv::Mat& depth, VisualUpdateStats* st) {
+  cands_.clear();
+  const bool use_depth = !depth.empty() && depth.type() == CV_32FC1 && depth.cols == pyr.width() &&
+                         depth.rows == pyr.height();
+  const core::SE3 T_cw = camera.T_camera_world(x);
+  const int gw = (pyr.width() + kZCell - 1) / kZCell, gh = (pyr.height() + kZCell - 1) / kZCell;
+  zbuf_.assign(static_cast<std::size_t>(gw * gh), std::numeric_limits<float>::infinity());
+  const auto& pts = map.points();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const core::Vec3 p_c = T_cw * pts[i].p_world;
+    if (!(p_c.z() >= config_.min_depth_m) || !(pts[i].level_mask & 1u)) continue;
+    const Eigen::Vector2d u = camera.project(p_c);
+    if (!patch_fits(pyr.level(0), u.x(), u.y())) continue;
+    if (use_depth && hidden_by_depth(depth, u, p_c.z(), config_.occlusion_margin_m)) {
+      ++st->occluded;
+      continue;
+    }
+    Candidate c;
+    c.point = static_cast<int>(i);
+    c.depth = static_cast<float>(p_c.z());
+    c.cell = int(u.y()) / kZCell * gw + int(u.x()) / kZCell;
+    float& zb = zbuf_[static_cast<std::size_t>(c.cell)];
+    zb = std::min(zb, c.depth);
+    cands_.push_back(c);
+  }
+  const float margin = static_cast<float>(config_.occlusion_margin_m);
+  const auto hidden = std::remove_if(cands_.begin(), cands_.end(), [&](const Candidate& c) {
+    return c.depth > zbuf_[static_cast<std::size_t>(c.cell)] + margin;
+  });
+  st->occluded += static_cast<int>(cands_.end() - hidden);
+  cands_.erase(hidden, cands_.end());
+
+  // Warp each reference into the prior's view: A = ∂u_cur/∂u_ref for the plane through the
+  // point fronto-parallel to the reference camera (the same at every level).
+  if (warped_.size() < cands_.size() * kMaxPyramidLevels * kPatchArea)
+    warped_.resize(cands_.size() * kMaxPyramidLevels * kPatchArea);
+  std::size_t n = 0;
+  constexpr double h = 4.0;  // finite-difference step, level-0 px (A is affine: exact for it)
+  for (std::size_t ci = 0; ci < cands_.size(); ++ci) {
+    const VisualMapPoint& p = pts[static_cast<std::size_t>(cands_[ci].point)];
+    const core::Vec3 pr = p.ref_T_camera_world * p.p_world;
+    if (!(pr.z() > 0)) continue;
+    const core::SE3 T_cur_ref = T_cw * p.ref_T_camera_world.inverse();
+    const Eigen::Vector2d ur = camera.project(pr);
+    const Eigen::Vector2d uc = camera.project(T_cur_ref * pr);
+    Eigen::Matrix2d A;
+    bool ok = true;
+    for (int k = 0; k < 2 && ok; ++k) {
+      const core::Vec3 q = T_cur_ref * camera.unproject(ur + h * Eigen::Vector2d::Unit(k), pr.z());
+      ok = q.z() > 0;
+      if (ok) A.col(k) = (camera.project(q) - uc) / h;
+    }
+    const double det = ok ? A.determinant() : 0.0;
+    if (!(det > 0.25 && det < 4.0)) continue;  // a view too different from the reference
+    const Eigen::Matrix2d Ainv = A.inverse();
+    // Window coordinates of patch sample (i, j): w0 + i·a0 + j·a1 (affine, so the four
+    // corners bound them all).
+    constexpr double half_p = 0.5 * (kPatchSize - 1), half_w = 0.5 * (kRefSide - 1);
+    const Eigen::Vector2d a0 = Ainv.col(0), a1 = Ainv.col(1);
+    const Eigen::Vector2d w0 = Eigen::Vector2d::Constant(half_w) - half_p * (a0 + a1);
+    bool inside = true;
+    for (int corner = 0; corner < 4; ++corner) {
+      const Eigen::Vector2d w = w0 + (kPatchSize - 1) * ((corner & 1) * a0 + (corner >> 1) * a1);
+      inside = inside && w.x() >= 0 && w.y() >= 0 && w.x() <= kRefSide - 1 && w.y() <= kRefSide - 1;
+    }
+    if (!inside) continue;  // the view changed too much for the stored window
+    Candidate c = cands_[ci];
+    c.level_mask = 0;
+    for (int l = 0; l < kMaxPyramidLevels; ++l) {
+      if (!(p.level_mask & (1u << l))) continue;
+      float* out = warped_.data() + (n * kMaxPyramidLevels + std::size_t(l)) * kPatchArea;
+      for (int j = 0; j < kPatchSize; ++j)
+        for (int i = 0; i < kPatchSize; ++i) {
+          const Eigen::Vector2d w = w0 + double(i) * a0 + double(j) * a1;
+          window_value(p.window(l), w.x(), w.y(), out + j * kPatchSize + i);
+        }
+      c.level_mask |= 1u << l;
+    }
+    if (!(c.level_mask & 1u)) continue;
+    cands_[n++] = c;
+  }
+  cands_.resize(n);
+  st->visible = static_cast<int>(cands_.size());
+}
+
+int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camera,
+                             const VisualMap& map, const NavState& x, int level,
+                             NormalEquations* eq, double* sum_sq, int* pixels) {
+  eq->clear();
+  *sum_sq = 0;
+  *pixels = 0;
+  const cv::Mat& img = pyr.level(level);
+  const core::Mat3 R_iw = x.R_world_imu.matrix().transpose();
+  const core::SE3& T_ci = camera.T_camera_imu();
+  const core::Mat3 R_cw = T_ci.rotation().matrix() * R_iw;
+  const double scale = 1.0 / double(1 << level);
+  const double tau = x.inv_exposure;
+  const double w0 = 1.0 / config_.img_point_cov;
+  const double k = huber_k_;
+  const bool expo = config_.estimate_exposure;
+  const std::uint32_t bit = 1u << level;
+  const auto& pts = map.points();
+  alignas(32) float I[kPatchArea], gx[kPatchArea], gy[kPatchArea];
+  int used = 0;
+  for (Candidate& c : cands_) {
+    c.in_last_build = false;
+    if (c.outlier) continue;
+    const std::size_t ci = static_cast<std::size_t>(&c - cands_.data());
+    const VisualMapPoint& p = pts[static_cast<std::size_t>(c.point)];
+    if (!(c.level_mask & bit)) continue;
+    const core::Vec3 p_i = R_iw * (p.p_world - x.p_world_imu);
+    const core::Vec3 p_c = T_ci * p_i;
+    if (!(p_c.z() >= config_.min_depth_m)) continue;
+    const Eigen::Vector2d ul = to_level(camera.project(p_c), level);
+    if (!sample_patch_gradients(img, ul.x(), ul.y(), I, gx, gy)) continue;
+    // Residuals, Huber weights and the 64-term patch sums in float (vectorizable).
+    const float* ref = warped_.data() + (ci * kMaxPyramidLevels + std::size_t(level)) * kPatchArea;
+    const float tr = static_cast<float>(p.ref_inv_exposure), tf = static_cast<float>(tau);
+    const float kf = static_cast<float>(k), w0f = static_cast<float>(w0);
+    alignas(32) float r[kPatchArea], w[kPatchArea];
+    for (int q = 0; q < kPatchArea; ++q) {
+      r[q] = tr * ref[q] - tf * I[q];
+      const float ar = std::abs(r[q]);
+      w[q] = ar <= kf ? w0f : w0f * kf / ar;
+    }
+    float m00 = 0, m01 = 0, m02 = 0, m11 = 0, m12 = 0, m22 = 0, b0 = 0, b1 = 0, b2 = 0;
+    float wrr = 0, sqf = 0;
+    for (int q = 0; q < kPatchArea; ++q) {
+      const float ax = tf * gx[q], ay = tf * gy[q], ae = I[q];
+      const float wx = w[q] * ax, wy = w[q] * ay, we = w[q] * ae;
+      m00 += wx * ax, m01 += wx * ay, m02 += wx * ae;
+      m11 += wy * ay, m12 += wy * ae, m22 += we * ae;
+      b0 += wx * r[q], b1 += wy * r[q], b2 += we * r[q];
+      wrr += w[q] * r[q] * r[q];
+      sqf += r[q] * r[q];
+    }
+    PatchSystem s;
+    s.m00 = m00, s.m01 = m01, s.m02 = m02, s.m11 = m11, s.m12 = m12, s.m22 = m22;
+    s.b0 = b0, s.b1 = b1, s.b2 = b2, s.wrr = wrr, s.pixels = kPatchArea;
+    const double sq = sqf;
+    const Mat26 J = camera.pose_jacobian(p_i, p_c, R_cw) * scale;
+    add_patch_rows(s, J, expo, eq);
+    c.in_last_build = true;
+    c.mean_sq_error = sq / kPatchArea;
+    *sum_sq += sq;
+    *pixels += kPatchArea;
+    ++used;
+  }
+  rms_scratch_.clear();
+  for (const Candidate& c : cands_)
+    if (c.in_last_build) rms_scratch_.push_back(std::sqrt(c.mean_sq_error));
+  if (!rms_scratch_.empty()) {
+    const auto mid = rms_scratch_.begin() + static_cast<std::ptrdiff_t>(rms_scratch_.size() / 2);
+    std::nth_element(rms_scratch_.begin(), mid, rms_scratch_.end());
+    huber_k_ = std::clamp(config_.huber_scale * *mid, 1.0, config_.huber_threshold);
+  }
+  return used;
+}
+
+int PhotometricUpdate::mark_outliers() {
+  int n = 0;
+  for (Candidate& c : cands_)
+    if (c.in_last_build && c.mean_sq_error > config_.outlier_threshold) {
+      c.outlier = true;
+      ++n;
+    }
+  return n;
+}
+
+VisualUpdateStats PhotometricUpdate::update(const ImagePyramid& pyr, const PinholeCamera& camera,
+                                            VisualMap& map, Belief& belief, const cv::Mat& depth) {
+  VisualUpdateStats st;
+  st.map_points = static_cast<int>(map.size());
+  if (pyr.empty()) return st;  // kNoImage
+  if (map.empty()) {
+    st.outcome = VisualOutcome::kEmptyMap;
+    return st;
+  }
+  select_visible(pyr, camera, map, belief.x, depth, &st);
+  st.outcome = VisualOutcome::kTooFewPoints;
+  if (st.visible < config_.min_points) return st;
+
+  huber_k_ = config_.huber_threshold;
+  const int levels = std::min(config_.pyramid_levels, pyr.levels());
+  st.levels = levels;
+  NavState x = belief.x;
+  NormalEquations eq;
+  double sum_sq = 0;
+  int pixels = 0, used = 0;
+  for (int level = levels - 1; level >= 0; --level) {
+    const double lscale = double(1 << (2 * level));  // coarse levels need only the basin
+    int steps = 0, step_limit = config_.max_iterations;
+    bool converged = false, rechecked = false;
+    while (true) {
+      used = build(pyr, camera, map, x, level, &eq, &sum_sq, &pixels);
+      if (used < config_.min_points) break;
+      if (converged || steps >= step_limit) {
+        if (mark_outliers() == 0) break;
+        if (!rechecked) {  // step again without them
+          rechecked = true;
+          converged = false;
+          step_limit = steps + 2;
+          continue;
+        }
+        used = build(pyr, camera, map, x, level, &eq, &sum_sq, &pixels);
+        break;
+      }
+      const IeskfStep step = ieskf_iterate(belief, x, eq);
+      if (!step.ok) {
+        st.outcome = VisualOutcome::kSolveFailed;
+        return st;
+      }
+      const double d_expo = std::abs(step.x.inv_exposure - x.inv_exposure);
+      x = step.x;
+      ++steps;
+      ++st.iterations;
+      converged = step.step_rot < config_.converge_rot_rad * lscale &&
+                  step.step_pos < config_.converge_pos_m * lscale &&
+                  d_expo < config_.converge_expo * lscale;
+    }
+  }
+  for (const Candidate& c : cands_)
+    st.outliers += c.outlier ? 1 : 0;
+  st.used = used;
+  st.final_rms_error = pixels > 0 ? std::sqrt(sum_sq / pixels) : 0.0;
+  if (used < config_.min_points) return st;  // kTooFewPoints
+
+  const StateVec d = x.boxminus(belief.x);
+  st.correction_pos_m = d.segment<3>(kPos).norm();
+  st.correction_rot_rad = d.segment<3>(kRot).norm();
+  if (!(st.correction_pos_m <= config_.max_correction_m) ||
+      !(st.correction_rot_rad <= config_.max_correction_deg * M_PI / 180.0)) {
+    st.outcome = VisualOutcome::kCorrectionTooLarge;
+    return st;
+  }
+  belief.P = ieskf_posterior(belief, eq);
+  belief.x = x;
+  st.outcome = VisualOutcome::kApplied;
+  st.applied = true;
+
+  // Bookkeeping on the map points tested in this frame.
+  const std::int64_t frame = map.frame_index();
+  auto& pts = map.mutable_points();
+  for (const Candidate& c : cands_) {
+    VisualMapPoint& p = pts[static_cast<std::size_t>(c.point)];
+    p.last_update_frame = frame;
+    p.last_update_inlier = !c.outlier && c.in_last_build;
+    p.last_update_error = static_cast<float>(c.mean_sq_error);
+    if (p.last_update_inlier) {
+      p.last_seen_frame = frame;
+      ++p.num_inlier_frames;
+      p.consecutive_outliers = 0;
+    } else if (c.outlier) {
+      ++p.consecutive_outliers;
+    }
+  }
+  return st;
+}
+
+}  // namespace rmgs::frontend
