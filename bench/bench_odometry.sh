@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Front-end accuracy, speed and memory on the simulator presets, both modes, as a markdown
 # table; then the robustness runs (IMU in m/s², 20% LiDAR dropout, a 2 s camera blackout).
-# usage: bench/bench_odometry.sh [--presets a,b,c] [--data DIR] [--bin DIR] [--no-robustness]
+# usage: bench/bench_odometry.sh [--presets a,b,c] (default: all four presets) [--data DIR] [--bin DIR] [--no-robustness]
 # Datasets are generated into DATA/<preset> when missing (rmgs-sim; minutes for long_drive).
 set -euo pipefail
-presets=small_loop,campus_loop,long_drive
+presets=small_loop,campus_loop,long_drive,corridor
 data=data
 bin=build/bin
 robustness=1

@@ -29,6 +29,8 @@ Estimator::Estimator(const FrontendConfig& config, const sensors::SensorConfig& 
       lidar_(rig.lidar_time_offset_ns),
       undistorter_(rig.camera) {
   status_.init_message = init_.status().message;
+  if (config_.mode == FrontendMode::kLivo)
+    visual_ = std::make_unique<VisualUpdate>(config_.visual, rig.camera, rig.T_imu_camera);
 }
 
 Estimator::~Estimator() = default;
@@ -111,8 +113,13 @@ void Estimator::recover(FrontendFrame& f, const char* why) {
   const core::TimeNs t = belief_.x.stamp;
   belief_ = last_good_;
   belief_.x.stamp = t;
-  belief_.P *= 10.0;  // the reset state is less certain than when it was good
+  // The reset state is stale by the time since it was good: widen the pose and velocity so
+  // the next LiDAR update's first association (gated by the prior) can find the map again.
+  belief_.P.block<3, 3>(kRot, kRot) += core::Mat3::Identity() * config_.recovery_rot_var;
+  belief_.P.block<3, 3>(kPos, kPos) += core::Mat3::Identity() * config_.recovery_pos_var;
+  belief_.P.block<3, 3>(kVel, kVel) += core::Mat3::Identity() * config_.recovery_vel_var;
   f.recovered = true;
+  f.lio_accepted = false;
   f.note = why;
   ++status_.recoveries;
   spdlog::warn("front-end: {} at t = {:.3f} s: reset to the last good state", why,
@@ -156,6 +163,7 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
 
   // 3. LiDAR update.
   const bool first_map = map_.num_voxels() == 0;
+  bool lio_diverged = false;
   if (!first_map) {
     const LioUpdateStats st = lio_update(scan, map_, config_.lio, belief_);
     f.lio_accepted = st.accepted;
@@ -163,27 +171,64 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
       f.note = st.reason;
       ++status_.lio_rejected;
     }
+    lio_diverged = st.diverged;
   }
   f.timing.lio = lap();
   // 4. Divergence checks.
   const double pos_std = std::sqrt(std::max(0.0, belief_.P.block<3, 3>(kPos, kPos).trace()));
-  if (!belief_.P.allFinite() || !belief_.x.p_world_imu.allFinite())
+  const double since_good_s = double(r.t - last_good_.x.stamp) * 1e-9;
+  const bool velocity_mismatch =
+      f.lio_accepted && since_good_s > 0 &&
+      (belief_.x.v_world - (belief_.x.p_world_imu - last_good_.x.p_world_imu) / since_good_s)
+              .norm() > config_.max_velocity_mismatch_mps;
+  if (lio_diverged)
+    recover(f, "LiDAR correction far beyond the prior's uncertainty");
+  else if (velocity_mismatch)
+    recover(f, "velocity inconsistent with the LiDAR-corrected motion");
+  else if (!belief_.P.allFinite() || !belief_.x.p_world_imu.allFinite())
     recover(f, "non-finite state");
   else if (belief_.x.v_world.norm() > config_.max_speed_mps)
     recover(f, "speed beyond max_speed_mps");
   else if (pos_std > config_.max_position_std_m)
     recover(f, "position uncertainty beyond max_position_std_m");
 
-  // 5. Map update with the points at the updated pose (also the frame's output points).
+  // 5. Visual update at the same time, after the LiDAR update (livo).
+  cv::Mat rgb;
+  std::vector<core::Vec3> all_world;
+  std::vector<float> depth;
+  const auto depth_at = [&](const core::SE3& T_world_imu) {
+    all_world.resize(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      all_world[i] = T_world_imu * pts[i];
+    const core::SE3 T_cw = (T_world_imu * rig_.T_imu_camera).inverse();
+    depth = depth_image(rig_.camera, T_cw, all_world);
+  };
+  if (r.image) {
+    rgb = undistorter_.rgb(*r.image);
+    f.timing.image = lap();
+    // Held-out views are evaluation data: the front-end does not track on them either.
+    if (visual_ && !f.recovered && !r.image->held_out) {
+      depth_at(belief_.x.T_world_imu());
+      const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
+      const VisualUpdateStats vs = visual_->update(rgb, belief_, depth_mat);
+      f.visual_applied = vs.applied;
+      if (vs.applied) ++status_.visual_applied;
+      f.timing.visual = lap();
+    }
+  }
+
+  // 6. Map update with the points at the updated pose (also the frame's output points).
   const std::vector<VoxelPoint> world_scan = world_voxel_points(scan, belief_);
-  if (!f.recovered && !world_scan.empty()) {
+  // Only confirmed poses grow the map: points placed by an unconfirmed prior would corrupt
+  // it for every later update.
+  if ((f.lio_accepted || first_map) && !f.recovered && !world_scan.empty()) {
     map_.update(world_scan);
     map_.slide(belief_.x.p_world_imu);
   }
   if (f.lio_accepted || first_map) last_good_ = belief_;
   f.timing.map = lap();
 
-  // 6. The frame: the downsampled points in W with their covariances and colours; the
+  // 7. The frame: the downsampled points in W with their covariances and colours; the
   // depth image from every point.
   f.frame_id = next_frame_id_++;
   f.stamp = r.t;
@@ -199,16 +244,13 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   }
   f.timing.output = lap();
   if (r.image) {
-    const cv::Mat rgb = undistorter_.rgb(*r.image);
-    f.timing.image = lap();
+    // The output depth image at the final pose (the visual update may have moved it).
+    if (all_world.empty() || f.visual_applied) depth_at(f.T_world_imu);
     const core::SE3 T_cw = (f.T_world_imu * rig_.T_imu_camera).inverse();
     f.width = rgb.cols;
     f.height = rgb.rows;
     f.rgb.assign(rgb.data, rgb.data + std::size_t(rgb.cols) * rgb.rows * 3);
-    std::vector<core::Vec3> all_world(pts.size());
-    for (std::size_t i = 0; i < pts.size(); ++i)
-      all_world[i] = f.T_world_imu * pts[i];
-    f.depth = depth_image(rig_.camera, T_cw, all_world);
+    f.depth = depth;
     f.held_out = r.image->held_out;
     std::vector<std::array<std::uint8_t, 3>> colors;
     std::vector<std::uint8_t> colored;
@@ -218,6 +260,8 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
       f.points[i].rgb = colors[i];
       f.points[i].colored = colored[i] != 0;
     }
+    if (visual_ && !r.image->held_out)
+      visual_->add_frame(rgb, belief_.x, out_world);  // new map points, bookkeeping
     f.timing.output += lap();
   }
   ++status_.frames;

@@ -19,6 +19,7 @@
 #include "frontend/imu/undistortion.hpp"
 #include "frontend/lidar/voxel_map.hpp"
 #include "frontend/lidar_cut.hpp"
+#include "frontend/visual/visual_update.hpp"
 #include "sensors/sensor_config.hpp"
 #include "sensors/types.hpp"
 
@@ -76,6 +77,7 @@ class Estimator {
   VoxelMap map_;
   LidarCutBuffer lidar_;
   ImageUndistorter undistorter_;
+  std::unique_ptr<VisualUpdate> visual_;  // livo only
   std::deque<sensors::ImuSample> imu_;
   std::deque<Request> requests_;
   core::TimeNs imu_latest_ = INT64_MIN;

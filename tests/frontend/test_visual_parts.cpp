@@ -18,7 +18,7 @@ TEST(VisualConfig, ParsesValidatesAndRejectsUnknownKeys) {
   const auto node = [](const std::string& y) { return core::ConfigNode::from_string(y, "<test>"); };
   const VisualConfig d = parse_visual_config(node("{}"));
   EXPECT_EQ(d.pyramid_levels, 4);
-  EXPECT_EQ(d.img_point_cov, 100);
+  EXPECT_EQ(d.img_point_cov, 1600);
   EXPECT_NO_THROW(validate(d));
   const VisualConfig c =
       parse_visual_config(node("pyramid_levels: 3\nimg_point_cov: 50\nestimate_exposure: false"));

@@ -18,8 +18,16 @@ LioUpdateConfig parse_lio_update_config(const core::ConfigNode& s) {
   c.converge_pos_m = s.get_in_range<double>("converge_pos_m", c.converge_pos_m, 0.0, 1.0);
   c.downsample_m = s.get_in_range<double>("downsample_m", c.downsample_m, 0.0, 10.0);
   c.weight_eps = s.get_in_range<double>("weight_eps", c.weight_eps, 1e-9, 1.0);
+  c.wide_gate_step_m = s.get_in_range<double>("wide_gate_step_m", c.wide_gate_step_m, 0.0, 100.0);
+  c.wide_gate_step_deg =
+      s.get_in_range<double>("wide_gate_step_deg", c.wide_gate_step_deg, 0.0, 180.0);
   c.min_matched_ratio = s.get_in_range<double>("min_matched_ratio", c.min_matched_ratio, 0.0, 1.0);
   c.max_rms_sigma = s.get_in_range<double>("max_rms_sigma", c.max_rms_sigma, 0.1, 1e6);
+  c.max_correction_m = s.get_in_range<double>("max_correction_m", c.max_correction_m, 0.0, 1e4);
+  c.max_correction_deg =
+      s.get_in_range<double>("max_correction_deg", c.max_correction_deg, 0.0, 180.0);
+  c.max_correction_sigma =
+      s.get_in_range<double>("max_correction_sigma", c.max_correction_sigma, 0.0, 1e4);
   if (auto n = s.optional_child("noise")) c.noise = parse_lidar_noise(*n);
   s.check_no_unknown_keys();
   return c;
@@ -93,6 +101,7 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
   std::vector<Row> rows(st.points);
   NormalEquations eq;
   const double rot_tol = c.converge_rot_deg * M_PI / 180.0;
+  bool wide = true;
   for (int it = 0; it < c.max_iterations; ++it) {
     st.iterations = it + 1;
     const core::Mat3 R = x.R_world_imu.matrix();
@@ -106,13 +115,13 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
         const core::Vec3& p_i = scan.points_imu[i];
         const core::Vec3 p_w = R * p_i + x.p_world_imu;
         const core::Mat3 cov_meas_w = R * scan.cov_imu[i] * R.transpose();
-        // The first association gates with the prior's pose uncertainty (the iterate may be
-        // off by it); later ones, near the solution, with the measurement noise alone:
-        // with the wide gate VoxelMap's probability can prefer a wrong plane whose normal
-        // happens to be along a direction of small point covariance.
+        // While the iterate still moves by more than the wide-gate step (and always first),
+        // association gates with the prior's pose uncertainty (the iterate may be off by
+        // it); near the solution with the measurement noise alone: with the wide gate
+        // VoxelMap's probability can prefer a wrong plane whose normal happens to be along
+        // a direction of small point covariance.
         const core::Mat3 cov_w =
-            it == 0 ? world_point_covariance(p_i, scan.cov_imu[i], x.R_world_imu, P_pose)
-                    : cov_meas_w;
+            wide ? world_point_covariance(p_i, scan.cov_imu[i], x.R_world_imu, P_pose) : cov_meas_w;
         PlaneMatch m;
         if (!map.match(p_w, cov_w, &m)) continue;
         // Weight from the measurement and the plane only: the pose uncertainty is the prior.
@@ -141,6 +150,7 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
       return st;
     }
     x = step.x;
+    wide = step.step_pos > c.wide_gate_step_m || step.step_rot > c.wide_gate_step_deg * M_PI / 180;
     if (step.step_rot < rot_tol && step.step_pos < c.converge_pos_m) {
       st.converged = true;
       break;
@@ -152,6 +162,17 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
   }
   if (st.rms_sigma > c.max_rms_sigma) {
     st.reason = "residuals too large for their covariance";
+    return st;
+  }
+  const StateVec d = x.boxminus(prior.x);
+  st.correction_m = d.segment<3>(kPos).norm();
+  st.correction_deg = d.segment<3>(kRot).norm() * 180 / M_PI;
+  const double sigma_pos = std::sqrt(prior.P.block<3, 3>(kPos, kPos).trace());
+  const double sigma_rot_deg = std::sqrt(prior.P.block<3, 3>(kRot, kRot).trace()) * 180 / M_PI;
+  if (st.correction_m > std::max(c.max_correction_m, c.max_correction_sigma * sigma_pos) ||
+      st.correction_deg > std::max(c.max_correction_deg, c.max_correction_sigma * sigma_rot_deg)) {
+    st.reason = "correction far beyond the prior's uncertainty";
+    st.diverged = true;
     return st;
   }
   belief.x = x;

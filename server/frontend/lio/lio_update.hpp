@@ -19,10 +19,20 @@ struct LioUpdateConfig {
   double converge_pos_m = 0.001;   // class; chosen per component)
   double downsample_m = 0.1;       // FAST-LIVO2 Avia preprocess filter_size_surf (0.1 m)
   double weight_eps = 0.001;       // FAST-LIVO2: weight 1 / (0.001 + sigma_plane + nᵀΣn)
+  // Association gates with the prior's pose uncertainty until an iteration moves the pose by
+  // less than this (chosen: a few times the LiDAR noise), then with the point noise alone.
+  double wide_gate_step_m = 0.05;
+  double wide_gate_step_deg = 0.5;
   // Divergence checks (chosen): an update is rejected when fewer than min_matched_ratio of
   // the points match a plane, or the weighted RMS residual per row exceeds max_rms_sigma.
   double min_matched_ratio = 0.1;
   double max_rms_sigma = 10.0;
+  // Innovation check (chosen): a correction of the prior larger than both the absolute
+  // bound and max_correction_sigma of the prior's standard deviation means the prior was
+  // wrong (e.g. corrupted IMU), and the update is rejected as a divergence.
+  double max_correction_m = 0.5;
+  double max_correction_deg = 5.0;
+  double max_correction_sigma = 5.0;
   LidarNoise noise;
 };
 
@@ -53,6 +63,8 @@ struct LioUpdateStats {
   double rms_residual_m = 0;  // of the matched points, final iterate
   double rms_sigma = 0;       // sqrt(Σ w r² / rows): residuals in units of their sigma
   const char* reason = "";    // why it was rejected
+  bool diverged = false;      // rejected by the innovation check: the prior is not trusted
+  double correction_m = 0, correction_deg = 0;  // of the final iterate from the prior
 };
 
 // Updates `belief` (the propagated prior at the scan's update time) in place. On rejection

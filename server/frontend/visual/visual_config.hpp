@@ -21,7 +21,13 @@ struct VisualConfig {
   // --- update ---
   int pyramid_levels = 4;  // FAST-LIVO2 Avia vio.patch_pyrimid_level (PAPER.md: 4 levels)
   int max_iterations = 5;  // FAST-LIVO2 avia.yaml vio.max_iterations (not in PAPER.md): per level
-  double img_point_cov = 100;  // FAST-LIVO(2) Avia img_point_cov: pixel noise variance
+  // Pixel noise variance, I². FAST-LIVO(2) Avia uses 100 with every pixel independent; the
+  // 64 pixels of a patch are strongly correlated (bilinear sampling, blur, one shared warp),
+  // so we count a patch as ~4 independent measurements: 100 × 64 / 4. With 100 the filter
+  // over-trusts the patches and the visual update made ATE worse than LIO alone on the
+  // campus presets (bench/bench_odometry.sh: 13 vs 2.5 mm on campus_loop); with 1600 it is
+  // better everywhere and still fixes the corridor.
+  double img_point_cov = 1600;
   // A point is an outlier when its mean squared patch error per pixel exceeds this after a
   // level converged: FAST-LIVO's Avia outlier_threshold (1000; its docs advise 500–1000 for
   // bright scenes, 50–250 for dark ones).
