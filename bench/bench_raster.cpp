@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/allocator_tuning.hpp"
+#include "core/command_line.hpp"
 #include "render/backend.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
@@ -127,15 +128,10 @@ map::Gaussians resized(const map::Gaussians& base, std::size_t n) {
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "rmgs-bench-raster: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
+  rmgs::core::CommandLine cl(argc, argv, "rmgs-bench-raster");
+  while (cl.next()) {
+    const std::string a = cl.arg();
+    const auto value = [&cl] { return cl.value(); };
     if (a == "--backend") {
       o.backend = value();
     } else if (a == "--ply") {

@@ -42,6 +42,7 @@ frontend:
     converge_pos_m: 0.001
     downsample_m: 0.1
     weight_eps: 0.001
+    wide_gate_prior_std_m: 0.1   # keep the wide association gate while the prior is this uncertain
     wide_gate_step_m: 0.05
     wide_gate_step_deg: 0.5
     min_matched_ratio: 0.1

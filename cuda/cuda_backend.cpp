@@ -28,18 +28,6 @@ float* floats(std::vector<V>& v) {
   return reinterpret_cast<float*>(v.data());
 }
 
-void check_view(const render::TrainingView& v, std::size_t index) {
-  v.camera.check();
-  const std::size_t px = std::size_t(v.camera.width) * v.camera.height;
-  const auto fail = [&](const std::string& what) {
-    throw std::invalid_argument("train_step: view " + std::to_string(index) + ": " + what);
-  };
-  if (v.rgb.size() != 3 * px)
-    fail("rgb has " + std::to_string(v.rgb.size()) + " values, expected 3 x " + std::to_string(px));
-  if (!v.depth.empty() && v.depth.size() != px) fail("depth size does not match the camera");
-  if (!v.mask.empty() && v.mask.size() != px) fail("mask size does not match the camera");
-}
-
 void check_grad_size(std::size_t got, std::size_t want, const char* what) {
   if (got != 0 && got != want)
     throw std::invalid_argument(std::string("render::cuda::backward: dL/d") + what + " has " +
@@ -283,7 +271,7 @@ render::TrainStepStats CudaBackend::train_step(
     const std::vector<const render::TrainingView*>& views) {
   render::TrainStepStats stats;
   for (std::size_t i = 0; i < views.size(); ++i)
-    check_view(*views[i], i);
+    render::check_training_view(*views[i], i);
   const std::size_t n = size();
   if (views.empty() || n == 0) return stats;
   const render::TrainingConfig& tc = config_.training;

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "core/command_line.hpp"
 #include "core/error.hpp"
 #include "core/time.hpp"
 #include "eval/ate.hpp"
@@ -68,12 +69,10 @@ int main(int argc, char** argv) {
   std::string gt_path, est_path, plot_path;
   eval::AteOptions opts;
   std::optional<double> rpe_m;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) fail("option " + a + " needs a value");
-      return argv[++i];
-    };
+  rmgs::core::CommandLine cl(argc, argv, "rmgs-eval", 2);
+  while (cl.next()) {
+    const std::string a = cl.arg();
+    const auto value = [&cl] { return cl.value(); };
     if (a == "--help" || a == "-h") {
       usage(std::cout);
       return 0;

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "core/command_line.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/progress_bar.hpp"
@@ -100,12 +101,10 @@ rmgs::sim::CameraBlackout parse_blackout(const std::string& v) {
 int main(int argc, char** argv) {
   std::string preset_name, out;
   rmgs::sim::GeneratorOptions opts;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) fail("option " + a + " needs a value");
-      return argv[++i];
-    };
+  rmgs::core::CommandLine cl(argc, argv, "rmgs-sim");
+  while (cl.next()) {
+    const std::string a = cl.arg();
+    const auto value = [&cl] { return cl.value(); };
     try {
       if (a == "--help" || a == "-h") {
         usage(std::cout);

@@ -11,6 +11,7 @@
 #include "bag/bag_reader.hpp"
 #include "bag/dataset_config.hpp"
 #include "core/allocator_tuning.hpp"
+#include "core/command_line.hpp"
 #include "core/config_node.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -52,15 +53,10 @@ double percentile(std::vector<double> v, double q) {
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "rmgs-odometry: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
+  rmgs::core::CommandLine cl(argc, argv, "rmgs-odometry");
+  while (cl.next()) {
+    const std::string a = cl.arg();
+    const auto value = [&cl] { return cl.value(); };
     if (a == "--dataset")
       o.dataset = value();
     else if (a == "--sensors")

@@ -50,6 +50,18 @@ bool has_backend_factory(const std::string& kind) {
   return static_cast<bool>(lookup(kind).make);
 }
 
+void check_training_view(const TrainingView& v, std::size_t index) {
+  v.camera.check();
+  const std::size_t px = std::size_t(v.camera.width) * v.camera.height;
+  const auto fail = [&](const std::string& what) {
+    throw std::invalid_argument("train_step: view " + std::to_string(index) + ": " + what);
+  };
+  if (v.rgb.size() != 3 * px)
+    fail("rgb has " + std::to_string(v.rgb.size()) + " values, expected 3 x " + std::to_string(px));
+  if (!v.depth.empty() && v.depth.size() != px) fail("depth size does not match the camera");
+  if (!v.mask.empty() && v.mask.size() != px) fail("mask size does not match the camera");
+}
+
 BackendConfig parse_backend_config(const core::ConfigNode& s) {
   BackendConfig c;
   c.kind = s.get_choice("backend", "auto", {"auto", "cpu", "cuda"});

@@ -27,6 +27,10 @@ struct TrainingView {
   std::vector<std::uint8_t> mask;  // pixels allowed to supervise (non-zero); empty = all
 };
 
+// Throws std::invalid_argument naming view `index` when its images do not match its camera
+// (rgb 3 per pixel; depth and mask, when given, 1 per pixel) or the camera is invalid.
+void check_training_view(const TrainingView& v, std::size_t index);
+
 struct TrainStepStats {
   double loss = 0;  // mean over the views of the weighted loss
   std::size_t views = 0;

@@ -18,6 +18,8 @@ LioUpdateConfig parse_lio_update_config(const core::ConfigNode& s) {
   c.converge_pos_m = s.get_in_range<double>("converge_pos_m", c.converge_pos_m, 0.0, 1.0);
   c.downsample_m = s.get_in_range<double>("downsample_m", c.downsample_m, 0.0, 10.0);
   c.weight_eps = s.get_in_range<double>("weight_eps", c.weight_eps, 1e-9, 1.0);
+  c.wide_gate_prior_std_m =
+      s.get_in_range<double>("wide_gate_prior_std_m", c.wide_gate_prior_std_m, 0.0, 100.0);
   c.wide_gate_step_m = s.get_in_range<double>("wide_gate_step_m", c.wide_gate_step_m, 0.0, 100.0);
   c.wide_gate_step_deg =
       s.get_in_range<double>("wide_gate_step_deg", c.wide_gate_step_deg, 0.0, 180.0);
@@ -102,6 +104,8 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
   NormalEquations eq;
   const double rot_tol = c.converge_rot_deg * M_PI / 180.0;
   bool wide = true;
+  const bool uncertain_prior =
+      std::sqrt(prior.P.block<3, 3>(kPos, kPos).trace()) > c.wide_gate_prior_std_m;
   for (int it = 0; it < c.max_iterations; ++it) {
     st.iterations = it + 1;
     const core::Mat3 R = x.R_world_imu.matrix();
@@ -150,7 +154,8 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
       return st;
     }
     x = step.x;
-    wide = step.step_pos > c.wide_gate_step_m || step.step_rot > c.wide_gate_step_deg * M_PI / 180;
+    wide = uncertain_prior && (step.step_pos > c.wide_gate_step_m ||
+                               step.step_rot > c.wide_gate_step_deg * M_PI / 180);
     if (step.step_rot < rot_tol && step.step_pos < c.converge_pos_m) {
       st.converged = true;
       break;

@@ -19,8 +19,12 @@ struct LioUpdateConfig {
   double converge_pos_m = 0.001;   // class; chosen per component)
   double downsample_m = 0.1;       // FAST-LIVO2 Avia preprocess filter_size_surf (0.1 m)
   double weight_eps = 0.001;       // FAST-LIVO2: weight 1 / (0.001 + sigma_plane + nᵀΣn)
-  // Association gates with the prior's pose uncertainty until an iteration moves the pose by
-  // less than this (chosen: a few times the LiDAR noise), then with the point noise alone.
+  // Association gates with the prior's pose uncertainty in the first iteration, then with
+  // the point noise alone. When the prior is uncertain (position std above
+  // wide_gate_prior_std_m, e.g. after a divergence reset) the wide gate stays until an
+  // iteration moves the pose by less than wide_gate_step_m / _deg (chosen: a few times the
+  // LiDAR noise). Keeping it longer in normal tracking lets wrong planes in (corridor).
+  double wide_gate_prior_std_m = 0.1;
   double wide_gate_step_m = 0.05;
   double wide_gate_step_deg = 0.5;
   // Divergence checks (chosen): an update is rejected when fewer than min_matched_ratio of

@@ -13,18 +13,6 @@ void add_into(std::vector<V>& dst, const std::vector<V>& src) {
     dst[i] += src[i];
 }
 
-void check_view(const TrainingView& v, std::size_t index) {
-  v.camera.check();
-  const std::size_t px = std::size_t(v.camera.width) * v.camera.height;
-  const auto fail = [&](const std::string& what) {
-    throw std::invalid_argument("train_step: view " + std::to_string(index) + ": " + what);
-  };
-  if (v.rgb.size() != 3 * px)
-    fail("rgb has " + std::to_string(v.rgb.size()) + " values, expected 3 x " + std::to_string(px));
-  if (!v.depth.empty() && v.depth.size() != px) fail("depth size does not match the camera");
-  if (!v.mask.empty() && v.mask.size() != px) fail("mask size does not match the camera");
-}
-
 }  // namespace
 
 CpuBackend::CpuBackend(const BackendConfig& config) : config_(config), adam_(config.training.adam) {
@@ -108,7 +96,7 @@ GaussianGrads CpuBackend::render_gradients(const Camera& camera, const ImageGrad
 TrainStepStats CpuBackend::train_step(const std::vector<const TrainingView*>& views) {
   TrainStepStats stats;
   for (std::size_t i = 0; i < views.size(); ++i)
-    check_view(*views[i], i);
+    check_training_view(*views[i], i);
   if (views.empty() || size() == 0) return stats;
   const TrainingConfig& tc = config_.training;
   map::Gaussians total(params_.sh_degree);
