@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <future>
 
 #include "core/log.hpp"
 #include "frontend/lidar/point_covariance.hpp"
@@ -33,7 +34,9 @@ Estimator::Estimator(const FrontendConfig& config, const sensors::SensorConfig& 
     visual_ = std::make_unique<VisualUpdate>(config_.visual, rig.camera, rig.T_imu_camera);
 }
 
-Estimator::~Estimator() = default;
+Estimator::~Estimator() {
+  if (map_job_.valid()) map_job_.wait();
+}
 
 void Estimator::push(const sensors::SensorPacket& packet, std::vector<FrontendFrame>* out) {
   if (const auto* s = std::get_if<sensors::ImuSample>(&packet))
@@ -47,6 +50,14 @@ void Estimator::push(const sensors::SensorPacket& packet, std::vector<FrontendFr
 
 void Estimator::finish(std::vector<FrontendFrame>* out) {
   drain(out, true);
+  join_map_update();
+}
+
+void Estimator::join_map_update() {
+  if (!map_job_.valid()) return;
+  map_job_.get();  // rethrows what the insertion threw
+  status_.map_voxels = map_.num_voxels();
+  if (++map_updates_ % 10 == 1) status_.map_bytes = map_.stats().bytes;  // a walk: not per frame
 }
 
 void Estimator::on_imu(const sensors::ImuSample& s) {
@@ -162,6 +173,7 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   f.timing.undistort = lap();
 
   // 3. LiDAR update.
+  join_map_update();  // the previous frame's points are in the map from here on
   const bool first_map = map_.num_voxels() == 0;
   bool lio_diverged = false;
   if (!first_map) {
@@ -221,9 +233,13 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   const std::vector<VoxelPoint> world_scan = world_voxel_points(scan, belief_);
   // Only confirmed poses grow the map: points placed by an unconfirmed prior would corrupt
   // it for every later update.
+  // The insertion runs in the background while the frame is assembled and the next packets
+  // arrive; the next LiDAR update waits for it.
   if ((f.lio_accepted || first_map) && !f.recovered && !world_scan.empty()) {
-    map_.update(world_scan);
-    map_.slide(belief_.x.p_world_imu);
+    map_job_ = std::async(std::launch::async, [this, pts = world_scan, at = belief_.x.p_world_imu] {
+      map_.update(pts);
+      map_.slide(at);
+    });
   }
   if (f.lio_accepted || first_map) last_good_ = belief_;
   f.timing.map = lap();
@@ -266,8 +282,6 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   }
   ++status_.frames;
   if (!f.note.empty()) status_.last_note = f.note;
-  status_.map_voxels = map_.num_voxels();
-  if (status_.frames % 10 == 1) status_.map_bytes = map_.stats().bytes;  // a walk: not per frame
   out->push_back(std::move(f));
 }
 

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <future>
 #include <memory>
 #include <string>
 #include <vector>
@@ -48,7 +49,7 @@ class Estimator {
 
   // Feeds one packet; appends the frames that became ready to `out`.
   void push(const sensors::SensorPacket& packet, std::vector<FrontendFrame>* out);
-  // Processes whatever is still pending (end of stream).
+  // Processes whatever is still pending (end of stream) and waits for the map insertion.
   void finish(std::vector<FrontendFrame>* out);
 
   const EstimatorStatus& status() const { return status_; }
@@ -68,6 +69,7 @@ class Estimator {
   bool ready(const Request& r) const;
   void process(const Request& r, std::vector<FrontendFrame>* out);
   void recover(FrontendFrame& f, const char* why);
+  void join_map_update();
 
   FrontendConfig config_;
   sensors::SensorConfig rig_;
@@ -75,6 +77,8 @@ class Estimator {
   std::unique_ptr<ImuPropagator> propagator_;
   UndistortionConfig undistortion_;
   VoxelMap map_;
+  std::future<void> map_job_;  // the last frame's map insertion, running in the background
+  std::uint64_t map_updates_ = 0;
   LidarCutBuffer lidar_;
   ImageUndistorter undistorter_;
   std::unique_ptr<VisualUpdate> visual_;  // livo only
