@@ -13,6 +13,7 @@
 #include <immintrin.h>
 #endif
 
+#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -41,7 +42,12 @@ bool for_tiles_avx2([[maybe_unused]] int tiles, [[maybe_unused]] Kernel&& kernel
 #ifdef RMGS_RASTER_AVX2
   if (!cpu_has_avx2()) return false;
   tbb::enumerable_thread_specific<Scratch> scratch;
-  tbb::parallel_for(0, tiles, [&](int tile) { kernel(tile, scratch.local()); });
+  // Runs of 4 tiles per task: a tile is ~10 µs of work, too little to schedule alone.
+  tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 4), [&](const tbb::blocked_range<int>& r) {
+    Scratch& sc = scratch.local();
+    for (int tile = r.begin(); tile != r.end(); ++tile)
+      kernel(tile, sc);
+  });
   return true;
 #else
   return false;
