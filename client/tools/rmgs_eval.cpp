@@ -43,16 +43,9 @@ void usage(std::ostream& os) {
 }
 
 double positive_number(const std::string& flag, const std::string& v) {
-  std::size_t used = 0;
-  double x = 0;
-  try {
-    x = std::stod(v, &used);
-  } catch (const std::logic_error&) {
-    used = 0;
-  }
-  if (used == 0 || used != v.size() || !std::isfinite(x) || !(x > 0))
-    fail("bad value for " + flag + ": '" + v + "' (a positive number expected)");
-  return x;
+  const std::optional<double> x = rmgs::core::parse_decimal(v);
+  if (!x || !(*x > 0)) fail("bad value for " + flag + ": '" + v + "' (a positive number expected)");
+  return *x;
 }
 
 }  // namespace

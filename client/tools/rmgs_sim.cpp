@@ -60,16 +60,9 @@ void usage(std::ostream& os) {
 
 // A finite decimal number, the whole string; fails with `what` otherwise.
 double parse_number(const std::string& v, const std::string& what) {
-  std::size_t used = 0;
-  double x = 0;
-  try {
-    x = std::stod(v, &used);
-  } catch (const std::logic_error&) {
-    used = 0;
-  }
-  if (v.empty() || used != v.size() || !std::isfinite(x))
-    fail(what + ": '" + v + "' is not a number");
-  return x;
+  const std::optional<double> x = rmgs::core::parse_decimal(v);
+  if (!x) fail(what + ": '" + v + "' is not a number");
+  return *x;
 }
 
 rmgs::sensors::AccelUnit parse_accel_unit(const std::string& v) {

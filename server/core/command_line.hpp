@@ -3,11 +3,27 @@
 // convention of every RMGS tool (1 is for bad input, 0 for success).
 #pragma once
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
+#include <stdexcept>
 #include <string>
 
 namespace rmgs::core {
+
+// A finite decimal number spanning the whole string, or nothing.
+inline std::optional<double> parse_decimal(const std::string& v) {
+  std::size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(v, &used);
+  } catch (const std::logic_error&) {
+    return std::nullopt;
+  }
+  if (v.empty() || used != v.size() || !std::isfinite(x)) return std::nullopt;
+  return x;
+}
 
 class CommandLine {
  public:
