@@ -137,6 +137,43 @@ void Estimator::recover(FrontendFrame& f, const char* why) {
                double(t) * 1e-9);
 }
 
+void Estimator::check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t) {
+  const double pos_std = std::sqrt(std::max(0.0, belief_.P.block<3, 3>(kPos, kPos).trace()));
+  const double since_good_s = double(t - last_good_.x.stamp) * 1e-9;
+  const bool velocity_mismatch =
+      f.lio_accepted && since_good_s > 0 &&
+      (belief_.x.v_world - (belief_.x.p_world_imu - last_good_.x.p_world_imu) / since_good_s)
+              .norm() > config_.max_velocity_mismatch_mps;
+  if (lio_diverged)
+    recover(f, "LiDAR correction far beyond the prior's uncertainty");
+  else if (velocity_mismatch)
+    recover(f, "velocity inconsistent with the LiDAR-corrected motion");
+  else if (!belief_.P.allFinite() || !belief_.x.p_world_imu.allFinite())
+    recover(f, "non-finite state");
+  else if (belief_.x.v_world.norm() > config_.max_speed_mps)
+    recover(f, "speed beyond max_speed_mps");
+  else if (pos_std > config_.max_position_std_m)
+    recover(f, "position uncertainty beyond max_position_std_m");
+}
+
+void Estimator::attach_image(FrontendFrame& f, const cv::Mat& rgb, std::vector<float> depth,
+                             const std::vector<core::Vec3>& points_world, bool held_out) const {
+  f.width = rgb.cols;
+  f.height = rgb.rows;
+  f.rgb.assign(rgb.data, rgb.data + std::size_t(rgb.cols) * rgb.rows * 3);
+  f.depth = std::move(depth);
+  f.held_out = held_out;
+  std::vector<std::array<std::uint8_t, 3>> colors;
+  std::vector<std::uint8_t> colored;
+  const core::SE3 T_cw = (f.T_world_imu * rig_.T_imu_camera).inverse();
+  color_points(rgb, rig_.camera, T_cw, points_world, f.depth, config_.color_occlusion_m, &colors,
+               &colored);
+  for (std::size_t i = 0; i < points_world.size(); ++i) {
+    f.points[i].rgb = colors[i];
+    f.points[i].colored = colored[i] != 0;
+  }
+}
+
 void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   last_update_ = r.t;
   if (!have_belief_ || r.t <= belief_.x.stamp) {
@@ -187,40 +224,18 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   }
   f.timing.lio = lap();
   // 4. Divergence checks.
-  const double pos_std = std::sqrt(std::max(0.0, belief_.P.block<3, 3>(kPos, kPos).trace()));
-  const double since_good_s = double(r.t - last_good_.x.stamp) * 1e-9;
-  const bool velocity_mismatch =
-      f.lio_accepted && since_good_s > 0 &&
-      (belief_.x.v_world - (belief_.x.p_world_imu - last_good_.x.p_world_imu) / since_good_s)
-              .norm() > config_.max_velocity_mismatch_mps;
-  if (lio_diverged)
-    recover(f, "LiDAR correction far beyond the prior's uncertainty");
-  else if (velocity_mismatch)
-    recover(f, "velocity inconsistent with the LiDAR-corrected motion");
-  else if (!belief_.P.allFinite() || !belief_.x.p_world_imu.allFinite())
-    recover(f, "non-finite state");
-  else if (belief_.x.v_world.norm() > config_.max_speed_mps)
-    recover(f, "speed beyond max_speed_mps");
-  else if (pos_std > config_.max_position_std_m)
-    recover(f, "position uncertainty beyond max_position_std_m");
+  check_divergence(f, lio_diverged, r.t);
 
-  // 5. Visual update at the same time, after the LiDAR update (livo).
+  // 5. Visual update at the same time, after the LiDAR update (livo). The points are in I at
+  // the update time, so their depth image does not depend on the (updated) world pose.
   cv::Mat rgb;
-  std::vector<core::Vec3> all_world;
   std::vector<float> depth;
-  const auto depth_at = [&](const core::SE3& T_world_imu) {
-    all_world.resize(pts.size());
-    for (std::size_t i = 0; i < pts.size(); ++i)
-      all_world[i] = T_world_imu * pts[i];
-    const core::SE3 T_cw = (T_world_imu * rig_.T_imu_camera).inverse();
-    depth = depth_image(rig_.camera, T_cw, all_world);
-  };
   if (r.image) {
     rgb = undistorter_.rgb(*r.image);
+    depth = depth_image(rig_.camera, rig_.T_imu_camera.inverse(), pts);
     f.timing.image = lap();
     // Held-out views are evaluation data: the front-end does not track on them either.
     if (visual_ && !f.recovered && !r.image->held_out) {
-      depth_at(belief_.x.T_world_imu());
       const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
       const VisualUpdateStats vs = visual_->update(rgb, belief_, depth_mat);
       f.visual_applied = vs.applied;
@@ -260,22 +275,7 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   }
   f.timing.output = lap();
   if (r.image) {
-    // The output depth image at the final pose (the visual update may have moved it).
-    if (all_world.empty() || f.visual_applied) depth_at(f.T_world_imu);
-    const core::SE3 T_cw = (f.T_world_imu * rig_.T_imu_camera).inverse();
-    f.width = rgb.cols;
-    f.height = rgb.rows;
-    f.rgb.assign(rgb.data, rgb.data + std::size_t(rgb.cols) * rgb.rows * 3);
-    f.depth = depth;
-    f.held_out = r.image->held_out;
-    std::vector<std::array<std::uint8_t, 3>> colors;
-    std::vector<std::uint8_t> colored;
-    color_points(rgb, rig_.camera, T_cw, out_world, f.depth, config_.color_occlusion_m, &colors,
-                 &colored);
-    for (std::size_t i = 0; i < out_world.size(); ++i) {
-      f.points[i].rgb = colors[i];
-      f.points[i].colored = colored[i] != 0;
-    }
+    attach_image(f, rgb, std::move(depth), out_world, r.image->held_out);
     if (visual_ && !r.image->held_out)
       visual_->add_frame(rgb, belief_.x, out_world);  // new map points, bookkeeping
     f.timing.output += lap();
