@@ -12,6 +12,8 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
   # images, point clouds, optimization, storage, compression
   libopencv-dev libpcl-dev libceres-dev libsqlite3-dev libzstd-dev
+  # feed-forward model runner (OpenCV DNN) and its test's generated ONNX graph (brings numpy)
+  libopencv-dnn-dev python3-onnx
   # simulator ray casting
   libembree-dev
   # viewer HTTP/WebSocket

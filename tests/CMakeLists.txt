@@ -37,6 +37,7 @@ rmgs_test_folder(bag LIBS rmgs_bag)
 rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag rmgs_map)
 rmgs_test_folder(map LIBS rmgs_map)
 rmgs_test_folder(render LIBS rmgs_render)
+rmgs_test_folder(mapping LIBS rmgs_mapping)
 rmgs_test_folder(storage LIBS rmgs_storage rmgs_render)
 rmgs_test_folder(eval LIBS rmgs_eval)
 if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
