@@ -1,0 +1,65 @@
+// The held-out view evaluation report (issue 5): per-view PSNR and SSIM between each
+// held-out view rendered at its estimated pose and its recorded image, their means, a
+// markdown table and a JSON object. Rendering itself is the caller's: this module takes the
+// images.
+//
+// LPIPS: the options take an LPIPS ONNX model path. Running it is NOT implemented yet, so
+// with an empty path the report says "LPIPS: not computed (no model path given)" and with a
+// non-empty path evaluate_heldout throws instead of pretending to have a number.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "eval/image_metrics.hpp"
+
+namespace rmgs::eval {
+
+struct HeldoutView {
+  std::string name;           // e.g. "kf_12"
+  std::int64_t stamp_ns = 0;  // the keyframe's stamp
+  RgbImage rendered, reference;
+  std::vector<std::uint8_t> mask;  // optional (empty = every pixel); see image_metrics.hpp
+};
+
+struct HeldoutEvalOptions {
+  std::string lpips_model_path;  // empty: LPIPS not computed
+};
+
+struct ViewScore {
+  std::string name;
+  std::int64_t stamp_ns = 0;
+  double psnr = 0;  // dB, capped at kPsnrCapDb
+  double ssim = 0;
+};
+
+struct HeldoutReport {
+  std::vector<ViewScore> views;  // in input order
+  // Means over views of the per-view values (as 3DGS reports them; not PSNR of the pooled
+  // MSE).
+  double psnr_mean = 0;
+  double ssim_mean = 0;
+  std::string lpips_note;  // why LPIPS has no value
+};
+
+inline constexpr const char* kLpipsNoModelNote = "LPIPS: not computed (no model path given)";
+
+// Scores every view. Throws std::invalid_argument when `views` is empty or a view's images
+// do not match (the message names the view), std::runtime_error when an LPIPS model path
+// is given (LPIPS is not implemented yet).
+HeldoutReport evaluate_heldout(const std::vector<HeldoutView>& views,
+                               const HeldoutEvalOptions& options = {});
+
+// A markdown table: header "| view | stamp_ns | PSNR (dB) | SSIM |", one row per view,
+// a last row "| mean | | <psnr> | <ssim> |" (PSNR 2 decimals, SSIM 4), a blank line, the
+// LPIPS note, and a final "psnr_mean=<v> ssim_mean=<v>" line (4 decimals each), each line
+// ending in '\n'.
+std::string format_heldout_markdown(const HeldoutReport& report);
+
+// {"views": [{"name", "stamp_ns", "psnr", "ssim"}...], "view_count", "psnr_mean",
+//  "ssim_mean", "lpips_mean": null, "lpips_note"}.
+nlohmann::json heldout_report_json(const HeldoutReport& report);
+
+}  // namespace rmgs::eval
