@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "core/error.hpp"
+#include "ffm_test_model.hpp"
 #include "mapping/cascaded_init.hpp"
 #include "mapping/ffm/ffm_runner.hpp"
 
@@ -378,40 +379,11 @@ TEST(CascadedInitConfig, DefaultsAndErrors) {
 
 // ---- The generated ONNX model (tests/mapping/make_test_ffm.py) through FfmRunner.
 
-namespace fs = std::filesystem;
-
-bool onnx_importable() {
-  static const bool has = std::system("/usr/bin/python3 -c 'import onnx' >/dev/null 2>&1") == 0;
-  return has;
-}
-
-// Written once per process into its own directory, removed at exit; empty on failure.
-const std::string& generated_model() {
-  struct Dir {
-    fs::path path =
-        fs::path(::testing::TempDir()) / ("rmgs_test_cascade_" + std::to_string(::getpid()));
-    Dir() { fs::create_directories(path); }
-    ~Dir() {
-      std::error_code ec;
-      fs::remove_all(path, ec);
-    }
-  };
-  static const Dir dir;
-  static const std::string path = [] {
-    const fs::path out = dir.path / "test_ffm.onnx";
-    const std::string cmd = "/usr/bin/python3 " RMGS_SOURCE_DIR "/tests/mapping/make_test_ffm.py " +
-                            out.string() + " 8 8";
-    return std::system(cmd.c_str()) == 0 ? out.string() : std::string();
-  }();
-  return path;
-}
 
 TEST(CascadedInit, GeneratedModelValuesWhereValidFallbackElsewhere) {
-  if (!onnx_importable())
-    GTEST_SKIP() << "/usr/bin/python3 cannot import onnx: install python3-onnx (deploy/setup.sh)";
-  ASSERT_FALSE(generated_model().empty()) << "tests/mapping/make_test_ffm.py failed";
+  REQUIRE_TEST_MODEL();
   const FfmConfig fc = parse_ffm_config(core::ConfigNode::from_string(
-      "model: " + generated_model() +
+      "model: " + test::test_model() +
           "\ninput: {current: current, previous: previous, width: 8, height: 8}\n"
           "outputs:\n  scale_ratio: {tensor: scale}\n  quaternion: {tensor: quat}\n"
           "  opacity: {tensor: opacity}\n  sh_dc: {tensor: sh}\n"

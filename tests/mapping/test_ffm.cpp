@@ -14,57 +14,16 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "ffm_test_model.hpp"
 #include "mapping/ffm/ffm_runner.hpp"
 
 namespace rmgs::mapping {
 namespace {
 
-namespace fs = std::filesystem;
 
-constexpr int kNet = 8;  // the generated model's input and output size
-
-// Per process (ctest runs each test in its own process, possibly in parallel); removed
-// when the process exits.
-fs::path scratch_dir() {
-  struct Dir {
-    fs::path path =
-        fs::path(::testing::TempDir()) / ("rmgs_test_ffm_" + std::to_string(::getpid()));
-    Dir() { fs::create_directories(path); }
-    ~Dir() {
-      std::error_code ec;
-      fs::remove_all(path, ec);
-    }
-  };
-  static const Dir dir;
-  return dir.path;
-}
-
-bool python_has_onnx() {
-  static const bool has = std::system("/usr/bin/python3 -c 'import onnx' >/dev/null 2>&1") == 0;
-  return has;
-}
-
-// The generated model's path; empty when it could not be written.
-const std::string& test_model() {
-  static const std::string path = [] {
-    if (!python_has_onnx()) return std::string();
-    const fs::path out = scratch_dir() / "test_ffm.onnx";
-    const std::string cmd = "/usr/bin/python3 " RMGS_SOURCE_DIR "/tests/mapping/make_test_ffm.py " +
-                            out.string() + " " + std::to_string(kNet) + " " + std::to_string(kNet);
-    return std::system(cmd.c_str()) == 0 ? out.string() : std::string();
-  }();
-  return path;
-}
-
-// Skips without onnx (a machine without deploy/setup.sh); fails when onnx is there but
-// the script does not work, so a broken generator cannot pass as a skip.
-#define REQUIRE_TEST_MODEL()                                                       \
-  do {                                                                             \
-    if (!python_has_onnx())                                                        \
-      GTEST_SKIP() << "/usr/bin/python3 cannot import onnx: install python3-onnx " \
-                      "(deploy/setup.sh) to run the generated-model tests";        \
-    ASSERT_FALSE(test_model().empty()) << "tests/mapping/make_test_ffm.py failed"; \
-  } while (false)
+constexpr int kNet = test::kTestModelSize;
+using test::scratch_dir;
+using test::test_model;
 
 FfmConfig parse(const std::string& yaml) {
   return parse_ffm_config(core::ConfigNode::from_string(yaml, "<test>"));
