@@ -20,10 +20,7 @@ constexpr float kMaxAlpha = 0.99f;
 constexpr float kMinAlpha = 1.f / 255.f;
 
 struct BackwardArgs {
-  const float *means2d, *conics, *opacities, *colors, *depths;
-  const std::uint32_t *ranges, *ids;
-  float bg[3];
-  int width, height, tiles_x;
+  detail::TileListArgs list;
   const float* final_T;
   const std::uint32_t* n_taken;
   const float *dl_rgb, *dl_depth, *dl_alpha;  // nullable
@@ -47,12 +44,12 @@ __global__ void __launch_bounds__(kTileThreads) backward_kernel(const BackwardAr
   __shared__ int s_max_taken;
 
   const int tile = blockIdx.x;
-  const int tx = tile % a.tiles_x, ty = tile / a.tiles_x;
+  const int tx = tile % a.list.tiles_x, ty = tile / a.list.tiles_x;
   const int px = tx * kTileSize + int(threadIdx.x % kTileSize);
   const int py = ty * kTileSize + int(threadIdx.x / kTileSize);
-  const bool inside = px < a.width && py < a.height;
+  const bool inside = px < a.list.width && py < a.list.height;
   const unsigned lane = threadIdx.x & 31u;
-  const std::uint32_t begin = a.ranges[2 * tile];
+  const std::uint32_t begin = a.list.ranges[2 * tile];
 
   // Pixel state: transmittance behind the current Gaussian, the composite behind it
   // normalized by that transmittance (3DGS accum_rec), the incoming gradients.
@@ -60,7 +57,7 @@ __global__ void __launch_bounds__(kTileThreads) backward_kernel(const BackwardAr
   float gr = 0.f, gg = 0.f, gb = 0.f, gd = 0.f, tgT = 0.f;
   int taken = 0;
   if (inside) {
-    const std::size_t p = std::size_t(py) * a.width + px;
+    const std::size_t p = std::size_t(py) * a.list.width + px;
     T = a.final_T[p];
     taken = int(a.n_taken[p]);
     if (a.dl_rgb) {
@@ -70,7 +67,8 @@ __global__ void __launch_bounds__(kTileThreads) backward_kernel(const BackwardAr
     }
     if (a.dl_depth) gd = a.dl_depth[p];
     // dL/dT_final through the background term and the alpha image (1 - T_final), times T.
-    tgT = T * (gr * a.bg[0] + gg * a.bg[1] + gb * a.bg[2] - (a.dl_alpha ? a.dl_alpha[p] : 0.f));
+    tgT = T * (gr * a.list.bg[0] + gg * a.list.bg[1] + gb * a.list.bg[2] -
+               (a.dl_alpha ? a.dl_alpha[p] : 0.f));
   }
   if (threadIdx.x == 0) s_max_taken = 0;
   __syncthreads();
@@ -83,15 +81,15 @@ __global__ void __launch_bounds__(kTileThreads) backward_kernel(const BackwardAr
     __syncthreads();  // the previous batch is no longer read
     const int k = start + int(threadIdx.x);
     if (k < count) {
-      const std::uint32_t id = a.ids[begin + std::uint32_t(count - 1 - k)];
+      const std::uint32_t id = a.list.ids[begin + std::uint32_t(count - 1 - k)];
       s_id[threadIdx.x] = id;
-      s_xy[threadIdx.x] = make_float2(a.means2d[2 * id], a.means2d[2 * id + 1]);
-      float o = a.opacities[id];
+      s_xy[threadIdx.x] = make_float2(a.list.means2d[2 * id], a.list.means2d[2 * id + 1]);
+      float o = a.list.opacities[id];
       if (!(logf(255.f * o) > 0.f)) o = 0.f;  // as the forward
-      s_co[threadIdx.x] =
-          make_float4(a.conics[3 * id], a.conics[3 * id + 1], a.conics[3 * id + 2], o);
-      s_cz[threadIdx.x] =
-          make_float4(a.colors[3 * id], a.colors[3 * id + 1], a.colors[3 * id + 2], a.depths[id]);
+      s_co[threadIdx.x] = make_float4(a.list.conics[3 * id], a.list.conics[3 * id + 1],
+                                      a.list.conics[3 * id + 2], o);
+      s_cz[threadIdx.x] = make_float4(a.list.colors[3 * id], a.list.colors[3 * id + 1],
+                                      a.list.colors[3 * id + 2], a.list.depths[id]);
     }
     __syncthreads();
     const int batch = min(kTileThreads, count - start);
@@ -192,17 +190,7 @@ void composite_backward(const ProjectedDevice& proj, std::size_t n, const TileBi
                         float* screen_grads, FixedOrderScratch* fixed_order) {
   const int num_tiles = view.tiles_x * view.tiles_y;
   if (num_tiles == 0 || bins.entries == 0) return;
-  BackwardArgs a{proj.means2d.data(),
-                 proj.conics.data(),
-                 proj.opacities.data(),
-                 proj.colors.data(),
-                 proj.depths.data(),
-                 bins.ranges.data(),
-                 bins.ids_sorted.data(),
-                 {background[0], background[1], background[2]},
-                 view.width,
-                 view.height,
-                 view.tiles_x,
+  BackwardArgs a{detail::tile_list_args(proj, bins, view, background),
                  frame.final_T.data(),
                  frame.n_taken.data(),
                  dl_rgb,

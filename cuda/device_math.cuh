@@ -113,4 +113,28 @@ __device__ inline void sh_basis(int degree, float x, float y, float z, float* Y,
   set(15, C3[6], x * (xx - 3.f * yy), 3.f * (xx - yy), -6.f * x * y, 0.f);
 }
 
+// What the forward and backward compositing kernels both read: the projected splats, the
+// per-tile depth-sorted lists and the view.
+struct TileListArgs {
+  const float *means2d, *conics, *opacities, *colors, *depths;
+  const std::uint32_t *ranges, *ids;
+  float bg[3];
+  int width, height, tiles_x;
+};
+
+inline TileListArgs tile_list_args(const ProjectedDevice& proj, const TileBinsDevice& bins,
+                                   const ViewParams& view, const float background[3]) {
+  return {proj.means2d.data(),
+          proj.conics.data(),
+          proj.opacities.data(),
+          proj.colors.data(),
+          proj.depths.data(),
+          bins.ranges.data(),
+          bins.ids_sorted.data(),
+          {background[0], background[1], background[2]},
+          view.width,
+          view.height,
+          view.tiles_x};
+}
+
 }  // namespace rmgs::cuda::detail

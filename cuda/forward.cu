@@ -19,10 +19,7 @@ constexpr float kMinAlpha = 1.f / 255.f;
 constexpr float kMinTransmittance = 1e-4f;
 
 struct ForwardArgs {
-  const float *means2d, *conics, *opacities, *colors, *depths;
-  const std::uint32_t *ranges, *ids;
-  float bg[3];
-  int width, height, tiles_x;
+  detail::TileListArgs list;
   float *rgb, *depth, *alpha, *final_T;
   std::uint32_t *contributors, *n_taken;
   std::uint8_t* visible;
@@ -35,12 +32,12 @@ __global__ void __launch_bounds__(kTileThreads) forward_kernel(const ForwardArgs
   __shared__ float4 s_cz[kTileThreads];  // colour r, g, b, depth
 
   const int tile = blockIdx.x;
-  const int tx = tile % a.tiles_x, ty = tile / a.tiles_x;
+  const int tx = tile % a.list.tiles_x, ty = tile / a.list.tiles_x;
   const int px = tx * kTileSize + int(threadIdx.x % kTileSize);
   const int py = ty * kTileSize + int(threadIdx.x / kTileSize);
-  const bool inside = px < a.width && py < a.height;
+  const bool inside = px < a.list.width && py < a.list.height;
   const unsigned lane = threadIdx.x & 31u;
-  const std::uint32_t begin = a.ranges[2 * tile], end = a.ranges[2 * tile + 1];
+  const std::uint32_t begin = a.list.ranges[2 * tile], end = a.list.ranges[2 * tile + 1];
   const int count = int(end - begin);
 
   bool done = !inside;
@@ -51,16 +48,16 @@ __global__ void __launch_bounds__(kTileThreads) forward_kernel(const ForwardArgs
     if (__syncthreads_count(done) == kTileThreads) break;
     const int k = start + int(threadIdx.x);
     if (k < count) {
-      const std::uint32_t id = a.ids[begin + k];
+      const std::uint32_t id = a.list.ids[begin + k];
       s_id[threadIdx.x] = id;
-      s_xy[threadIdx.x] = make_float2(a.means2d[2 * id], a.means2d[2 * id + 1]);
-      float o = a.opacities[id];
+      s_xy[threadIdx.x] = make_float2(a.list.means2d[2 * id], a.list.means2d[2 * id + 1]);
+      float o = a.list.opacities[id];
       // As the CPU's clip box: a Gaussian with 255 o <= 1 never reaches alpha 1/255.
       if (!(logf(255.f * o) > 0.f)) o = 0.f;
-      s_co[threadIdx.x] =
-          make_float4(a.conics[3 * id], a.conics[3 * id + 1], a.conics[3 * id + 2], o);
-      s_cz[threadIdx.x] =
-          make_float4(a.colors[3 * id], a.colors[3 * id + 1], a.colors[3 * id + 2], a.depths[id]);
+      s_co[threadIdx.x] = make_float4(a.list.conics[3 * id], a.list.conics[3 * id + 1],
+                                      a.list.conics[3 * id + 2], o);
+      s_cz[threadIdx.x] = make_float4(a.list.colors[3 * id], a.list.colors[3 * id + 1],
+                                      a.list.colors[3 * id + 2], a.list.depths[id]);
     }
     __syncthreads();
     const int batch = min(kTileThreads, count - start);
@@ -98,10 +95,10 @@ __global__ void __launch_bounds__(kTileThreads) forward_kernel(const ForwardArgs
     __syncthreads();  // the next batch overwrites shared memory
   }
   if (!inside) return;
-  const std::size_t p = std::size_t(py) * a.width + px;
-  a.rgb[3 * p] = r + T * a.bg[0];
-  a.rgb[3 * p + 1] = g + T * a.bg[1];
-  a.rgb[3 * p + 2] = b + T * a.bg[2];
+  const std::size_t p = std::size_t(py) * a.list.width + px;
+  a.rgb[3 * p] = r + T * a.list.bg[0];
+  a.rgb[3 * p + 1] = g + T * a.list.bg[1];
+  a.rgb[3 * p + 2] = b + T * a.list.bg[2];
   a.depth[p] = d;
   a.alpha[p] = 1.f - T;
   a.final_T[p] = T;
@@ -126,17 +123,7 @@ void composite_forward(const ProjectedDevice& proj, std::size_t n, const TileBin
   frame.visible.zero();
   const int num_tiles = view.tiles_x * view.tiles_y;
   if (num_tiles == 0) return;
-  ForwardArgs a{proj.means2d.data(),
-                proj.conics.data(),
-                proj.opacities.data(),
-                proj.colors.data(),
-                proj.depths.data(),
-                bins.ranges.data(),
-                bins.ids_sorted.data(),
-                {background[0], background[1], background[2]},
-                view.width,
-                view.height,
-                view.tiles_x,
+  ForwardArgs a{detail::tile_list_args(proj, bins, view, background),
                 frame.rgb.data(),
                 frame.depth.data(),
                 frame.alpha.data(),

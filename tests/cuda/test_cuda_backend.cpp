@@ -60,8 +60,11 @@ TEST(CudaBackend, AddSnapshotRemoveTransformRoundTrips) {
   const map::Gaussians s = gpu->snapshot();
   const std::vector<std::uint32_t> ids = gpu->segment_ids();
   const map::Gaussians c = cpu->snapshot();
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (ids[i] == 7) EXPECT_EQ(s.means[i], c.means[i]);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (ids[i] == 7) {
+      EXPECT_EQ(s.means[i], c.means[i]);
+    }
+  }
   EXPECT_EQ(gpu->render(cam).rgb.size(), std::size_t(3 * 48 * 40));
 
   std::vector<std::uint8_t> all(gpu->size(), 1);
