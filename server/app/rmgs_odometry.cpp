@@ -116,14 +116,7 @@ int main(int argc, char** argv) {
       for (const auto& f : frames) {
         traj.push_back({f.stamp, f.T_world_imu});
         frame_ms.push_back(spent / double(frames.size()));
-        const auto& t = f.timing;
-        stage_sum.propagate += t.propagate;
-        stage_sum.undistort += t.undistort;
-        stage_sum.lio += t.lio;
-        stage_sum.visual += t.visual;
-        stage_sum.map += t.map;
-        stage_sum.image += t.image;
-        stage_sum.output += t.output;
+        stage_sum += f.timing;
       }
       frames.clear();
     };

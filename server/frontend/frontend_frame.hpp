@@ -25,7 +25,11 @@ struct FramePoint {
 // Wall time of each stage of one update, ms.
 struct FrameTiming {
   double propagate = 0, undistort = 0, lio = 0, visual = 0, map = 0, image = 0, output = 0;
-  double total() const { return propagate + undistort + lio + visual + map + image + output; }
+  FrameTiming& operator+=(const FrameTiming& o) {
+    propagate += o.propagate, undistort += o.undistort, lio += o.lio, visual += o.visual;
+    map += o.map, image += o.image, output += o.output;
+    return *this;
+  }
 };
 
 struct FrontendFrame {
