@@ -77,7 +77,9 @@ TEST(Estimator, TracksTheSimulatedWalkInBothModes) {
     EXPECT_GT(traj.size(), 80u) << to_string(mode);
     EXPECT_EQ(st.recoveries, 0u);
     EXPECT_EQ(st.lio_rejected, 0u);
-    if (mode == FrontendMode::kLivo) EXPECT_GT(st.visual_applied, traj.size() / 2);
+    if (mode == FrontendMode::kLivo) {
+      EXPECT_GT(st.visual_applied, traj.size() / 2);
+    }
     const double e = ate(traj);
     std::printf("  %s: %zu frames, ATE RMSE %.4f m, map %zu voxels (%.1f MiB)\n", to_string(mode),
                 traj.size(), e, st.map_voxels, double(st.map_bytes) / (1 << 20));
