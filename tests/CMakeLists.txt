@@ -33,7 +33,7 @@ endfunction()
 rmgs_test_folder(core LIBS rmgs_core)
 rmgs_test_folder(sensors LIBS rmgs_sensors)
 rmgs_test_folder(frontend LIBS rmgs_frontend rmgs_sim rmgs_bag rmgs_eval)
-rmgs_test_folder(bag LIBS rmgs_bag)
+rmgs_test_folder(bag LIBS rmgs_bag opencv_core opencv_imgcodecs)  # opencv: RGB-D frames
 rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag rmgs_map)
 rmgs_test_folder(map LIBS rmgs_map)
 rmgs_test_folder(render LIBS rmgs_render)

@@ -2,7 +2,8 @@
 file(GLOB RMGS_BAG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 rmgs_module(rmgs_bag
   SOURCES ${RMGS_BAG_SOURCES}
-  PUBLIC rmgs_core rmgs_sensors)
+  PUBLIC rmgs_core rmgs_sensors
+  PRIVATE opencv_core opencv_imgcodecs)  # rgbd_conversion: decoding the frames' PNGs
 
 # Debian's rosbag pkg-config file requires pluginlib.pc, which is not shipped, so the ROS
 # libraries are found by hand. They stay PRIVATE: no public header of ours includes ROS.

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <map>
 #include <set>
+#include <variant>
 #include <vector>
 
 #include "bag/bag_open.hpp"
 #include "bag/message_conversion.hpp"
 #include "core/error.hpp"
+#include "core/log.hpp"
 
 namespace rmgs::bag {
 namespace {
@@ -85,6 +87,38 @@ struct BagReader::Impl {
   std::vector<Pending> window;  // a min-heap on (stamp, sequence)
   std::uint64_t sequence = 0;
   core::TimeNs last_record_time = 0;
+  std::size_t images_yielded = 0;     // for DatasetConfig::held_out_every
+  std::size_t held_out_marked = 0;    // images marked held out, by either rule
+  std::size_t held_out_by_stamp = 0;  // of which by DatasetConfig::held_out_stamps
+  bool end_checked = false;
+
+  // Marks an image about to be yielded as held out per the dataset's evaluation rules.
+  void mark_held_out(sensors::SensorPacket& p) {
+    auto* img = std::get_if<sensors::CameraImage>(&p);
+    if (!img) return;
+    const std::size_t i = images_yielded++;
+    const auto& stamps = dataset.held_out_stamps;
+    const bool by_stamp = std::binary_search(stamps.begin(), stamps.end(), img->stamp);
+    const int every = dataset.held_out_every;
+    const bool by_index = every > 0 && (i + 1) % static_cast<std::size_t>(every) == 0;
+    if (by_stamp) ++held_out_by_stamp;
+    if (by_stamp || by_index) {
+      img->held_out = true;
+      ++held_out_marked;
+    }
+  }
+
+  // Once, at the end of the stream: held-out stamps that matched no image are worth a word.
+  void check_at_end() {
+    if (end_checked) return;
+    end_checked = true;
+    if (!dataset.held_out_stamps.empty() && held_out_by_stamp == 0)
+      spdlog::warn("{}: none of the {} held-out stamps in {} matches an image stamp ({} images)",
+                   path, dataset.held_out_stamps.size(),
+                   dataset.held_out_stamps_path.empty() ? std::string("the dataset config")
+                                                        : dataset.held_out_stamps_path,
+                   images_yielded);
+  }
 
   // Every connection on the topic must have a supported (and the configured) type and the
   // MD5 sum our definition of that type has.
@@ -150,6 +184,10 @@ BagReader::BagReader(const std::string& path, const DatasetConfig& dataset)
   Impl& d = *impl_;
   d.path = path;
   d.dataset = dataset;
+  // Sorted and unique for the lookup (load_dataset_config gives them so; a caller may not).
+  auto& stamps = d.dataset.held_out_stamps;
+  std::sort(stamps.begin(), stamps.end());
+  stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
   detail::open_for_reading(d.bag, path);
   rosbag::View all(d.bag);
   const auto connections = all.getConnections();
@@ -187,9 +225,13 @@ std::optional<sensors::SensorPacket> BagReader::next() {
       std::pop_heap(d.window.begin(), d.window.end(), LaterFirst{});
       sensors::SensorPacket p = std::move(d.window.back().packet);
       d.window.pop_back();
+      d.mark_held_out(p);
       return p;
     }
-    if (exhausted) return std::nullopt;
+    if (exhausted) {
+      d.check_at_end();
+      return std::nullopt;
+    }
     // Step past the message first, so that after a bad one the caller may go on reading.
     const rosbag::MessageInstance m = *d.it;
     ++d.it;
@@ -218,6 +260,9 @@ core::TimeNs BagReader::end_stamp() const {
 }
 std::size_t BagReader::message_count() const {
   return impl_->count;
+}
+std::size_t BagReader::held_out_images() const {
+  return impl_->held_out_marked;
 }
 
 }  // namespace rmgs::bag

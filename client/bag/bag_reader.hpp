@@ -22,6 +22,11 @@ namespace rmgs::bag {
 // in bag/pointcloud2_decoding.hpp), sensor_msgs/Imu, sensor_msgs/Image (rgb8, bgr8, mono8),
 // sensor_msgs/CompressedImage (jpeg, png).
 //
+// Held-out (evaluation) images: an image is yielded with CameraImage::held_out set when its
+// stamp is exactly one of DatasetConfig::held_out_stamps, or when it is the i-th image the
+// reader yields (0-based) and (i + 1) % DatasetConfig::held_out_every == 0. If held-out
+// stamps were given but none matched an image, the end of the stream logs a warning.
+//
 // Opens `path` and selects the dataset's topics (empty topics are skipped). Throws core::InputError
 // with a clear reason for: a missing file, a truncated or corrupt bag, a configured topic absent
 // from the bag, a topic of an unsupported type, an MD5 sum that does not match the type.
@@ -42,6 +47,8 @@ class BagReader {
   core::TimeNs start_stamp() const;
   core::TimeNs end_stamp() const;
   std::size_t message_count() const;  // selected topics only
+  // Images yielded so far with held_out set (by either rule).
+  std::size_t held_out_images() const;
 
  private:
   struct Impl;

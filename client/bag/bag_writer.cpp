@@ -92,9 +92,14 @@ void BagWriter::write(const sensors::ImuSample& s, core::TimeNs record_time) {
 
 void BagWriter::write(const sensors::LidarScan& s, core::TimeNs record_time) {
   Impl& d = *impl_;
-  const auto& topic =
-      d.topic_for(d.dataset.lidar_topic, d.dataset.lidar_type, kCustomMsgType, "lidar");
-  d.write_message(topic, s.stamp, record_time, detail::scan_to_ros(s, d.lidar_seq++));
+  // PointCloud2 only when the dataset names that type; "auto" keeps FAST-LIVO2's CustomMsg.
+  const bool pointcloud2 = d.dataset.lidar_type == kPointCloud2Type;
+  const auto& topic = d.topic_for(d.dataset.lidar_topic, d.dataset.lidar_type,
+                                  pointcloud2 ? kPointCloud2Type : kCustomMsgType, "lidar");
+  if (pointcloud2)
+    d.write_message(topic, s.stamp, record_time, detail::pointcloud2_to_ros(s, d.lidar_seq++));
+  else
+    d.write_message(topic, s.stamp, record_time, detail::scan_to_ros(s, d.lidar_seq++));
 }
 
 void BagWriter::write(const sensors::CameraImage& s, core::TimeNs record_time) {

@@ -1,5 +1,6 @@
 // Writes sensor packets to a ROS1 bag with the dataset's topic names, in FAST-LIVO2's
-// message types: LiDAR as livox_ros_driver/CustomMsg, IMU as sensor_msgs/Imu, images as
+// message types: LiDAR as livox_ros_driver/CustomMsg (or sensor_msgs/PointCloud2 when the
+// dataset's lidar type says so), IMU as sensor_msgs/Imu, images as
 // sensor_msgs/CompressedImage (JPEG/PNG) or sensor_msgs/Image (raw).
 #pragma once
 
@@ -27,7 +28,9 @@ class BagWriter {
   // bag records a LiDAR scan at its end, not its start stamp. IMU
   // accelerations are rescaled to the dataset's accel unit when the sample's unit and the
   // dataset's are both known, else written as given. LiDAR: CustomMsg timebase = scan
-  // stamp, offset_time per point, reflectivity = intensity rounded and clamped to 0..255.
+  // stamp, offset_time per point, reflectivity = intensity rounded and clamped to 0..255;
+  // PointCloud2 (dataset lidar type sensor_msgs/PointCloud2): header stamp = scan stamp,
+  // float32 intensity and uint32 `t` (ns offset) per point, as detail::pointcloud2_to_ros.
   // Throws core::InputError when the dataset has no topic for the sensor, its configured
   // type differs from what would be written, a stamp is out of ROS range, a raw image's
   // size does not match width x height, or the file cannot be written.

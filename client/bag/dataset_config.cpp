@@ -1,7 +1,21 @@
 #include "bag/dataset_config.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <filesystem>
+#include <fstream>
+
 namespace rmgs::bag {
 namespace {
+
+namespace fs = std::filesystem;
+
+std::string trim(const std::string& s) {
+  const char* ws = " \t\r\n\f\v";
+  const auto b = s.find_first_not_of(ws);
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(ws) - b + 1);
+}
 
 std::string parse_topic(const core::ConfigNode& n) {
   const auto topic = n.get<std::string>("topic");
@@ -46,6 +60,10 @@ DatasetConfig parse_dataset_config(const core::ConfigNode& root) {
     c.camera_topic = parse_topic(*n);
     c.camera_type = n->get_choice("type", "auto", {"auto", kImageType, kCompressedImageType});
   }
+  if (auto n = root.optional_child("evaluation")) {
+    c.held_out_stamps_path = n->get_or<std::string>("held_out_stamps", "");
+    c.held_out_every = n->get_in_range<int>("held_out_every", 0, 0, 100000);
+  }
   root.check_no_unknown_keys();
   if (c.lidar_topic.empty() && c.imu_topic.empty() && c.camera_topic.empty())
     throw core::ConfigError("config " + root.file() +
@@ -60,7 +78,44 @@ DatasetConfig parse_dataset_config(const core::ConfigNode& root) {
 }
 
 DatasetConfig load_dataset_config(const std::string& path) {
-  return parse_dataset_config(core::ConfigNode::load_file(path));
+  const core::ConfigNode root = core::ConfigNode::load_file(path);
+  DatasetConfig c = parse_dataset_config(root);
+  if (!c.held_out_stamps_path.empty()) {
+    fs::path p(c.held_out_stamps_path);
+    if (p.is_relative()) p = fs::path(path).parent_path() / p;
+    c.held_out_stamps_path = fs::absolute(p).lexically_normal().string();
+    try {
+      c.held_out_stamps = load_held_out_stamps(c.held_out_stamps_path);
+    } catch (const core::InputError& e) {
+      root.child("evaluation").fail("held_out_stamps", e.what());
+    }
+  }
+  return c;
+}
+
+std::vector<core::TimeNs> load_held_out_stamps(const std::string& path) {
+  const std::string what = "held-out stamps file " + path;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw core::InputError(what + ": is a directory");
+  std::ifstream in(path);
+  if (!in) throw core::InputError(what + ": cannot be opened");
+  std::vector<core::TimeNs> stamps;
+  std::string line;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    const std::string text = trim(line.substr(0, line.find('#')));
+    if (text.empty()) continue;
+    core::TimeNs v = 0;
+    const char* end = text.data() + text.size();
+    const auto r = std::from_chars(text.data(), end, v);
+    if (r.ec != std::errc() || r.ptr != end || v < 0)
+      throw core::InputError(what + " line " + std::to_string(number) + ": '" + text +
+                             "' is not an image stamp (a non-negative integer, ns)");
+    stamps.push_back(v);
+  }
+  if (in.bad()) throw core::InputError(what + ": read error");
+  std::sort(stamps.begin(), stamps.end());
+  stamps.erase(std::unique(stamps.begin(), stamps.end()), stamps.end());
+  return stamps;
 }
 
 std::string dataset_config_to_yaml(const DatasetConfig& c) {
@@ -87,6 +142,14 @@ std::string dataset_config_to_yaml(const DatasetConfig& c) {
     e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
     e << YAML::Key << "topic" << YAML::Value << c.camera_topic;
     e << YAML::Key << "type" << YAML::Value << c.camera_type;
+    e << YAML::EndMap;
+  }
+  if (!c.held_out_stamps_path.empty() || c.held_out_every != 0) {
+    e << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap;
+    if (!c.held_out_stamps_path.empty())
+      e << YAML::Key << "held_out_stamps" << YAML::Value << c.held_out_stamps_path;
+    if (c.held_out_every != 0)
+      e << YAML::Key << "held_out_every" << YAML::Value << c.held_out_every;
     e << YAML::EndMap;
   }
   e << YAML::EndMap;

@@ -8,10 +8,17 @@
 //            time_field: auto|<field name>, time_unit: auto|s|ms|us|ns}
 //   imu:    {topic: /livox/imu, type: auto|sensor_msgs/Imu, accel_unit: auto|mps2|g}
 //   camera: {topic: /cam, type: auto|sensor_msgs/Image|sensor_msgs/CompressedImage}
+//   evaluation:                    (held-out images: evaluation views, never trained on)
+//     held_out_stamps: held_out.txt  (image stamps in ns, one per line; '#' comments and blank
+//                                    lines allowed; relative to the dataset YAML's folder)
+//     held_out_every: 0              (image i, 0-based in stream order, is held out when
+//                                    (i + 1) % N == 0; 0 = off; range [0, 100000])
 // `type: auto` accepts any supported type; a named type is checked against the bag.
+// Both evaluation rules may be given: the union is held out (bag::BagReader marks them).
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "core/config_node.hpp"
 #include "sensors/types.hpp"
@@ -38,6 +45,17 @@ struct DatasetConfig {
   // The reader sorts packets by stamp within this much bag (record) time. A recorder writes
   // a Livox scan when it ends, ~100 ms after its start stamp; 0.2 s covers that with margin.
   double reorder_window_s = 0.2;
+  // Held-out (evaluation) images; the reader sets CameraImage::held_out on them.
+  // The stamps file as configured: load_dataset_config resolves a relative path against
+  // the YAML's folder; parse_dataset_config (no file) keeps it as given. Empty: none.
+  std::string held_out_stamps_path;
+  // Image i (0-based, in the order the reader yields images) is held out when
+  // (i + 1) % held_out_every == 0; 0 = off.
+  int held_out_every = 0;
+  // The stamps (ns) read from held_out_stamps_path, sorted and unique. Filled by
+  // load_dataset_config, not by parse_dataset_config; an image whose stamp is exactly one
+  // of them is held out.
+  std::vector<core::TimeNs> held_out_stamps;
 };
 
 // ROS type names.
@@ -47,9 +65,16 @@ inline constexpr const char* kImuType = "sensor_msgs/Imu";
 inline constexpr const char* kImageType = "sensor_msgs/Image";
 inline constexpr const char* kCompressedImageType = "sensor_msgs/CompressedImage";
 
-// Throws core::ConfigError naming the key and file.
+// Throws core::ConfigError naming the key and file. Also resolves and loads the held-out
+// stamps file (a missing or malformed one is a ConfigError naming evaluation.held_out_stamps).
 DatasetConfig load_dataset_config(const std::string& path);
+// Parses only: held_out_stamps_path stays as given and held_out_stamps stays empty.
 DatasetConfig parse_dataset_config(const core::ConfigNode& root);
+// Reads a held-out stamps file: one integer stamp (ns, >= 0) per line; blank lines and
+// '#' comments (whole-line or trailing) are skipped. Returns the stamps sorted and unique.
+// Throws core::InputError naming the file (and the line) when it cannot be read or a line
+// is not an integer stamp.
+std::vector<core::TimeNs> load_held_out_stamps(const std::string& path);
 // YAML text that load_dataset_config reads back to the same values.
 std::string dataset_config_to_yaml(const DatasetConfig& c);
 

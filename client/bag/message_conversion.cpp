@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstring>
 
 #include "bag/compressed_image_size.hpp"
 #include "bag/pointcloud2_decoding.hpp"
@@ -191,6 +192,47 @@ livox_ros_driver::CustomMsg scan_to_ros(const sensors::LidarScan& s, std::uint32
     q.tag = p.tag;
     q.line = p.ring;
   }
+  return m;
+}
+
+sensor_msgs::PointCloud2 pointcloud2_to_ros(const sensors::LidarScan& s, std::uint32_t seq) {
+  constexpr std::uint32_t kStep = 24;
+  sensor_msgs::PointCloud2 m;
+  m.header = make_header(s.stamp, seq, s.frame_id.empty() ? kLidarFrame : s.frame_id);
+  const auto field = [&m](const char* name, std::uint32_t offset, std::uint8_t type) {
+    sensor_msgs::PointField f;
+    f.name = name;
+    f.offset = offset;
+    f.datatype = type;
+    f.count = 1;
+    m.fields.push_back(f);
+  };
+  field("x", 0, kFloat32);
+  field("y", 4, kFloat32);
+  field("z", 8, kFloat32);
+  field("intensity", 12, kFloat32);
+  field("t", 16, kUint32);
+  field("ring", 20, kUint16);
+  field("tag", 22, kUint8);
+  m.height = 1;
+  m.width = static_cast<std::uint32_t>(s.points.size());
+  m.is_bigendian = 0;  // memcpy below writes host order; every supported host is little-endian
+  m.point_step = kStep;
+  m.row_step = kStep * m.width;
+  m.data.assign(static_cast<std::size_t>(m.row_step), 0);
+  bool dense = true;
+  std::uint8_t* out = m.data.data();
+  for (const auto& p : s.points) {
+    const float xyzi[4] = {p.x, p.y, p.z, p.intensity};
+    const std::uint16_t ring = p.ring;
+    std::memcpy(out, xyzi, sizeof xyzi);
+    std::memcpy(out + 16, &p.offset_ns, 4);
+    std::memcpy(out + 20, &ring, 2);
+    out[22] = p.tag;
+    dense = dense && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+    out += kStep;
+  }
+  m.is_dense = dense ? 1 : 0;
   return m;
 }
 

@@ -34,6 +34,10 @@ sensors::CameraImage image_from_ros(const sensor_msgs::CompressedImage& m);
 sensor_msgs::Imu imu_to_ros(const sensors::ImuSample& s, sensors::AccelUnit target,
                             std::uint32_t seq);
 livox_ros_driver::CustomMsg scan_to_ros(const sensors::LidarScan& s, std::uint32_t seq);
+// One row (height 1), little-endian, 24-byte points: x y z intensity (float32 at 0, 4, 8,
+// 12), t (uint32 ns after the header stamp, Ouster's name, at 16), ring (uint16 at 20),
+// tag (uint8 at 22); scan_from_ros with time field "auto" reads it back losslessly.
+sensor_msgs::PointCloud2 pointcloud2_to_ros(const sensors::LidarScan& s, std::uint32_t seq);
 sensor_msgs::CompressedImage compressed_to_ros(const sensors::CameraImage& s, std::uint32_t seq);
 sensor_msgs::Image raw_to_ros(const sensors::CameraImage& s, std::uint32_t seq);
 

@@ -212,8 +212,10 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   write_text_file((dir / "held_out.txt").string(), held);
   write_text_file((dir / "sensors.yaml").string(),
                   sensors::sensor_config_to_yaml(make_sensor_config(preset, options.camera)));
-  write_text_file((dir / "dataset.yaml").string(),
-                  bag::dataset_config_to_yaml(sim_dataset_config(accel_unit(preset))));
+  // The dataset declares its evaluation views, so tools reading the bag mark them held out.
+  bag::DatasetConfig dataset = sim_dataset_config(accel_unit(preset));
+  dataset.held_out_stamps_path = "held_out.txt";
+  write_text_file((dir / "dataset.yaml").string(), bag::dataset_config_to_yaml(dataset));
   write_text_file((dir / "manifest.json").string(),
                   make_manifest(preset, options, traj, sum).dump(2) + "\n");
   sum.wall_s = seconds_since(t_start);

@@ -4,8 +4,10 @@
 //   groundtruth.tum  IMU pose in the world frame at every IMU stamp
 //                    (t tx ty tz qx qy qz qw; t in seconds since the epoch, ns digits)
 //   sensors.yaml     the rig calibration (sensors::sensor_config_to_yaml)
-//   dataset.yaml     the bag's topic configuration (bag::dataset_config_to_yaml)
-//   held_out.txt     stamps (ns) of held-out evaluation images, one per line
+//   dataset.yaml     the bag's topic configuration (bag::dataset_config_to_yaml), with
+//                    evaluation: {held_out_stamps: held_out.txt}
+//   held_out.txt     stamps (ns) of held-out evaluation images, one per line (the bag reader
+//                    marks these images CameraImage::held_out)
 //   manifest.json    every parameter, the seed, counts, duration, path length, versions
 // Same preset and seed → byte-identical files (no wall-clock values are written).
 #pragma once

@@ -22,15 +22,7 @@ using sensors::LidarScan;
 
 constexpr core::TimeNs kT0 = 1700000000'000000000;
 
-// A JPEG header (SOI, JFIF APP0, baseline SOF0) with the given size, then EOI.
-std::vector<std::uint8_t> fake_jpeg(std::uint16_t w, std::uint16_t h, std::uint8_t fill) {
-  std::vector<std::uint8_t> d = {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x10, 'J',  'F',  'I',
-                                 'F',  0x00, 0x01, 0x01, 0x00, 0x00, 0x01, 0x00, 0x01,
-                                 0x00, 0x00, 0xFF, 0xC0, 0x00, 0x11, 0x08};
-  d.insert(d.end(), {std::uint8_t(h >> 8), std::uint8_t(h), std::uint8_t(w >> 8), std::uint8_t(w)});
-  d.insert(d.end(), {0x03, 0x01, 0x22, 0x00, 0x02, 0x11, 0x01, 0x03, 0x11, 0x01, fill, 0xFF, 0xD9});
-  return d;
-}
+using test::fake_jpeg;
 
 std::vector<std::uint8_t> fake_png(std::uint32_t w, std::uint32_t h) {
   std::vector<std::uint8_t> d = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n',

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <unistd.h>
@@ -175,6 +176,30 @@ TEST(DatasetGenerator, ManifestSensorsAndDatasetLoadBack) {
     EXPECT_EQ(c.camera_topic, d.camera_topic);
     EXPECT_EQ(c.imu_accel_unit, d.imu_accel_unit);
   }
+}
+
+TEST(DatasetGenerator, DatasetYamlDeclaresTheHeldOutImagesAndTheReaderMarksThem) {
+  const Runs& r = runs();
+  const bag::DatasetConfig d = bag::load_dataset_config((r.a / "dataset.yaml").string());
+  EXPECT_EQ(fs::path(d.held_out_stamps_path), fs::absolute(r.a / "held_out.txt"));
+  EXPECT_EQ(d.held_out_every, 0);
+  ASSERT_EQ(d.held_out_stamps.size(), 3u);
+  bag::BagReader reader((r.a / "small_loop.bag").string(), d);
+  std::vector<bool> held;
+  while (auto p = reader.next()) {
+    if (const auto* img = std::get_if<sensors::CameraImage>(&*p)) held.push_back(img->held_out);
+  }
+  ASSERT_EQ(held.size(), 25u);
+  for (std::size_t i = 0; i < held.size(); ++i)
+    EXPECT_EQ(held[i], (i + 1) % 8 == 0) << "image " << i;  // the camera's held_out_every
+  EXPECT_EQ(reader.held_out_images(), r.sa.held_out_images);
+  const nlohmann::json m = nlohmann::json::parse(read_file(r.a / "manifest.json"));
+  EXPECT_EQ(m.at("counts").at("held_out_images").get<std::uint64_t>(), reader.held_out_images());
+  EXPECT_EQ(m.at("files").at("held_out"), "held_out.txt");
+  // Without a camera the file is empty and still declared: nothing is held out.
+  const bag::DatasetConfig dc = bag::load_dataset_config((r.c / "dataset.yaml").string());
+  EXPECT_FALSE(dc.held_out_stamps_path.empty());
+  EXPECT_TRUE(dc.held_out_stamps.empty());
 }
 
 TEST(DatasetGenerator, ClearErrors) {
