@@ -5,6 +5,7 @@
 #include <future>
 
 #include "core/log.hpp"
+#include "frontend/frame_assembly.hpp"
 #include "frontend/lidar/point_covariance.hpp"
 #include "frontend/lio/lio_update.hpp"
 
@@ -156,24 +157,6 @@ void Estimator::check_divergence(FrontendFrame& f, bool lio_diverged, core::Time
     recover(f, "position uncertainty beyond max_position_std_m");
 }
 
-void Estimator::attach_image(FrontendFrame& f, const cv::Mat& rgb, std::vector<float> depth,
-                             const std::vector<core::Vec3>& points_world, bool held_out) const {
-  f.width = rgb.cols;
-  f.height = rgb.rows;
-  f.rgb.assign(rgb.data, rgb.data + std::size_t(rgb.cols) * rgb.rows * 3);
-  f.depth = std::move(depth);
-  f.held_out = held_out;
-  std::vector<std::array<std::uint8_t, 3>> colors;
-  std::vector<std::uint8_t> colored;
-  const core::SE3 T_cw = (f.T_world_imu * rig_.T_imu_camera).inverse();
-  color_points(rgb, rig_.camera, T_cw, points_world, f.depth, config_.color_occlusion_m, &colors,
-               &colored);
-  for (std::size_t i = 0; i < points_world.size(); ++i) {
-    f.points[i].rgb = colors[i];
-    f.points[i].colored = colored[i] != 0;
-  }
-}
-
 void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   last_update_ = r.t;
   if (!have_belief_ || r.t <= belief_.x.stamp) {
@@ -266,16 +249,11 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   f.T_world_imu = belief_.x.T_world_imu();
   f.pose_cov = belief_.P.topLeftCorner<6, 6>();
   f.v_world = belief_.x.v_world;
-  f.points.resize(world_scan.size());
-  std::vector<core::Vec3> out_world(world_scan.size());
-  for (std::size_t i = 0; i < world_scan.size(); ++i) {
-    f.points[i].p_world = out_world[i] = world_scan[i].p;
-    f.points[i].cov_world = world_scan[i].cov;
-    f.points[i].intensity = scan.intensity[i];
-  }
+  const std::vector<core::Vec3> out_world = set_frame_points(f, scan, world_scan);
   f.timing.output = lap();
   if (r.image) {
-    attach_image(f, rgb, std::move(depth), out_world, r.image->held_out);
+    attach_frame_image(f, rgb, std::move(depth), out_world, r.image->held_out, rig_,
+                       config_.color_occlusion_m);
     if (visual_ && !r.image->held_out)
       visual_->add_frame(rgb, belief_.x, out_world);  // new map points, bookkeeping
     f.timing.output += lap();

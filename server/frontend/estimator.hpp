@@ -71,9 +71,6 @@ class Estimator {
   void recover(FrontendFrame& f, const char* why);
   // Resets to the last good state (recover) when an update or the state looks diverged.
   void check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t);
-  // The image, depth image and point colours of a camera frame.
-  void attach_image(FrontendFrame& f, const cv::Mat& rgb, std::vector<float> depth,
-                    const std::vector<core::Vec3>& points_world, bool held_out) const;
   void join_map_update();
 
   FrontendConfig config_;
