@@ -40,6 +40,7 @@ rmgs_test_folder(render LIBS rmgs_render)
 rmgs_test_folder(mapping LIBS rmgs_mapping)
 rmgs_test_folder(storage LIBS rmgs_storage rmgs_render)
 rmgs_test_folder(eval LIBS rmgs_eval)
+rmgs_test_folder(service LIBS rmgs_service rmgs_render_backends opencv_core opencv_imgcodecs)
 if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
   rmgs_test_folder(cuda LIBS rmgs_render_backends)
 endif()
@@ -59,4 +60,13 @@ if(TARGET rmgs-sim AND TARGET rmgs-odometry AND TARGET rmgs-eval)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/odometry_ate.sh
       ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_odometry 0.05)
   set_tests_properties(integration.odometry_ate PROPERTIES TIMEOUT 600)
+endif()
+
+# rmgs-map on a short simulated walk (ground-truth poses, then the front-end's): outputs
+# written, held-out PSNR above a bound.
+if(TARGET rmgs-sim AND TARGET rmgs-map)
+  add_test(NAME integration.mapping_heldout
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/mapping_heldout.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_mapping 20)
+  set_tests_properties(integration.mapping_heldout PROPERTIES TIMEOUT 900)
 endif()

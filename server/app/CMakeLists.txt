@@ -1,3 +1,5 @@
 # Executables of the server side, each rmgs_<name>.cpp → build/bin/rmgs-<name>.
 rmgs_executable(rmgs-odometry SOURCES rmgs_odometry.cpp
   LIBS rmgs_frontend rmgs_bag rmgs_storage rmgs_sensors rmgs_core)
+rmgs_executable(rmgs-map SOURCES rmgs_map.cpp
+  LIBS rmgs_service rmgs_render_backends)

@@ -33,6 +33,14 @@ struct ViewScore {
   std::int64_t stamp_ns = 0;
   double psnr = 0;  // dB, capped at kPsnrCapDb
   double ssim = 0;
+  // Exposure-aligned: the render times the one gain g that best fits the reference in least
+  // squares (g = Σ r·t / Σ r·r over the masked pixels, clamped to [0.5, 2]), then clamped to
+  // [0, 1]. A held-out image's exposure (auto-exposure, the simulator's exposure drift) is a
+  // per-image unknown that no map can predict, as a trajectory's frame is for ATE; one scalar
+  // per view cannot fix structure, so the aligned score still measures the map.
+  double gain = 1;
+  double psnr_aligned = 0;
+  double ssim_aligned = 0;
 };
 
 struct HeldoutReport {
@@ -41,7 +49,8 @@ struct HeldoutReport {
   // MSE).
   double psnr_mean = 0;
   double ssim_mean = 0;
-  std::string lpips_note;  // why LPIPS has no value
+  double psnr_aligned_mean = 0, ssim_aligned_mean = 0;  // exposure-aligned (ViewScore)
+  std::string lpips_note;                               // why LPIPS has no value
 };
 
 inline constexpr const char* kLpipsNoModelNote = "LPIPS: not computed (no model path given)";
@@ -52,14 +61,15 @@ inline constexpr const char* kLpipsNoModelNote = "LPIPS: not computed (no model 
 HeldoutReport evaluate_heldout(const std::vector<HeldoutView>& views,
                                const HeldoutEvalOptions& options = {});
 
-// A markdown table: header "| view | stamp_ns | PSNR (dB) | SSIM |", one row per view,
-// a last row "| mean | | <psnr> | <ssim> |" (PSNR 2 decimals, SSIM 4), a blank line, the
-// LPIPS note, and a final "psnr_mean=<v> ssim_mean=<v>" line (4 decimals each), each line
-// ending in '\n'.
+// A markdown table: header "| view | stamp_ns | PSNR (dB) | SSIM | gain | PSNR aligned |
+// SSIM aligned |", one row per view, a last row "| mean | | <psnr> | <ssim> | | <psnr a> |
+// <ssim a> |" (PSNR 2 decimals, SSIM and gain 4), a blank line, the LPIPS note, and a final
+// "psnr_mean=<v> ssim_mean=<v>" line (raw, 4 decimals each), each line ending in '\n'.
 std::string format_heldout_markdown(const HeldoutReport& report);
 
 // {"views": [{"name", "stamp_ns", "psnr", "ssim"}...], "view_count", "psnr_mean",
-//  "ssim_mean", "lpips_mean": null, "lpips_note"}.
+//  "ssim_mean", "psnr_aligned_mean", "ssim_aligned_mean", "lpips_mean": null, "lpips_note"};
+// each view also has "gain", "psnr_aligned", "ssim_aligned".
 nlohmann::json heldout_report_json(const HeldoutReport& report);
 
 }  // namespace rmgs::eval

@@ -21,11 +21,12 @@
 namespace rmgs::mapping {
 
 struct InsertionConfig {
-  // Chosen (the paper gives no value): half the 0.1 m scan downsample of FAST-LIVO2's Avia
-  // configuration (PAPER.md), the typical spacing of the segment points that become
-  // Gaussians: a re-observed surface point lands within it, while neighbouring points of
-  // one scan (about 0.1 m apart) stay distinct.
-  double radius_m = 0.05;
+  // Chosen (the paper gives no value): the 0.1 m scan downsample of FAST-LIVO2's Avia
+  // configuration (PAPER.md), the spacing of the segment points that become Gaussians, so
+  // the map keeps about one Gaussian per downsampled point and a revisit adds none. Half
+  // of it (0.05 m) triples the map on small_loop (444k against 149k Gaussians) and, at the
+  // same CPU time, trains to a lower held-out PSNR (fewer iterations per Gaussian).
+  double radius_m = 0.1;
 
   // Throws std::invalid_argument unless radius_m is in the range parse accepts.
   void check() const;

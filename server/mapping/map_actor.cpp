@@ -228,7 +228,7 @@ void MapActor::update_frozen() {
   // The K highest segment ids are trainable; changes only are sent to the backend.
   std::size_t rank = 0;
   for (auto it = segments_.rbegin(); it != segments_.rend(); ++it, ++rank) {
-    const bool freeze = rank >= std::size_t(config_.trainable_segments);
+    const bool freeze = !all_trainable_ && rank >= std::size_t(config_.trainable_segments);
     if (freeze == bool(frozen_.count(*it))) continue;
     backend_->set_segment_frozen(*it, freeze);
     if (freeze)
@@ -238,12 +238,15 @@ void MapActor::update_frozen() {
   }
 }
 
-bool MapActor::iterate(double* loss) {
+bool MapActor::iterate(double* loss, bool uniform) {
   std::vector<ViewCandidate> candidates;
   candidates.reserve(views_.size());
   for (const View& v : views_)
     candidates.push_back({v.keyframe.id, v.keyframe.segment_id, false});
-  const std::vector<std::uint64_t> ids = sampler_.sample(candidates);
+  const std::vector<std::uint64_t> ids =
+      uniform ? sampler_.sample_uniform(candidates,
+                                        config_.views.recent_views + config_.views.history_views)
+              : sampler_.sample(candidates);
   if (ids.empty()) return false;
 
   std::vector<const render::TrainingView*> batch;
@@ -291,6 +294,24 @@ void MapActor::publish_map_stats() {
   stats_.held_out = held_out_.size();
 }
 
+map::Gaussians MapActor::snapshot_now() {
+  if (thread_.joinable())
+    throw std::logic_error("MapActor::snapshot_now: the actor thread is running");
+  apply_pending();
+  return backend_->snapshot();
+}
+
+std::vector<MapActor::HeldOutRender> MapActor::render_held_out() {
+  if (thread_.joinable())
+    throw std::logic_error("MapActor::render_held_out: the actor thread is running");
+  apply_pending();
+  std::vector<HeldOutRender> out;
+  out.reserve(held_out_.size());
+  for (const View& v : held_out_)
+    out.push_back({v.keyframe, backend_->render(v.view.camera)});
+  return out;
+}
+
 RefineReport MapActor::refine(const RefineBudget& budget) {
   if (thread_.joinable()) throw std::logic_error("MapActor::refine: the actor thread is running");
   if (budget.iterations == 0 && !(budget.seconds > 0))
@@ -299,11 +320,15 @@ RefineReport MapActor::refine(const RefineBudget& budget) {
   const auto t0 = Clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   apply_pending();
+  if (budget.all_trainable && !all_trainable_) {
+    all_trainable_ = true;
+    update_frozen();
+  }
   RefineReport r;
   while ((budget.iterations == 0 || r.iterations < budget.iterations) &&
          (!(budget.seconds > 0) || elapsed() < budget.seconds)) {
     double loss = 0;
-    if (!iterate(&loss)) break;
+    if (!iterate(&loss, budget.uniform_views)) break;
     if (r.iterations == 0) r.first_loss = loss;
     ++r.iterations;
     r.last_loss = loss;

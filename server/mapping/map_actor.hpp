@@ -68,6 +68,12 @@ struct CameraIntrinsics {
 struct RefineBudget {
   std::uint64_t iterations = 0;
   double seconds = 0;
+  // The stream has ended, so nothing new arrives that the K-newest rule protects: by
+  // default every segment becomes trainable for the refinement (and stays so).
+  bool all_trainable = true;
+  // And the recent/history windows, which favour the newest segments while the map grows,
+  // give way to a uniform draw of the same number of views over every keyframe.
+  bool uniform_views = true;
 };
 
 struct RefineReport {
@@ -142,6 +148,17 @@ class MapActor {
   // train. Counted in stats' refine part, not the live part.
   RefineReport refine(const RefineBudget& budget);
 
+  // Synchronous, only while the thread is not running (else std::logic_error); both apply
+  // queued commands first. The map as it is now:
+  map::Gaussians snapshot_now();
+  // Every held-out keyframe rendered at its current pose (corrections applied), in insertion
+  // order, with the keyframe (its recorded image is the reference).
+  struct HeldOutRender {
+    map::Keyframe keyframe;
+    render::RenderImages images;
+  };
+  std::vector<HeldOutRender> render_held_out();
+
  private:
   struct Insert {
     map::Gaussians gaussians;
@@ -172,8 +189,9 @@ class MapActor {
   void apply(Correction& c);
   void apply(Snapshot& c);
   void update_frozen();
-  // One iteration; false (nothing done) when no view can be drawn. Sets *loss.
-  bool iterate(double* loss);
+  // One iteration; false (nothing done) when no view can be drawn. Sets *loss. `uniform`:
+  // views drawn uniformly over all keyframes instead of by window.
+  bool iterate(double* loss, bool uniform = false);
   void prune();
   void publish_map_stats();  // caller holds stats_mutex_
 
@@ -186,6 +204,7 @@ class MapActor {
   std::vector<View> held_out_;
   std::set<std::uint32_t> segments_;  // committed
   std::set<std::uint32_t> frozen_;
+  bool all_trainable_ = false;          // set by a refine() with all_trainable
   std::uint64_t total_iterations_ = 0;  // live + refine, drives the prune period
 
   mutable std::mutex queue_mutex_;

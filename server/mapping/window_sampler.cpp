@@ -97,4 +97,19 @@ std::vector<std::uint64_t> WindowSampler::sample(const std::vector<ViewCandidate
   return out;
 }
 
+std::vector<std::uint64_t> WindowSampler::sample_uniform(
+    const std::vector<ViewCandidate>& candidates, int count) {
+  std::vector<std::uint64_t> pool;
+  for (const ViewCandidate& c : candidates)
+    if (!c.held_out) pool.push_back(c.keyframe_id);
+  std::sort(pool.begin(), pool.end());
+  const auto dup = std::adjacent_find(pool.begin(), pool.end());
+  if (dup != pool.end())
+    throw std::invalid_argument("WindowSampler: keyframe id " + std::to_string(*dup) +
+                                " given twice");
+  std::vector<std::uint64_t> out;
+  draw_from(pool, count, out);
+  return out;
+}
+
 }  // namespace rmgs::mapping

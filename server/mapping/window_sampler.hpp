@@ -61,6 +61,11 @@ class WindowSampler {
     return sample(view_candidates(keyframes));
   }
 
+  // Up to `count` distinct trainable ids drawn uniformly over every candidate (no windows),
+  // e.g. for an end-of-stream refinement; same determinism and errors as sample().
+  std::vector<std::uint64_t> sample_uniform(const std::vector<ViewCandidate>& candidates,
+                                            int count);
+
   const WindowSamplerConfig& config() const { return config_; }
 
  private:

@@ -161,6 +161,32 @@ rmgs::eval::HeldoutView view(const std::string& name, std::int64_t stamp, float 
   return v;
 }
 
+TEST(HeldoutReport, ExposureAlignmentFitsOneGain) {
+  // A render at 0.8 of the reference's brightness: the gain 1.25 restores it exactly, so the
+  // aligned PSNR is capped while the raw one is not; a render with structure errors keeps
+  // them after alignment.
+  rmgs::eval::HeldoutView v;
+  v.name = "kf_1";
+  v.reference.width = v.rendered.width = 16;
+  v.reference.height = v.rendered.height = 8;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0.1f, 0.7f);
+  for (int i = 0; i < 16 * 8 * 3; ++i) {
+    v.reference.rgb.push_back(u(rng));
+    v.rendered.rgb.push_back(0.8f * v.reference.rgb.back());
+  }
+  auto r = rmgs::eval::evaluate_heldout({v});
+  EXPECT_NEAR(r.views[0].gain, 1.25, 1e-5);
+  EXPECT_LT(r.views[0].psnr, 30.0);
+  EXPECT_GT(r.views[0].psnr_aligned, 90.0);
+  EXPECT_NEAR(r.views[0].ssim_aligned, 1.0, 1e-4);
+  for (std::size_t i = 0; i < v.rendered.rgb.size(); i += 7)
+    v.rendered.rgb[i] = 0.f;  // structure the gain cannot fix
+  r = rmgs::eval::evaluate_heldout({v});
+  EXPECT_LT(r.views[0].psnr_aligned, 25.0);
+  EXPECT_GE(r.views[0].psnr_aligned, r.views[0].psnr);
+}
+
 TEST(HeldoutReport, MeansTableAndJson) {
   std::mt19937 rng(6);
   const std::vector<rmgs::eval::HeldoutView> views = {view("kf_3", 100, 0.1f, rng),
@@ -180,12 +206,15 @@ TEST(HeldoutReport, MeansTableAndJson) {
   for (std::string l; std::getline(in, l);)
     lines.push_back(l);
   ASSERT_EQ(lines.size(), 8u) << md;
-  EXPECT_EQ(lines[0], "| view | stamp_ns | PSNR (dB) | SSIM |");
-  EXPECT_EQ(lines[1], "|---|---:|---:|---:|");
-  char row[128];
-  std::snprintf(row, sizeof row, "| kf_3 | 100 | 20.00 | %.4f |", r.views[0].ssim);
+  EXPECT_EQ(lines[0],
+            "| view | stamp_ns | PSNR (dB) | SSIM | gain | PSNR aligned | SSIM aligned |");
+  EXPECT_EQ(lines[1], "|---|---:|---:|---:|---:|---:|---:|");
+  char row[160];
+  std::snprintf(row, sizeof row, "| kf_3 | 100 | 20.00 | %.4f | %.4f | %.2f | %.4f |",
+                r.views[0].ssim, r.views[0].gain, r.views[0].psnr_aligned, r.views[0].ssim_aligned);
   EXPECT_EQ(lines[2], row);
-  std::snprintf(row, sizeof row, "| mean | | 30.00 | %.4f |", r.ssim_mean);
+  std::snprintf(row, sizeof row, "| mean | | 30.00 | %.4f | | %.2f | %.4f |", r.ssim_mean,
+                r.psnr_aligned_mean, r.ssim_aligned_mean);
   EXPECT_EQ(lines[4], row);
   EXPECT_EQ(lines[5], "");
   EXPECT_EQ(lines[6], "LPIPS: not computed (no model path given)");
@@ -197,6 +226,8 @@ TEST(HeldoutReport, MeansTableAndJson) {
   EXPECT_DOUBLE_EQ(j.at("psnr_mean").get<double>(), r.psnr_mean);
   EXPECT_DOUBLE_EQ(j.at("ssim_mean").get<double>(), r.ssim_mean);
   EXPECT_TRUE(j.at("lpips_mean").is_null());
+  EXPECT_DOUBLE_EQ(j.at("psnr_aligned_mean").get<double>(), r.psnr_aligned_mean);
+  EXPECT_DOUBLE_EQ(j.at("views").at(0).at("gain").get<double>(), r.views[0].gain);
   EXPECT_EQ(j.at("views").at(1).at("name").get<std::string>(), "kf_9");
   EXPECT_EQ(j.at("views").at(1).at("stamp_ns").get<std::int64_t>(), 200);
   // Identical images: the capped PSNR keeps the JSON a number.

@@ -145,8 +145,7 @@ TEST(Insertion, ConfigParse) {
       rmgs::mapping::parse_insertion_config(ConfigNode::from_string("radius_m: 0.08\n", "<test>"));
   EXPECT_DOUBLE_EQ(c.radius_m, 0.08);
   EXPECT_DOUBLE_EQ(
-      rmgs::mapping::parse_insertion_config(ConfigNode::from_string("{}", "<test>")).radius_m,
-      0.05);
+      rmgs::mapping::parse_insertion_config(ConfigNode::from_string("{}", "<test>")).radius_m, 0.1);
   EXPECT_THROW(
       rmgs::mapping::parse_insertion_config(ConfigNode::from_string("radius_m: 0\n", "<test>")),
       rmgs::core::ConfigError);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <thread>
+#include <utility>
 
 #include "core/error.hpp"
 
@@ -188,6 +189,14 @@ TEST(MapActor, CorrectionMovesTheSegmentAndItsKeyframes) {
   actor->stop();
 }
 
+// A refinement that keeps the K-newest rule (RefineBudget's default unfreezes everything).
+RefineBudget frozen_refine(std::uint64_t iterations) {
+  RefineBudget b;
+  b.iterations = iterations;
+  b.all_trainable = false;
+  return b;
+}
+
 TEST(MapActor, OnlyTheKMostRecentSegmentsTrain) {
   MapActorConfig c = actor_config();
   c.trainable_segments = 2;
@@ -204,13 +213,13 @@ TEST(MapActor, OnlyTheKMostRecentSegmentsTrain) {
     all_truth.append(truth[s]);
   for (int s = 0; s < 3; ++s)
     actor->insert_segment(start[s], std::uint32_t(s), {keyframe(s, 0.0, all_truth)}, intrinsics());
-  actor->refine({3, 0});
+  actor->refine(frozen_refine(3));
   const std::size_t n = truth[0].size();
   map::Gaussians before(0);
   for (int s = 0; s < 3; ++s)
     before.append(start[s]);
   auto f = actor->request_snapshot();
-  actor->refine({1, 0});
+  actor->refine(frozen_refine(1));
   const map::Gaussians after3 = f.get();
   EXPECT_FALSE(differs(before, after3, 0, n)) << "segment 0 is frozen";
   EXPECT_TRUE(differs(before, after3, n, 2 * n));
@@ -219,10 +228,10 @@ TEST(MapActor, OnlyTheKMostRecentSegmentsTrain) {
   // A fourth segment freezes segment 1 as well.
   actor->insert_segment(start[3], 3, {keyframe(3, 0.0, all_truth)}, intrinsics());
   auto g = actor->request_snapshot();
-  actor->refine({3, 0});
+  actor->refine(frozen_refine(3));
   const map::Gaussians at_insert = g.get();
   auto h = actor->request_snapshot();
-  actor->refine({1, 0});
+  actor->refine(frozen_refine(1));
   const map::Gaussians later = h.get();
   EXPECT_FALSE(differs(at_insert, later, 0, 2 * n));
   EXPECT_TRUE(differs(at_insert, later, 2 * n, 3 * n));
@@ -309,6 +318,139 @@ TEST(MapActor, AFailedActorReportsAndDoesNotBlockReaders) {
                        30.0));  // a hang guard: returns as soon as it holds
   EXPECT_THROW(actor->request_snapshot().get(), std::runtime_error);
   actor->stop();
+}
+
+// A keyframe with a flat grey image (its content does not matter to the test).
+map::Keyframe blank_keyframe(std::uint64_t id, const core::SE3& T, bool held_out) {
+  map::Keyframe k;
+  k.id = k.frame_id = id;
+  k.T_world_camera = k.T_world_imu = T;
+  k.width = kW;
+  k.height = kH;
+  k.held_out = held_out;
+  k.rgb.assign(std::size_t(kW) * kH * 3, 128);
+  return k;
+}
+
+// The pixel of the largest accumulated opacity.
+std::pair<int, int> brightest(const render::RenderImages& im) {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < im.alpha.size(); ++i)
+    if (im.alpha[i] > im.alpha[best]) best = i;
+  return {int(best % std::size_t(im.width)), int(best / std::size_t(im.width))};
+}
+
+TEST(MapActor, SnapshotNowAndRenderHeldOutRefuseWhileRunning) {
+  auto actor = make_actor(actor_config());
+  actor->start();
+  EXPECT_THROW(actor->snapshot_now(), std::logic_error);
+  EXPECT_THROW(actor->render_held_out(), std::logic_error);
+  actor->stop();
+  EXPECT_EQ(actor->snapshot_now().size(), 0u);
+  EXPECT_TRUE(actor->render_held_out().empty());
+}
+
+TEST(MapActor, SnapshotNowAppliesQueuedCommandsFirst) {
+  const map::Gaussians a = plane(4, 3, -1.f, 1.f, 11);
+  auto actor = make_actor(actor_config(), 0.f);
+  actor->insert_segment(a, 5, {}, intrinsics());
+  const core::SE3 T(core::SO3::exp(Eigen::Vector3d(0, 0, 0.3)), Eigen::Vector3d(1, 2, 3));
+  actor->apply_correction(5, T);
+  const map::Gaussians s = actor->snapshot_now();
+  ASSERT_EQ(s.size(), a.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_LT((s.means[i] - (T * a.means[i].cast<double>()).cast<float>()).norm(), 1e-5f);
+  EXPECT_EQ(actor->stats().gaussians, a.size());
+  EXPECT_EQ(actor->stats().segments, 1u);
+}
+
+TEST(MapActor, RenderHeldOutRendersEveryHeldOutViewAtItsCurrentPose) {
+  const CameraIntrinsics in = intrinsics();
+  // One small opaque Gaussian 2 m in front of held-out camera 1, on its pixel (40, 12).
+  const core::SE3 T1(core::SO3::exp(Eigen::Vector3d(0, -0.15, 0)), Eigen::Vector3d(0.4, 0.1, 0));
+  const double z = 2.0;
+  const Eigen::Vector3d X_c((40 - in.cx) * z / in.fx, (12 - in.cy) * z / in.fy, z);
+  const Eigen::Vector3d X_w = T1 * X_c;
+  map::Gaussians g(0);
+  g.push_back(X_w.cast<float>(), Eigen::Vector3f::Constant(std::log(0.04f)), {1, 0, 0, 0}, 4.f,
+              {float((0.9 - 0.5) / kC0), float((0.2 - 0.5) / kC0), float((0.1 - 0.5) / kC0)});
+  auto actor = make_actor(actor_config(), 0.f);
+  actor->insert_segment(g, 0,
+                        {blank_keyframe(0, core::SE3(), false), blank_keyframe(1, T1, true),
+                         blank_keyframe(2, core::SE3(), true)},
+                        in);
+  auto views = actor->render_held_out();
+  ASSERT_EQ(views.size(), 2u) << "only the held-out keyframes, in insertion order";
+  EXPECT_EQ(views[0].keyframe.id, 1u);
+  EXPECT_EQ(views[1].keyframe.id, 2u);
+  for (const auto& v : views) {
+    EXPECT_TRUE(v.keyframe.held_out);
+    EXPECT_EQ(v.images.width, kW);
+    EXPECT_EQ(v.images.height, kH);
+    ASSERT_EQ(v.images.rgb.size(), std::size_t(kW) * kH * 3);
+  }
+  EXPECT_EQ(brightest(views[0].images), std::make_pair(40, 12));
+  const std::size_t px = std::size_t(12) * kW + 40;
+  EXPECT_GT(views[0].images.alpha[px], 0.5f);
+  EXPECT_GT(views[0].images.rgb[3 * px], views[0].images.rgb[3 * px + 2]) << "red, not blue";
+  EXPECT_LT(views[0].images.alpha[std::size_t(40) * kW + 5], 1e-3f) << "far from the splat";
+  // The same Gaussian seen by camera 2 (identity pose) lands at its projection there.
+  const int u2 = int(std::lround(in.fx * X_w.x() / X_w.z() + in.cx));
+  const int v2 = int(std::lround(in.fy * X_w.y() / X_w.z() + in.cy));
+  ASSERT_TRUE(u2 >= 0 && u2 < kW && v2 >= 0 && v2 < kH);
+  ASSERT_NE(std::make_pair(u2, v2), std::make_pair(40, 12));
+  const auto [bx, by] = brightest(views[1].images);
+  EXPECT_LE(std::abs(bx - u2), 1);
+  EXPECT_LE(std::abs(by - v2), 1);
+
+  // A correction moves the segment and its held-out views together: the splat stays on
+  // pixel (40, 12) of view 1, whose recorded pose is the corrected one.
+  const core::SE3 C(core::SO3::exp(Eigen::Vector3d(0.1, 0, 0.2)), Eigen::Vector3d(-0.3, 0.2, 0.1));
+  actor->apply_correction(0, C);
+  views = actor->render_held_out();
+  ASSERT_EQ(views.size(), 2u);
+  EXPECT_LT((views[0].keyframe.T_world_camera.translation() - (C * T1).translation()).norm(),
+            1e-12);
+  EXPECT_EQ(brightest(views[0].images), std::make_pair(40, 12));
+  EXPECT_GT(views[0].images.alpha[px], 0.5f);
+}
+
+TEST(MapActor, RefineWithAllTrainableAlsoTrainsOlderSegments) {
+  MapActorConfig c = actor_config();
+  c.trainable_segments = 1;
+  std::vector<map::Gaussians> truth, start;
+  for (int s = 0; s < 3; ++s) {
+    const float x0 = -0.9f + 0.6f * float(s);
+    truth.push_back(plane(3, 6, x0, x0 + 0.4f, 30 + s));
+    start.push_back(perturbed(truth.back(), 40 + s));
+  }
+  map::Gaussians all_truth = truth[0];
+  for (int s = 1; s < 3; ++s)
+    all_truth.append(truth[s]);
+  auto actor = make_actor(c);
+  for (int s = 0; s < 3; ++s)
+    actor->insert_segment(start[s], std::uint32_t(s), {keyframe(s, 0.0, all_truth)}, intrinsics());
+  const std::size_t n = truth[0].size();
+  const map::Gaussians before = actor->snapshot_now();
+
+  RefineBudget frozen{2, 0};
+  frozen.all_trainable = false;
+  EXPECT_EQ(actor->refine(frozen).iterations, 2u);
+  const map::Gaussians after_frozen = actor->snapshot_now();
+  EXPECT_FALSE(differs(before, after_frozen, 0, 2 * n)) << "segments 0 and 1 are frozen (K = 1)";
+  EXPECT_TRUE(differs(before, after_frozen, 2 * n, 3 * n));
+
+  RefineBudget all{2, 0};
+  EXPECT_TRUE(all.all_trainable) << "the default";
+  EXPECT_EQ(actor->refine(all).iterations, 2u);
+  const map::Gaussians after_all = actor->snapshot_now();
+  EXPECT_TRUE(differs(after_frozen, after_all, 0, n));
+  EXPECT_TRUE(differs(after_frozen, after_all, n, 2 * n));
+  EXPECT_TRUE(differs(after_frozen, after_all, 2 * n, 3 * n));
+
+  // Once unfrozen by the refinement they stay trainable.
+  EXPECT_EQ(actor->refine(frozen).iterations, 2u);
+  EXPECT_TRUE(differs(after_all, actor->snapshot_now(), 0, n));
 }
 
 }  // namespace

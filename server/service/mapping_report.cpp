@@ -1,0 +1,207 @@
+#include "service/mapping_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "core/error.hpp"
+#include "storage/gaussian_ply.hpp"
+
+namespace rmgs::service {
+
+namespace {
+
+std::string view_name(const map::Keyframe& k) {
+  return "kf_" + std::to_string(k.id);
+}
+
+eval::RgbImage clamped(const render::RenderImages& im) {
+  eval::RgbImage out;
+  out.width = im.width;
+  out.height = im.height;
+  out.rgb.resize(im.rgb.size());
+  for (std::size_t i = 0; i < im.rgb.size(); ++i)
+    out.rgb[i] = std::clamp(im.rgb[i], 0.f, 1.f);
+  return out;
+}
+
+std::ofstream open_out(const std::string& path) {
+  std::ofstream f(path);
+  if (!f) throw core::InputError("cannot write " + path);
+  return f;
+}
+
+void write_view_png(const std::string& path, const mapping::MapActor::HeldOutRender& v) {
+  const int w = v.keyframe.width, h = v.keyframe.height;
+  cv::Mat both(2 * h, w, CV_8UC3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = (std::size_t(y) * w + x) * 3;
+      for (int c = 0; c < 3; ++c) {
+        // OpenCV writes BGR.
+        both.at<cv::Vec3b>(y, x)[2 - c] = v.keyframe.rgb[i + c];
+        both.at<cv::Vec3b>(y + h, x)[2 - c] =
+            std::uint8_t(std::lround(255.f * std::clamp(v.images.rgb[i + c], 0.f, 1.f)));
+      }
+    }
+  if (!cv::imwrite(path, both)) throw core::InputError("cannot write " + path);
+}
+
+}  // namespace
+
+eval::HeldoutReport score_held_out(const OfflineMappingResult& r,
+                                   const eval::HeldoutEvalOptions& options) {
+  std::vector<eval::HeldoutView> views;
+  for (const auto& v : r.held_out) {
+    eval::HeldoutView hv;
+    hv.name = view_name(v.keyframe);
+    hv.stamp_ns = v.keyframe.stamp;
+    hv.rendered = clamped(v.images);
+    hv.reference = eval::rgb8_to_image(v.keyframe.rgb, v.keyframe.width, v.keyframe.height);
+    views.push_back(std::move(hv));
+  }
+  if (views.empty())
+    throw std::invalid_argument(
+        "no held-out view: declare evaluation images in the dataset config (evaluation: "
+        "held_out_stamps / held_out_every)");
+  return eval::evaluate_heldout(views, options);
+}
+
+RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& s, double radius_m,
+                                  std::size_t min_gap) {
+  RevisitSummary out;
+  std::size_t inserted_so_far = 0;
+  bool first = true;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    bool revisit = false;
+    for (std::size_t j = 0; j + min_gap <= i && !revisit; ++j)
+      revisit = (s[i].position - s[j].position).norm() < radius_m;
+    if (revisit) {
+      if (first) out.map_before = inserted_so_far;
+      first = false;
+      ++out.revisit_segments;
+      out.candidates += s[i].candidates;
+      out.inserted += s[i].inserted;
+    }
+    inserted_so_far += s[i].inserted;
+  }
+  out.added_ratio = out.map_before > 0 ? double(out.inserted) / double(out.map_before) : 0.0;
+  return out;
+}
+
+nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMappingResult& r,
+                                   const eval::HeldoutReport* heldout) {
+  using nlohmann::json;
+  json j;
+  j["inputs"] = {{"bag", d.bag},         {"dataset", d.dataset},
+                 {"sensors", d.sensors}, {"poses", d.poses.empty() ? json() : json(d.poses)},
+                 {"source", r.source},   {"init_variant", d.init_variant},
+                 {"ffm", r.ffm_note},    {"train_scale", d.train_scale},
+                 {"rate", d.rate},       {"backend", r.backend_name}};
+  const double rtf = r.live_wall_s > 0 ? r.stream_s / r.live_wall_s : 0.0;
+  j["timing"] = {{"stream_s", r.stream_s},
+                 {"live_wall_s", r.live_wall_s},
+                 {"refine_wall_s", r.refine_wall_s},
+                 {"eval_wall_s", r.eval_wall_s},
+                 {"total_wall_s", r.total_wall_s},
+                 {"real_time_factor", rtf},
+                 {"total_over_stream", r.stream_s > 0 ? r.total_wall_s / r.stream_s : 0.0},
+                 {"peak_rss_mib", r.peak_rss_mib}};
+  const auto& m = r.mapper;
+  j["mapper"] = {{"frames", m.frames},
+                 {"keyframes", m.keyframes},
+                 {"held_out", m.held_out_keyframes},
+                 {"loopframes", m.loopframes},
+                 {"segments", m.segments},
+                 {"points", m.points},
+                 {"points_dropped_uncolored", m.uncolored_dropped},
+                 {"candidates", m.candidates},
+                 {"inserted", m.inserted},
+                 {"duplicates", m.duplicates},
+                 {"sky", m.sky},
+                 {"from_model", m.model},
+                 {"from_pca", m.pca},
+                 {"from_heuristic", m.heuristic},
+                 {"init_ms", m.init_ms}};
+  const auto& a = r.actor;
+  j["optimizer"] = {{"live_iterations", a.iterations},
+                    {"live_first_loss", a.first_loss},
+                    {"live_last_loss", a.last_loss},
+                    {"refine_iterations", r.refine.iterations},
+                    {"refine_first_loss", r.refine.first_loss},
+                    {"refine_last_loss", r.refine.last_loss},
+                    {"refine_s", r.refine.seconds},
+                    {"gaussians", r.gaussians.size()},
+                    {"pruned", a.pruned},
+                    {"training_keyframes", a.keyframes}};
+  const RevisitSummary rv = summarize_revisits(r.segments);
+  j["revisits"] = {{"segments", rv.revisit_segments},
+                   {"candidates", rv.candidates},
+                   {"inserted", rv.inserted},
+                   {"map_before", rv.map_before},
+                   {"added_ratio", rv.added_ratio}};
+  json growth = json::array();
+  for (const GrowthSample& g : r.growth)
+    growth.push_back({{"wall_s", g.wall_s},
+                      {"stream_s", g.stream_s},
+                      {"gaussians", g.gaussians},
+                      {"segments", g.segments},
+                      {"rss_mib", g.rss_mib}});
+  j["growth"] = growth;
+  if (heldout) {
+    j["heldout"] = eval::heldout_report_json(*heldout);
+    j["psnr_mean"] = heldout->psnr_mean;
+    j["ssim_mean"] = heldout->ssim_mean;
+  } else {
+    j["heldout"] = nullptr;
+  }
+  return j;
+}
+
+void write_mapping_outputs(const std::string& dir, const RunDescription& d,
+                           const OfflineMappingResult& r, const eval::HeldoutReport* heldout,
+                           int view_pngs) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw core::InputError("cannot create " + dir + ": " + ec.message());
+  const auto path = [&](const std::string& f) { return (fs::path(dir) / f).string(); };
+
+  storage::write_gaussian_ply(path("map.ply"), r.gaussians);
+  storage::write_tum_trajectory(path("trajectory.tum"), r.trajectory);
+  open_out(path("report.json")) << mapping_report_json(d, r, heldout).dump(2) << "\n";
+  {
+    std::ofstream f = open_out(path("growth.csv"));
+    f << "wall_s,stream_s,gaussians,segments,rss_mib\n";
+    for (const GrowthSample& g : r.growth)
+      f << g.wall_s << "," << g.stream_s << "," << g.gaussians << "," << g.segments << ","
+        << g.rss_mib << "\n";
+  }
+  {
+    std::ofstream f = open_out(path("segments.csv"));
+    f << "segment,opened_at_ns,x,y,z,keyframes,held_out,points,candidates,inserted,model,pca,"
+         "heuristic,sky,beta,init_ms\n";
+    for (const auto& s : r.segments)
+      f << s.segment_id << "," << s.opened_at << "," << s.position.x() << "," << s.position.y()
+        << "," << s.position.z() << "," << s.keyframes << "," << s.held_out << "," << s.points
+        << "," << s.candidates << "," << s.inserted << "," << s.model << "," << s.pca << ","
+        << s.heuristic << "," << s.sky << "," << s.beta << "," << s.init_ms << "\n";
+  }
+  if (!heldout) return;
+  open_out(path("heldout.md")) << eval::format_heldout_markdown(*heldout);
+  const int n = int(r.held_out.size());
+  const int k = std::min(view_pngs, n);
+  if (k <= 0) return;
+  fs::create_directories(path("views"), ec);
+  if (ec) throw core::InputError("cannot create " + path("views") + ": " + ec.message());
+  for (int i = 0; i < k; ++i) {
+    const auto& v = r.held_out[std::size_t(k == 1 ? 0 : i * (n - 1) / (k - 1))];
+    write_view_png(path("views/" + view_name(v.keyframe) + ".png"), v);
+  }
+}
+
+}  // namespace rmgs::service
