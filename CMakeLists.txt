@@ -40,6 +40,7 @@ find_package(embree 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(SQLite3 REQUIRED)  # the map store (server/storage)
 
 # CUDA: AUTO builds cuda/ when nvcc is found.
 set(RMGS_HAVE_CUDA OFF)

@@ -4,13 +4,15 @@
 #      with the real-time factor and the total wall time over the stream duration;
 #   2. the ablation in the paper's Table III format on small_loop (ground-truth poses):
 #      points only / no PCA / no FFM / full (full and no PCA with the test ONNX model of
-#      tests/mapping/make_test_ffm.py: it shows the model branch running, it is not trained);
+#      tests/mapping/make_test_ffm.py: it shows the model branch running, it is not trained),
+#      each with the same number of optimizer iterations (unpaced stream, then a fixed
+#      refinement count), so the comparison does not depend on the machine's load;
 #   3. the real RGB-D frames of ../shared/data/real/rgbd_3dmatch: train on frames 0 and 2,
 #      PSNR / SSIM on frame 1 (depth back-projected as the point source, poses given);
 #   4. map growth on campus_loop (front-end poses): Gaussians and memory over time, and what
 #      the revisits add.
 # usage: bench/bench_mapping.sh [--data DIR] [--bin DIR] [--out DIR] [--refine-s N]
-#                               [--ablation-refine-s N] [--only 1,2,3,4]
+#                               [--ablation-iters N] [--only 1,2,3,4]
 # Datasets are generated into DATA/<preset> when missing (rmgs-sim). Every run's outputs
 # (report.json, heldout.md, views/*.png, growth.csv) stay under OUT (default build/bench_mapping).
 set -euo pipefail
@@ -18,7 +20,7 @@ data=data
 bin=build/bin
 out=build/bench_mapping
 refine=240
-ablation_refine=120
+ablation_iters=800
 only=1,2,3,4
 while [ $# -gt 0 ]; do
   case $1 in
@@ -26,7 +28,7 @@ while [ $# -gt 0 ]; do
     --bin) bin=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --refine-s) refine=$2; shift 2 ;;
-    --ablation-refine-s) ablation_refine=$2; shift 2 ;;
+    --ablation-iters) ablation_iters=$2; shift 2 ;;
     --only) only=$2; shift 2 ;;
     -h|--help) sed -n 2,17p "$0"; exit 0 ;;
     *) echo "bench_mapping.sh: unknown option $1" >&2; exit 2 ;;
@@ -42,10 +44,15 @@ echo
 
 gen() {  # gen PRESET DIR: the simulated dataset, with its held-out views declared
   local preset=$1 dir=$2
-  if [ ! -s "$dir/$preset.bag" ]; then
-    echo "generating $dir ($preset)" >&2
-    "$bin/rmgs-sim" --preset "$preset" --out "$dir" > /dev/null
-  fi
+  local f
+  for f in "$preset.bag" dataset.yaml sensors.yaml groundtruth.tum held_out.txt; do
+    if [ ! -s "$dir/$f" ]; then
+      echo "generating $dir ($preset; $f was missing)" >&2
+      rm -rf "$dir"
+      "$bin/rmgs-sim" --preset "$preset" --out "$dir" > /dev/null
+      break
+    fi
+  done
   # Datasets generated before the evaluation section existed: declare it.
   grep -q '^evaluation:' "$dir/dataset.yaml" ||
     printf 'evaluation:\n  held_out_stamps: held_out.txt\n' >> "$dir/dataset.yaml"
@@ -71,7 +78,7 @@ row() {  # row LABEL NAME: | label | PSNR | SSIM | PSNR aligned | Gaussians | rt
   printf '| %s | %.2f | %.4f | %.2f | %s | %.2f | %.2f | %.0f |\n' "$1" \
     "$(field "$r" heldout psnr_mean)" "$(field "$r" heldout ssim_mean)" \
     "$(field "$r" heldout psnr_aligned_mean)" "$(field "$r" optimizer gaussians)" \
-    "$(field "$r" timing real_time_factor)" "$(field "$r" timing total_over_stream)" \
+    "$(field "$r" timing x_real_time)" "$(field "$r" timing total_over_stream)" \
     "$(field "$r" timing peak_rss_mib)"
 }
 
@@ -90,6 +97,8 @@ if [[ ",$only," == *,1,* ]]; then
   row "ground truth" sl_gt
   map sl_fe "$sl/small_loop.bag" "$sl" --rate 1 --refine-s "$refine" --init no_ffm
   row "front-end (livo)" sl_fe
+  map sl_fe_max "$sl/small_loop.bag" "$sl" --rate max --refine-s "$refine" --init no_ffm
+  row "front-end (livo), unpaced" sl_fe_max
   echo
 fi
 
@@ -107,11 +116,11 @@ mapping:
       sh_dc: {tensor: sh}
       validity: {tensor: valid, threshold: 0.5}
 EOF
-  echo "### Ablation (paper Table III format), small_loop, ground-truth poses, ${ablation_refine} s refinement"
+  echo "### Ablation (paper Table III format), small_loop, ground-truth poses, unpaced, ${ablation_iters} refinement iterations"
   header "variant"
   for v in points no_pca no_ffm full; do
-    map "abl_$v" "$sl/small_loop.bag" "$sl" --poses "$sl/groundtruth.tum" --rate 1 \
-      --refine-s "$ablation_refine" --init "$v" --config "$out/test_ffm.yaml"
+    map "abl_$v" "$sl/small_loop.bag" "$sl" --poses "$sl/groundtruth.tum" --rate max \
+      --refine-iters "$ablation_iters" --init "$v" --config "$out/test_ffm.yaml"
     row "$v" "abl_$v"
   done
   echo
@@ -124,7 +133,7 @@ if [[ ",$only," == *,3,* ]]; then
     echo "### Real RGB-D (3DMatch, 3 frames): trained on frames 0 and 2, scored on frame 1"
     header "data"
     map rgbd_map "$out/rgbd/rgbd.bag" "$out/rgbd" --poses "$out/rgbd/groundtruth.tum" \
-      --refine-s 60 --train-scale 0.5 --init no_ffm
+      --refine-iters 200 --init no_ffm --config config/mapping_rgbd.yaml
     row "rgbd_3dmatch" rgbd_map
     echo
   else

@@ -27,6 +27,8 @@ mapping:
     model_sh_dc: false
   insertion:
     radius_m: 0.1             # a new Gaussian closer than this to a mapped one is dropped
+    far_distance_m: 30.0      # beyond this from its camera, far_radius_m applies
+    far_radius_m: 0.2
   sky:
     enabled: true             # Gaussians on a far shell where the LiDAR saw nothing
     radius_m: 500.0

@@ -41,6 +41,7 @@ rmgs_test_folder(mapping LIBS rmgs_mapping)
 rmgs_test_folder(storage LIBS rmgs_storage rmgs_render)
 rmgs_test_folder(eval LIBS rmgs_eval)
 rmgs_test_folder(service LIBS rmgs_service rmgs_render_backends opencv_core opencv_imgcodecs)
+rmgs_test_folder(client LIBS rmgs_client rmgs_bag)  # against an in-process fake server
 if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
   rmgs_test_folder(cuda LIBS rmgs_render_backends)
 endif()
@@ -69,4 +70,12 @@ if(TARGET rmgs-sim AND TARGET rmgs-map)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/mapping_heldout.sh
       ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_mapping 20)
   set_tests_properties(integration.mapping_heldout PROPERTIES TIMEOUT 900)
+endif()
+
+# rmgs-map on the real 3DMatch RGB-D frames (skips without ../shared/data).
+if(TARGET rmgs-bag AND TARGET rmgs-map)
+  add_test(NAME integration.mapping_rgbd
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/mapping_rgbd.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_rgbd ${PROJECT_SOURCE_DIR} 18)
+  set_tests_properties(integration.mapping_rgbd PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()

@@ -2,6 +2,10 @@
 # default libraries unless RMGS_TOOL_LIBS_<exe> names its own.
 set(RMGS_TOOL_LIBS_DEFAULT rmgs_sim rmgs_bag rmgs_sensors rmgs_core)
 set(RMGS_TOOL_LIBS_rmgs-eval rmgs_eval rmgs_storage rmgs_core)
+# The clients of the Slam service (client/lib).
+set(RMGS_TOOL_LIBS_rmgs-upload rmgs_client rmgs_bag rmgs_sensors rmgs_core)
+set(RMGS_TOOL_LIBS_rmgs-maps rmgs_client rmgs_core)
+set(RMGS_TOOL_LIBS_rmgs-watch rmgs_client rmgs_core)
 file(GLOB tool_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/rmgs_*.cpp)
 foreach(src ${tool_srcs})
   get_filename_component(stem ${src} NAME_WE)

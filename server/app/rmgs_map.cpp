@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/progress_bar.hpp"
+#include "eval/lpips.hpp"
 #include "frontend/frontend_config.hpp"
 #include "mapping/ffm/ffm_config.hpp"
 #include "sensors/sensor_config.hpp"
@@ -44,14 +45,16 @@ void usage(std::FILE* f) {
       "  --mode lio|livo  front-end mode (default livo)\n"
       "  --config F.yaml  sections frontend:, mapping: (with actor:, ffm:) and render:\n"
       "                   (config/mapping.yaml lists every key with its default)\n"
-      "  --lpips-model F  LPIPS ONNX model (not implemented yet: refused)\n"
+      "  --lpips-model F  an LPIPS ONNX export (inputs in [-1, 1]; RMGS ships no weights):\n"
+      "                   LPIPS per held-out view (default: not computed)\n"
+      "  --lpips-inputs A,B  the export's input names (default in0,in1)\n"
       "  --views N        held-out views written as PNG (default 4)\n"
       "  --log-level L    trace|debug|info|warn|error (default info)\n"
       "The last line printed is psnr_mean=<v> ssim_mean=<v>.\n");
 }
 
 struct Options {
-  std::string bag, dataset, sensors, out, poses, init, mode, config, lpips;
+  std::string bag, dataset, sensors, out, poses, init, mode, config, lpips, lpips_inputs;
   std::string log_level = "info";
   double train_scale = 0, refine_s = 0, rate = 0;
   std::uint64_t refine_iters = 0;
@@ -100,6 +103,8 @@ int main(int argc, char** argv) {
         o.config = cl.value();
       else if (a == "--lpips-model")
         o.lpips = cl.value();
+      else if (a == "--lpips-inputs")
+        o.lpips_inputs = cl.value();
       else if (a == "--views")
         o.views = int(number(cl, "--views"));
       else if (a == "--log-level")
@@ -141,19 +146,21 @@ int main(int argc, char** argv) {
     if (!o.config.empty()) {
       const core::ConfigNode root = core::ConfigNode::load_file(o.config);
       if (auto s = root.optional_child("frontend"))
-        opt.frontend = frontend::parse_frontend_config(*s);
+        opt.pipeline.frontend = frontend::parse_frontend_config(*s);
       if (auto s = root.optional_child("mapping")) {
-        opt.mapper = mapping::parse_mapper_config(*s);
-        if (auto a = s->optional_child("actor")) opt.actor = mapping::parse_map_actor_config(*a);
-        if (auto f = s->optional_child("ffm")) opt.ffm = mapping::parse_ffm_config(*f);
+        opt.pipeline.mapper = mapping::parse_mapper_config(*s);
+        if (auto a = s->optional_child("actor"))
+          opt.pipeline.actor = mapping::parse_map_actor_config(*a);
+        if (auto f = s->optional_child("ffm")) opt.pipeline.ffm = mapping::parse_ffm_config(*f);
         s->check_no_unknown_keys();
       }
-      if (auto s = root.optional_child("render")) opt.render = render::parse_backend_config(*s);
+      if (auto s = root.optional_child("render"))
+        opt.pipeline.render = render::parse_backend_config(*s);
       root.check_no_unknown_keys();
     }
-    if (!o.mode.empty()) opt.frontend.mode = frontend::parse_frontend_mode(o.mode);
-    if (!o.init.empty()) opt.mapper.variant = mapping::parse_init_variant(o.init);
-    if (o.train_scale > 0) opt.mapper.train_scale = o.train_scale;
+    if (!o.mode.empty()) opt.pipeline.frontend.mode = frontend::parse_frontend_mode(o.mode);
+    if (!o.init.empty()) opt.pipeline.mapper.variant = mapping::parse_init_variant(o.init);
+    if (o.train_scale > 0) opt.pipeline.mapper.train_scale = o.train_scale;
     opt.rate = o.rate;
     opt.refine.seconds = o.refine_s;
     opt.refine.iterations = o.refine_iters;
@@ -165,12 +172,21 @@ int main(int argc, char** argv) {
         opt.poses.push_back({p.stamp, p.T_world_body});
     eval::HeldoutEvalOptions eval_opt;
     eval_opt.lpips_model_path = o.lpips;
+    if (!o.lpips_inputs.empty()) {
+      const auto comma = o.lpips_inputs.find(',');
+      if (comma == std::string::npos || comma == 0 || comma + 1 == o.lpips_inputs.size())
+        throw core::ConfigError("--lpips-inputs: expected two names A,B, got '" + o.lpips_inputs +
+                                "'");
+      eval_opt.lpips_input_a = o.lpips_inputs.substr(0, comma);
+      eval_opt.lpips_input_b = o.lpips_inputs.substr(comma + 1);
+    }
+    // Load it now, so a bad model fails before minutes of mapping, not after.
     if (!o.lpips.empty())
-      throw core::ConfigError("--lpips-model: LPIPS is not implemented yet; run without it");
+      eval::LpipsModel({o.lpips, eval_opt.lpips_input_a, eval_opt.lpips_input_b});
 
     std::printf("rmgs-map: %s, %s, init %s, train scale %.2f, rate %s\n", o.bag.c_str(),
                 o.poses.empty() ? "front-end poses" : ("poses " + o.poses).c_str(),
-                mapping::to_string(opt.mapper.variant), opt.mapper.train_scale,
+                mapping::to_string(opt.pipeline.mapper.variant), opt.pipeline.mapper.train_scale,
                 o.rate > 0 ? (std::to_string(o.rate) + "x").c_str() : "max");
     std::fflush(stdout);
 
@@ -179,8 +195,8 @@ int main(int argc, char** argv) {
       if (!bar) bar = std::make_unique<core::ProgressBar>("mapping", p.packets_total);
       char detail[160];
       std::snprintf(detail, sizeof detail, "G %zu  seg %llu  loss %.4f  it %llu  %.2fx rt",
-                    p.actor.gaussians, (unsigned long long)p.segments, p.actor.last_loss,
-                    (unsigned long long)p.actor.iterations,
+                    p.status.gaussians, (unsigned long long)p.status.segments, p.status.last_loss,
+                    (unsigned long long)p.status.optimizer_iterations,
                     p.wall_s > 0 ? p.stream_s / p.wall_s : 0.0);
       bar->update(p.packets, detail);
     };
@@ -213,8 +229,8 @@ int main(int argc, char** argv) {
                               o.dataset,
                               o.sensors,
                               o.poses,
-                              mapping::to_string(opt.mapper.variant),
-                              opt.mapper.train_scale,
+                              mapping::to_string(opt.pipeline.mapper.variant),
+                              opt.pipeline.mapper.train_scale,
                               o.rate,
                               o.refine_s,
                               o.refine_iters};

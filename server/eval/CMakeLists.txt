@@ -4,4 +4,4 @@ file(GLOB RMGS_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 rmgs_module(rmgs_eval
   SOURCES ${RMGS_EVAL_SOURCES}
   PUBLIC rmgs_core rmgs_storage nlohmann_json::nlohmann_json
-  PRIVATE rmgs_render opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE rmgs_render opencv_dnn opencv_core opencv_imgproc opencv_imgcodecs)

@@ -1,7 +1,10 @@
 #include "eval/heldout_report.hpp"
 
+#include "eval/lpips.hpp"
+
 #include <algorithm>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 
 namespace rmgs::eval {
@@ -36,12 +39,15 @@ RgbImage gained(const RgbImage& r, const RgbImage& t, const std::vector<std::uin
 
 HeldoutReport evaluate_heldout(const std::vector<HeldoutView>& views,
                                const HeldoutEvalOptions& options) {
-  if (!options.lpips_model_path.empty())
-    throw std::runtime_error("evaluate_heldout: LPIPS evaluation is not implemented yet (model '" +
-                             options.lpips_model_path + "'); leave the LPIPS model path empty");
   if (views.empty()) throw std::invalid_argument("evaluate_heldout: no held-out views");
+  std::unique_ptr<LpipsModel> lpips;
+  if (!options.lpips_model_path.empty())
+    lpips =
+        std::make_unique<LpipsModel>(LpipsConfig{options.lpips_model_path, options.lpips_input_a,
+                                                 options.lpips_input_b, options.lpips_output});
   HeldoutReport r;
-  r.lpips_note = kLpipsNoModelNote;
+  r.lpips_note = lpips ? "LPIPS: model " + options.lpips_model_path : kLpipsNoModelNote;
+  double lpips_sum = 0;
   for (const HeldoutView& v : views) {
     ViewScore s;
     s.name = v.name;
@@ -52,6 +58,10 @@ HeldoutReport evaluate_heldout(const std::vector<HeldoutView>& views,
       const RgbImage g = gained(v.rendered, v.reference, v.mask, &s.gain);
       s.psnr_aligned = psnr(g, v.reference, v.mask);
       s.ssim_aligned = ssim(g, v.reference, v.mask);
+      if (lpips) {
+        s.lpips = lpips->distance(v.rendered, v.reference);
+        lpips_sum += *s.lpips;
+      }
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("evaluate_heldout: view '" + v.name + "': " + e.what());
     }
@@ -65,19 +75,24 @@ HeldoutReport evaluate_heldout(const std::vector<HeldoutView>& views,
   r.ssim_mean /= double(views.size());
   r.psnr_aligned_mean /= double(views.size());
   r.ssim_aligned_mean /= double(views.size());
+  if (lpips) r.lpips_mean = lpips_sum / double(views.size());
   return r;
 }
 
 std::string format_heldout_markdown(const HeldoutReport& report) {
-  std::string out =
-      "| view | stamp_ns | PSNR (dB) | SSIM | gain | PSNR aligned | SSIM aligned |\n"
-      "|---|---:|---:|---:|---:|---:|---:|\n";
-  for (const ViewScore& v : report.views)
+  const bool with_lpips = report.lpips_mean.has_value();
+  std::string out = "| view | stamp_ns | PSNR (dB) | SSIM | gain | PSNR aligned | SSIM aligned |";
+  out += with_lpips ? " LPIPS |\n|---|---:|---:|---:|---:|---:|---:|---:|\n"
+                    : "\n|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const ViewScore& v : report.views) {
     out += "| " + v.name + " | " + std::to_string(v.stamp_ns) + " | " + fixed(v.psnr, 2) + " | " +
            fixed(v.ssim, 4) + " | " + fixed(v.gain, 4) + " | " + fixed(v.psnr_aligned, 2) + " | " +
-           fixed(v.ssim_aligned, 4) + " |\n";
+           fixed(v.ssim_aligned, 4) + " |";
+    out += with_lpips ? " " + fixed(v.lpips.value_or(0), 4) + " |\n" : "\n";
+  }
   out += "| mean | | " + fixed(report.psnr_mean, 2) + " | " + fixed(report.ssim_mean, 4) + " | | " +
-         fixed(report.psnr_aligned_mean, 2) + " | " + fixed(report.ssim_aligned_mean, 4) + " |\n";
+         fixed(report.psnr_aligned_mean, 2) + " | " + fixed(report.ssim_aligned_mean, 4) + " |";
+  out += with_lpips ? " " + fixed(*report.lpips_mean, 4) + " |\n" : "\n";
   out += "\n" + report.lpips_note + "\n";
   out +=
       "psnr_mean=" + fixed(report.psnr_mean, 4) + " ssim_mean=" + fixed(report.ssim_mean, 4) + "\n";
@@ -93,14 +108,15 @@ nlohmann::json heldout_report_json(const HeldoutReport& report) {
                      {"ssim", v.ssim},
                      {"gain", v.gain},
                      {"psnr_aligned", v.psnr_aligned},
-                     {"ssim_aligned", v.ssim_aligned}});
+                     {"ssim_aligned", v.ssim_aligned},
+                     {"lpips", v.lpips ? nlohmann::json(*v.lpips) : nlohmann::json()}});
   return {{"views", views},
           {"view_count", report.views.size()},
           {"psnr_mean", report.psnr_mean},
           {"ssim_mean", report.ssim_mean},
           {"psnr_aligned_mean", report.psnr_aligned_mean},
           {"ssim_aligned_mean", report.ssim_aligned_mean},
-          {"lpips_mean", nullptr},
+          {"lpips_mean", report.lpips_mean ? nlohmann::json(*report.lpips_mean) : nlohmann::json()},
           {"lpips_note", report.lpips_note}};
 }
 

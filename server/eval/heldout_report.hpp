@@ -3,13 +3,14 @@
 // markdown table and a JSON object. Rendering itself is the caller's: this module takes the
 // images.
 //
-// LPIPS: the options take an LPIPS ONNX model path. Running it is NOT implemented yet, so
-// with an empty path the report says "LPIPS: not computed (no model path given)" and with a
-// non-empty path evaluate_heldout throws instead of pretending to have a number.
+// LPIPS: with an LPIPS ONNX model path (eval/lpips.hpp: the user's export; RMGS ships no
+// weights) every view also gets its LPIPS distance; with an empty path the report says
+// "LPIPS: not computed (no model path given)".
 #pragma once
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,9 @@ struct HeldoutView {
 };
 
 struct HeldoutEvalOptions {
-  std::string lpips_model_path;  // empty: LPIPS not computed
+  std::string lpips_model_path;                              // empty: LPIPS not computed
+  std::string lpips_input_a = "in0", lpips_input_b = "in1";  // the export's input names
+  std::string lpips_output;                                  // empty: the network's output
 };
 
 struct ViewScore {
@@ -41,6 +44,7 @@ struct ViewScore {
   double gain = 1;
   double psnr_aligned = 0;
   double ssim_aligned = 0;
+  std::optional<double> lpips;  // raw render against the reference; unset without a model
 };
 
 struct HeldoutReport {
@@ -50,26 +54,27 @@ struct HeldoutReport {
   double psnr_mean = 0;
   double ssim_mean = 0;
   double psnr_aligned_mean = 0, ssim_aligned_mean = 0;  // exposure-aligned (ViewScore)
-  std::string lpips_note;                               // why LPIPS has no value
+  std::optional<double> lpips_mean;
+  std::string lpips_note;  // which model gave LPIPS, or why it has no value
 };
 
 inline constexpr const char* kLpipsNoModelNote = "LPIPS: not computed (no model path given)";
 
 // Scores every view. Throws std::invalid_argument when `views` is empty or a view's images
-// do not match (the message names the view), std::runtime_error when an LPIPS model path
-// is given (LPIPS is not implemented yet).
+// do not match (the message names the view), and LpipsModel's errors for a bad model.
 HeldoutReport evaluate_heldout(const std::vector<HeldoutView>& views,
                                const HeldoutEvalOptions& options = {});
 
 // A markdown table: header "| view | stamp_ns | PSNR (dB) | SSIM | gain | PSNR aligned |
 // SSIM aligned |", one row per view, a last row "| mean | | <psnr> | <ssim> | | <psnr a> |
 // <ssim a> |" (PSNR 2 decimals, SSIM and gain 4), a blank line, the LPIPS note, and a final
-// "psnr_mean=<v> ssim_mean=<v>" line (raw, 4 decimals each), each line ending in '\n'.
+// "psnr_mean=<v> ssim_mean=<v>" line (raw, 4 decimals each), each line ending in '\n'. With
+// LPIPS, each row and the mean row end in one more column "| <lpips> |" (4 decimals).
 std::string format_heldout_markdown(const HeldoutReport& report);
 
 // {"views": [{"name", "stamp_ns", "psnr", "ssim"}...], "view_count", "psnr_mean",
-//  "ssim_mean", "psnr_aligned_mean", "ssim_aligned_mean", "lpips_mean": null, "lpips_note"};
-// each view also has "gain", "psnr_aligned", "ssim_aligned".
+//  "ssim_mean", "psnr_aligned_mean", "ssim_aligned_mean", "lpips_mean" (null without a
+//  model), "lpips_note"}; each view also has "gain", "psnr_aligned", "ssim_aligned", "lpips".
 nlohmann::json heldout_report_json(const HeldoutReport& report);
 
 }  // namespace rmgs::eval

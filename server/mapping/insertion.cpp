@@ -12,11 +12,18 @@ void InsertionConfig::check() const {
   if (!(radius_m >= 0.001 && radius_m <= 10.0))
     throw std::invalid_argument("insertion: radius_m = " + std::to_string(radius_m) +
                                 " is outside [0.001, 10]");
+  if (!(far_distance_m >= 0.1 && far_distance_m <= 1e5))
+    throw std::invalid_argument("insertion: far_distance_m must be in [0.1, 1e5]");
+  if (!(far_radius_m >= radius_m && far_radius_m <= 10.0))
+    throw std::invalid_argument("insertion: far_radius_m must be in [radius_m, 10]");
 }
 
 InsertionConfig parse_insertion_config(const core::ConfigNode& section) {
   InsertionConfig c;
   c.radius_m = section.get_in_range<double>("radius_m", c.radius_m, 0.001, 10.0);
+  c.far_distance_m = section.get_in_range<double>("far_distance_m", c.far_distance_m, 0.1, 1e5);
+  c.far_radius_m = section.get_in_range<double>(
+      "far_radius_m", std::max(c.far_radius_m, c.radius_m), c.radius_m, 10.0);
   section.check_no_unknown_keys();
   return c;
 }

@@ -27,13 +27,21 @@ struct InsertionConfig {
   // of it (0.05 m) triples the map on small_loop (444k against 149k Gaussians) and, at the
   // same CPU time, trains to a lower held-out PSNR (fewer iterations per Gaussian).
   double radius_m = 0.1;
+  // Beyond far_distance_m from the camera that saw them, candidates are compared with
+  // far_radius_m instead: far surfaces are sampled sparsely by the LiDAR (each pass at other
+  // places) and rendered at several metres per pixel, so a revisit would otherwise add a
+  // second sparse layer of sub-pixel neighbours. Chosen: 30 m, where 0.1 m is about one
+  // pixel of a 320-wide training image (f ≈ 323), and twice the near radius.
+  double far_distance_m = 30.0;
+  double far_radius_m = 0.2;
 
   // Throws std::invalid_argument unless radius_m is in the range parse accepts.
   void check() const;
 };
 
-// Reads key radius_m [0.001, 10] from `section`; an absent key keeps the default. An unknown
-// key or out-of-range value is a core::ConfigError naming it.
+// Reads keys radius_m [0.001, 10], far_distance_m [0.1, 1e5] and far_radius_m [radius_m, 10]
+// from `section`; absent keys keep the defaults. An unknown key or out-of-range value is a
+// core::ConfigError naming it.
 InsertionConfig parse_insertion_config(const core::ConfigNode& section);
 
 // A spatial hash over 3-D points (Gaussian means) with cells of edge = radius, so every

@@ -301,6 +301,13 @@ map::Gaussians MapActor::snapshot_now() {
   return backend_->snapshot();
 }
 
+std::vector<std::uint32_t> MapActor::segment_ids_now() {
+  if (thread_.joinable())
+    throw std::logic_error("MapActor::segment_ids_now: the actor thread is running");
+  apply_pending();
+  return backend_->segment_ids();
+}
+
 std::vector<MapActor::HeldOutRender> MapActor::render_held_out() {
   if (thread_.joinable())
     throw std::logic_error("MapActor::render_held_out: the actor thread is running");

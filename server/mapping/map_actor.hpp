@@ -151,6 +151,8 @@ class MapActor {
   // Synchronous, only while the thread is not running (else std::logic_error); both apply
   // queued commands first. The map as it is now:
   map::Gaussians snapshot_now();
+  // The segment id of each Gaussian of snapshot_now(), in the same order.
+  std::vector<std::uint32_t> segment_ids_now();
   // Every held-out keyframe rendered at its current pose (corrections applied), in insertion
   // order, with the keyframe (its recorded image is the reference).
   struct HeldOutRender {

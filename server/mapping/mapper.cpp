@@ -53,6 +53,7 @@ Mapper::Mapper(const MapperConfig& config, const MapperCamera& camera, const Ffm
       sink_(std::move(sink)),
       policy_(config.keyframes),
       index_(config.insertion.radius_m),
+      far_index_(config.insertion.far_radius_m),
       sky_index_(1.0) {
   config_.check();
   if (!sink_) throw std::invalid_argument("Mapper: no segment sink");
@@ -221,7 +222,20 @@ void Mapper::close(OpenSegment seg, const map::Keyframe* closing) {
     r.pca = init.pca_count;
     r.heuristic = init.heuristic_count;
     r.beta = init.beta;
-    init.gaussians.keep_if(index_.filter(init.gaussians));
+    // Near candidates against the fine index, far ones against the coarse one; every
+    // accepted mean joins both, so either rule sees all of the map.
+    const Eigen::Vector3f eye = opening->T_world_camera.translation().cast<float>();
+    const float far_sq = float(config_.insertion.far_distance_m * config_.insertion.far_distance_m);
+    std::vector<std::uint8_t> keep(init.gaussians.size(), 0);
+    for (std::size_t i = 0; i < keep.size(); ++i) {
+      const Eigen::Vector3f& p = init.gaussians.means[i];
+      const bool far = (p - eye).squaredNorm() > far_sq;
+      if ((far ? far_index_ : index_).has_neighbor(p)) continue;
+      keep[i] = 1;
+      index_.insert(p);
+      far_index_.insert(p);
+    }
+    init.gaussians.keep_if(keep);
     novel = std::move(init.gaussians);
   }
   r.inserted = novel.size();

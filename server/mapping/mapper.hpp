@@ -163,6 +163,7 @@ class Mapper {
   SegmentSink sink_;
   KeyframePolicy policy_;
   ProximityIndex index_;
+  ProximityIndex far_index_;  // the same means at far_radius_m (insertion.hpp)
   ProximityIndex sky_index_;  // the sky shell's directions (radius = its spacing)
   std::optional<OpenSegment> open_;
   std::vector<map::WorldPoint> before_first_;  // points before the first keyframe

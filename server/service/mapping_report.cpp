@@ -97,18 +97,21 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
                                    const eval::HeldoutReport* heldout) {
   using nlohmann::json;
   json j;
+  j["packets"] = {{"accepted", r.packets}, {"rejected", r.rejected}};
   j["inputs"] = {{"bag", d.bag},         {"dataset", d.dataset},
                  {"sensors", d.sensors}, {"poses", d.poses.empty() ? json() : json(d.poses)},
                  {"source", r.source},   {"init_variant", d.init_variant},
                  {"ffm", r.ffm_note},    {"train_scale", d.train_scale},
                  {"rate", d.rate},       {"backend", r.backend_name}};
-  const double rtf = r.live_wall_s > 0 ? r.stream_s / r.live_wall_s : 0.0;
+  // real_time_factor as the wire's SessionStatus has it (processing / sensor time, <= 1
+  // keeps up); x_real_time its inverse (how many times faster than real time).
   j["timing"] = {{"stream_s", r.stream_s},
                  {"live_wall_s", r.live_wall_s},
                  {"refine_wall_s", r.refine_wall_s},
                  {"eval_wall_s", r.eval_wall_s},
                  {"total_wall_s", r.total_wall_s},
-                 {"real_time_factor", rtf},
+                 {"real_time_factor", r.stream_s > 0 ? r.live_wall_s / r.stream_s : 0.0},
+                 {"x_real_time", r.live_wall_s > 0 ? r.stream_s / r.live_wall_s : 0.0},
                  {"total_over_stream", r.stream_s > 0 ? r.total_wall_s / r.stream_s : 0.0},
                  {"peak_rss_mib", r.peak_rss_mib}};
   const auto& m = r.mapper;

@@ -196,7 +196,8 @@ TEST(MappingReportJson, HoldsTheRunAndItsNumbers) {
   EXPECT_EQ(j["inputs"]["init_variant"], "no_ffm");
   EXPECT_EQ(j["inputs"]["backend"], "cpu");
   EXPECT_DOUBLE_EQ(j["inputs"]["train_scale"].get<double>(), 0.5);
-  EXPECT_DOUBLE_EQ(j["timing"]["real_time_factor"].get<double>(), 20.0 / 8.0);
+  EXPECT_DOUBLE_EQ(j["timing"]["x_real_time"].get<double>(), 20.0 / 8.0);
+  EXPECT_DOUBLE_EQ(j["timing"]["real_time_factor"].get<double>(), 8.0 / 20.0);
   EXPECT_DOUBLE_EQ(j["timing"]["total_over_stream"].get<double>(), 12.0 / 20.0);
   EXPECT_DOUBLE_EQ(j["timing"]["peak_rss_mib"].get<double>(), 321.0);
   EXPECT_EQ(j["mapper"]["frames"], 200);
@@ -229,7 +230,7 @@ TEST(MappingReportJson, HoldsTheRunAndItsNumbers) {
   const eval::HeldoutReport h = score_held_out(r, {});
   const nlohmann::json k = mapping_report_json(d, stalled, &h);
   EXPECT_EQ(k["inputs"]["poses"], "poses.tum");
-  EXPECT_EQ(k["timing"]["real_time_factor"].get<double>(), 0.0) << "no live time measured";
+  EXPECT_EQ(k["timing"]["x_real_time"].get<double>(), 0.0) << "no live time measured";
   EXPECT_NEAR(k["psnr_mean"].get<double>(), 40.0, 0.01);
   EXPECT_EQ(k["heldout"]["view_count"], 3);
 }

@@ -1,0 +1,16 @@
+# rmgs-server --config: every key with its default (config/frontend.yaml and
+# config/mapping.yaml list the pipeline's sections, which may be added here too).
+server:
+  host: 127.0.0.1          # bind address; loopback unless configured otherwise
+  grpc_port: 50051         # 0: any free port (printed as `listening grpc=HOST:PORT`)
+  http_port: 8080          # the browser viewer's port (not served yet)
+  data_dir: data/server    # maps and session outputs
+  max_sessions: 4          # concurrent sessions; beyond: RESOURCE_EXHAUSTED
+  max_message_mib: 64      # largest gRPC message accepted
+  token_file: ""           # bearer token file (first line); empty: no authentication
+  tls:
+    cert: ""               # PEM certificate chain; with key: TLS, else plaintext
+    key: ""
+  finish_refine_s: 60      # end-of-session refinement when FinishSession gives no budget
+  ingest_capacity: 512     # packets queued per session before StreamSensors waits
+  checkpoint_every_segments: 5  # map-store checkpoint period while a session runs

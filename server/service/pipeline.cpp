@@ -1,0 +1,372 @@
+#include "service/pipeline.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <stdexcept>
+#include <utility>
+
+#include "core/error.hpp"
+#include "frontend/estimator.hpp"
+#include "mapping/ffm/ffm_runner.hpp"
+#include "sensors/packet_error.hpp"
+#include "service/frame_conversion.hpp"
+
+namespace rmgs::service {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+double rss_mib() {
+  long pages = 0, resident = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return double(resident) * double(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
+mapping::MapperCamera mapper_camera(const sensors::SensorConfig& rig) {
+  mapping::MapperCamera c;
+  c.width = int(rig.camera.width);
+  c.height = int(rig.camera.height);
+  c.intrinsics = {rig.camera.fx, rig.camera.fy, rig.camera.cx, rig.camera.cy};
+  c.T_imu_camera = rig.T_imu_camera;
+  return c;
+}
+
+}  // namespace
+
+const char* to_string(PipelineState s) {
+  switch (s) {
+    case PipelineState::kCreated:
+      return "created";
+    case PipelineState::kInitializing:
+      return "initializing";
+    case PipelineState::kTracking:
+      return "tracking";
+    case PipelineState::kDegraded:
+      return "degraded";
+    case PipelineState::kFinishing:
+      return "finishing";
+    case PipelineState::kFinished:
+      return "finished";
+    case PipelineState::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+// The front-end or the given poses, behind one interface (front-end thread only).
+class Pipeline::FrameSource {
+ public:
+  FrameSource(const frontend::FrontendConfig& c, const sensors::SensorConfig& rig,
+              std::vector<frontend::PoseSample> poses) {
+    if (poses.empty())
+      est_ = std::make_unique<frontend::Estimator>(c, rig);
+    else
+      posed_ = std::make_unique<frontend::PosedFrameBuilder>(c, rig, std::move(poses));
+  }
+  void push(const sensors::SensorPacket& p, std::vector<frontend::FrontendFrame>* out) {
+    est_ ? est_->push(p, out) : posed_->push(p, out);
+  }
+  void finish(std::vector<frontend::FrontendFrame>* out) {
+    est_ ? est_->finish(out) : posed_->finish(out);
+  }
+  std::string name() const {
+    return est_ ? std::string("frontend (") + frontend::to_string(est_->mode()) + ")"
+                : "given poses";
+  }
+  std::uint64_t recoveries() const { return est_ ? est_->status().recoveries : 0; }
+  // Why the stream gave no frame, for the error.
+  std::string no_frame_reason() const {
+    if (est_)
+      return est_->status().initialized
+                 ? "the front-end made no frame"
+                 : "the IMU never initialized: " + est_->status().init_message;
+    return "no frame could be built from the given poses (" + posed_->status().last_skip + ")";
+  }
+
+ private:
+  std::unique_ptr<frontend::Estimator> est_;
+  std::unique_ptr<frontend::PosedFrameBuilder> posed_;
+};
+
+Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& rig,
+                   std::vector<frontend::PoseSample> poses, SegmentObserver observer)
+    : config_(config),
+      rig_(rig),
+      observer_(std::move(observer)),
+      ingest_(config.ingest_capacity),
+      frames_(config.frame_capacity),
+      t_start_(Clock::now()) {
+  // Mapping needs images: a LiDAR-only rig, or the front-end in lio mode (updates at scan
+  // ends, no image), tracks only.
+  const bool maps =
+      rig.has_camera && !(poses.empty() && config.frontend.mode == frontend::FrontendMode::kLio);
+  source_ = std::make_unique<FrameSource>(config.frontend, rig, std::move(poses));
+  if (!maps) {
+    ffm_note_ = "tracking only (no camera frames to map)";
+    backend_name_ = "none";
+  } else {
+    const bool wants_model = config.mapper.variant == mapping::InitVariant::kFull ||
+                             config.mapper.variant == mapping::InitVariant::kNoPca;
+    if (wants_model) ffm_ = mapping::make_ffm_runner(config.ffm);
+    ffm_note_ = ffm_ ? "model " + config.ffm.model_path
+                     : (wants_model ? "no model configured: the model branch never applies"
+                                    : "model branch off by the init variant");
+    std::unique_ptr<render::Backend> backend = render::make_backend(config.render);
+    backend_name_ = backend->name();
+    actor_ = std::make_unique<mapping::MapActor>(std::move(backend), config.actor);
+    mapper_ = std::make_unique<mapping::Mapper>(
+        config.mapper, mapper_camera(rig), ffm_.get(),
+        [this](map::Gaussians g, std::uint32_t id, std::vector<map::Keyframe> kfs,
+               const mapping::CameraIntrinsics& in) {
+          if (observer_) observer_(g, id, kfs, in);
+          actor_->insert_segment(std::move(g), id, std::move(kfs), in);
+        });
+  }
+  status_.state = PipelineState::kInitializing;
+  if (actor_) actor_->start();
+  frontend_thread_ = std::thread([this] { frontend_loop(); });
+  mapper_thread_ = std::thread([this] { mapper_loop(); });
+}
+
+Pipeline::~Pipeline() {
+  ingest_.close();
+  frames_.close();
+  if (frontend_thread_.joinable()) frontend_thread_.join();
+  if (mapper_thread_.joinable()) mapper_thread_.join();
+  if (actor_) actor_->stop();
+}
+
+double Pipeline::wall_s() const {
+  return seconds_since(t_start_);
+}
+
+void Pipeline::fail(const std::string& stage, const std::string& what) {
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_.errors.push_back(stage + ": " + what);
+    status_.state = PipelineState::kFailed;
+  }
+  // Unblock the other stages; finish() reports the error.
+  ingest_.close();
+  frames_.close();
+}
+
+bool Pipeline::push(sensors::SensorPacket packet, std::string* reject_reason) {
+  const auto reject = [&](const std::string& why) {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    ++status_.packets_rejected;
+    ++status_.rejections[why];
+    if (reject_reason) *reject_reason = why;
+    return false;
+  };
+  if (finished_) return reject("session finished");
+  try {
+    order_.check(packet);
+  } catch (const sensors::PacketError& e) {
+    return reject(e.what());
+  }
+  const core::TimeNs s = sensors::packet_stamp(packet);
+  if (!ingest_.push(std::move(packet)))
+    return reject(status().state == PipelineState::kFailed ? "pipeline failed"
+                                                           : "session finished");
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  ++status_.packets_accepted;
+  if (!have_stamp_) first_stamp_ = s;
+  have_stamp_ = true;
+  last_stamp_ = std::max(last_stamp_, s);
+  return true;
+}
+
+void Pipeline::count_rejection(const std::string& reason) {
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  ++status_.packets_rejected;
+  ++status_.rejections[reason];
+}
+
+void Pipeline::frontend_loop() {
+  try {
+    std::vector<frontend::FrontendFrame> out;
+    std::uint64_t recoveries = 0, emitted = 0;
+    const auto forward = [&] {
+      for (frontend::FrontendFrame& f : out) {
+        if (!frames_.push(std::move(f))) break;  // closed: a later stage failed
+        ++emitted;
+      }
+      out.clear();
+    };
+    while (auto p = ingest_.pop()) {
+      source_->push(*p, &out);
+      if (out.empty()) continue;
+      const bool degraded = source_->recoveries() > recoveries;
+      recoveries = source_->recoveries();
+      {
+        std::lock_guard<std::mutex> lock(status_mutex_);
+        if (status_.state == PipelineState::kInitializing ||
+            status_.state == PipelineState::kTracking || status_.state == PipelineState::kDegraded)
+          status_.state = degraded ? PipelineState::kDegraded : PipelineState::kTracking;
+      }
+      forward();
+    }
+    if (status().state != PipelineState::kFailed) {
+      source_->finish(&out);
+      forward();
+      if (emitted == 0) fail("front-end", source_->no_frame_reason());
+    }
+  } catch (const std::exception& e) {
+    fail("front-end", e.what());
+  }
+  frames_.close();
+}
+
+void Pipeline::mapper_loop() {
+  try {
+    double next_growth = 0;
+    while (auto f = frames_.pop()) {
+      const storage::StampedPose pose{f->stamp, f->T_world_imu};
+      trajectory_.push_back(pose);
+      if (mapper_) mapper_->add(to_mapper_frame(std::move(*f)));
+      const double wall = wall_s();
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      ++status_.frames;
+      if (mapper_) {
+        status_.keyframes = mapper_->stats().keyframes;
+        status_.segments = mapper_->stats().segments;
+      }
+      status_.latest_pose = pose;
+      status_.sensor_time_ns = pose.stamp;
+      if (actor_ && wall >= next_growth) {
+        const mapping::MapActorStats as = actor_->stats();
+        growth_.push_back({wall, have_stamp_ ? double(pose.stamp - first_stamp_) * 1e-9 : 0.0,
+                           as.gaussians, as.segments, rss_mib()});
+        next_growth = wall + growth_period_s_;
+      }
+    }
+    if (status().state == PipelineState::kFailed) return;
+    if (mapper_) mapper_->finish();
+  } catch (const std::exception& e) {
+    fail("mapper", e.what());
+  }
+}
+
+PipelineStatus Pipeline::status() const {
+  PipelineStatus s;
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    s = status_;
+    const double stream = have_stamp_ ? double(last_stamp_ - first_stamp_) * 1e-9 : 0.0;
+    s.real_time_factor = stream > 0 ? wall_s() / stream : 0.0;
+  }
+  s.queues = {{"ingest", ingest_.size(), ingest_.capacity()},
+              {"frames", frames_.size(), frames_.capacity()}};
+  if (!actor_) return s;
+  const mapping::MapActorStats a = actor_->stats();
+  s.gaussians = a.gaussians;
+  s.optimizer_iterations = a.iterations + a.refine_iterations;
+  s.last_loss = a.refine_iterations > 0 ? a.refine_last_loss : a.last_loss;
+  if (!a.error.empty()) s.errors.push_back("optimizer: " + a.error);
+  return s;
+}
+
+PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
+                                const std::function<void(const RefineProgress&)>& progress) {
+  if (finished_.exchange(true)) throw std::logic_error("Pipeline::finish called twice");
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    if (status_.state != PipelineState::kFailed) status_.state = PipelineState::kFinishing;
+  }
+  ingest_.close();
+  frontend_thread_.join();
+  mapper_thread_.join();
+  const auto raise_if_failed = [&] {
+    const PipelineStatus s = status();
+    if (s.state == PipelineState::kFailed || !s.errors.empty()) {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      status_.state = PipelineState::kFailed;
+      throw std::runtime_error(s.errors.empty() ? "pipeline failed" : s.errors.front());
+    }
+  };
+  raise_if_failed();
+  PipelineResult res;
+  res.source = source_->name();
+  res.ffm_note = ffm_note_;
+  res.backend_name = backend_name_;
+  if (actor_) {
+    try {
+      actor_->request_snapshot().get();  // every segment applied (rethrows a failure)
+    } catch (const std::exception& e) {
+      fail("optimizer", e.what());
+    }
+  }
+  raise_if_failed();
+  res.live_wall_s = wall_s();
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    res.stream_s = have_stamp_ ? double(last_stamp_ - first_stamp_) * 1e-9 : 0.0;
+    res.packets = status_.packets_accepted;
+    res.rejected = status_.packets_rejected;
+  }
+  res.trajectory = std::move(trajectory_);
+  if (!actor_) {  // tracking only
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_.state = PipelineState::kFinished;
+    return res;
+  }
+  actor_->stop();
+  const mapping::MapActorStats live = actor_->stats();
+  growth_.push_back({res.live_wall_s, res.stream_s, live.gaussians, live.segments, rss_mib()});
+
+  if (refine.iterations > 0 || refine.seconds > 0) {
+    // In chunks of at most 2 s, so progress can be shown; the budget is the whole's.
+    const auto t = Clock::now();
+    RefineProgress rp;
+    rp.budget_s = refine.seconds;
+    rp.budget_iterations = refine.iterations;
+    for (;;) {
+      mapping::RefineBudget chunk = refine;
+      const double left_s = refine.seconds > 0 ? refine.seconds - seconds_since(t) : 2.0;
+      if (refine.seconds > 0 && left_s <= 0) break;
+      if (refine.iterations > 0) {
+        if (rp.iterations >= refine.iterations) break;
+        chunk.iterations = refine.iterations - rp.iterations;
+      }
+      chunk.seconds = std::min(2.0, left_s);
+      const mapping::RefineReport c = actor_->refine(chunk);
+      if (c.iterations == 0) break;  // nothing to train
+      if (rp.iterations == 0) res.refine.first_loss = c.first_loss;
+      rp.iterations += c.iterations;
+      rp.loss = c.last_loss;
+      rp.seconds = seconds_since(t);
+      if (progress) progress(rp);
+    }
+    res.refine.iterations = rp.iterations;
+    res.refine.last_loss = rp.loss;
+    res.refine.seconds = res.refine_wall_s = seconds_since(t);
+  }
+  const auto t_eval = Clock::now();
+  res.held_out = actor_->render_held_out();
+  res.gaussians = actor_->snapshot_now();
+  res.gaussian_segments = actor_->segment_ids_now();
+  res.eval_wall_s = seconds_since(t_eval);
+  res.actor = actor_->stats();
+  res.mapper = mapper_->stats();
+  res.segments = mapper_->segment_reports();
+  res.growth = std::move(growth_);
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_.state = PipelineState::kFinished;
+  }
+  return res;
+}
+
+}  // namespace rmgs::service

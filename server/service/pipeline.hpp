@@ -1,0 +1,192 @@
+// service::Pipeline (DESIGN.md §1-2): one session's chain from sensor packets to a map,
+// the one code path for gRPC sessions and the offline tools.
+//
+//   push() (caller's thread: gRPC handler or file reader)
+//     → stream-order check (rejects counted by reason) → ingest queue (bounded)
+//   front-end thread: Estimator (or given poses) → frame queue (bounded)
+//   mapper thread: Mapper (keyframes, segments, cascade) → MapActor (its own thread)
+//
+// A full queue makes the stage before it wait, so a fast producer is slowed at push()
+// (the gRPC edge then stops reading and HTTP/2 flow control pushes back on the client);
+// nothing is dropped silently. finish() drains every stage, runs the refinement, renders
+// the held-out views and returns the result.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/bounded_queue.hpp"
+#include "frontend/frontend_config.hpp"
+#include "frontend/frontend_frame.hpp"
+#include "frontend/posed_frames.hpp"
+#include "mapping/ffm/ffm_config.hpp"
+#include "mapping/map_actor.hpp"
+#include "mapping/mapper.hpp"
+#include "render/backend.hpp"
+#include "sensors/sensor_config.hpp"
+#include "sensors/stream_order.hpp"
+#include "sensors/types.hpp"
+#include "storage/tum_trajectory.hpp"
+
+namespace rmgs::service {
+
+struct PipelineConfig {
+  frontend::FrontendConfig frontend;
+  mapping::MapperConfig mapper;
+  mapping::MapActorConfig actor;
+  mapping::FfmConfig ffm;  // model_path empty: no model
+  render::BackendConfig render;
+  // Chosen: ~2 s of a 200 Hz IMU + 10 Hz LiDAR + 10 Hz camera stream; the queues hold
+  // packets and frames, so memory stays bounded by these counts times their sizes.
+  std::size_t ingest_capacity = 512;
+  std::size_t frame_capacity = 8;  // front-end frames waiting for the mapper (~1 s)
+};
+
+enum class PipelineState : std::uint8_t {
+  kCreated,
+  kInitializing,  // no frame yet (the IMU initializes, or no image has arrived)
+  kTracking,
+  kDegraded,  // the estimator recovered from a divergence (since the last frame)
+  kFinishing,
+  kFinished,
+  kFailed
+};
+const char* to_string(PipelineState s);
+
+struct QueueStatus {
+  std::string name;
+  std::size_t depth = 0, capacity = 0;
+};
+
+struct PipelineStatus {
+  PipelineState state = PipelineState::kCreated;
+  std::uint64_t packets_accepted = 0, packets_rejected = 0;
+  std::map<std::string, std::uint64_t> rejections;  // reason → count
+  std::vector<QueueStatus> queues;
+  std::uint64_t frames = 0, keyframes = 0, segments = 0;
+  std::size_t gaussians = 0;
+  std::uint64_t optimizer_iterations = 0;
+  double last_loss = 0;
+  std::uint32_t loop_closures = 0;  // loop closure is not wired yet (issue 7)
+  // Wall time spent over sensor time covered so far (<= 1 keeps up); 0 before data.
+  double real_time_factor = 0;
+  std::optional<storage::StampedPose> latest_pose;  // T_world_imu of the latest frame
+  core::TimeNs sensor_time_ns = 0;                  // stamp of the latest processed frame
+  std::vector<std::string> errors;
+};
+
+struct GrowthSample {
+  double wall_s = 0, stream_s = 0;
+  std::size_t gaussians = 0, segments = 0;
+  double rss_mib = 0;  // resident memory of the process
+};
+
+struct RefineProgress {
+  std::uint64_t iterations = 0;
+  double seconds = 0, budget_s = 0;  // budget_s 0: by iterations only
+  std::uint64_t budget_iterations = 0;
+  double loss = 0;
+};
+
+struct PipelineResult {
+  std::string source;        // "frontend (livo)" / "given poses"
+  std::string ffm_note;      // which model, or why none runs
+  std::string backend_name;  // the render backend used
+  double stream_s = 0;       // sensor time covered by the accepted packets
+  double live_wall_s = 0;    // from the first push to the last segment applied
+  double refine_wall_s = 0, eval_wall_s = 0;
+  std::uint64_t packets = 0, rejected = 0;
+  mapping::MapperStats mapper;
+  std::vector<mapping::SegmentReport> segments;
+  mapping::MapActorStats actor;  // after refinement
+  mapping::RefineReport refine;
+  std::vector<GrowthSample> growth;
+  storage::TumTrajectory trajectory;                       // T_world_imu per frame
+  map::Gaussians gaussians;                                // the final map
+  std::vector<std::uint32_t> gaussian_segments;            // segment id of each Gaussian
+  std::vector<mapping::MapActor::HeldOutRender> held_out;  // at training resolution
+};
+
+// Sees every segment the mapper hands the optimizer (its initial Gaussians, its keyframes
+// with images), on the mapper thread, before the optimizer gets it: e.g. for checkpoints.
+using SegmentObserver = std::function<void(
+    const map::Gaussians& gaussians, std::uint32_t segment_id,
+    const std::vector<map::Keyframe>& keyframes, const mapping::CameraIntrinsics& intrinsics)>;
+
+class Pipeline {
+ public:
+  // Given `poses` (T_world_imu samples): frames are built from them and no filter runs.
+  // A rig without camera, or the front-end in lio mode (no images at its updates), tracks
+  // only: no mapper, no map. Throws core::ConfigError for an unavailable render backend
+  // or a bad model, std::invalid_argument for bad poses. The threads start here.
+  Pipeline(const PipelineConfig& config, const sensors::SensorConfig& rig,
+           std::vector<frontend::PoseSample> poses = {}, SegmentObserver observer = {});
+  // Abandons a running pipeline: stops every thread (queued data is dropped).
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  // Accepts one packet (any thread, one at a time): false with the reason counted when it
+  // breaks its stream's stamp order (the stream goes on), or after finish()/a failure.
+  // Waits while the ingest queue is full.
+  bool push(sensors::SensorPacket packet, std::string* reject_reason = nullptr);
+  // Counts a packet the caller rejected before it could be converted (e.g. a malformed
+  // wire message), so the status shows every rejection by reason.
+  void count_rejection(const std::string& reason);
+  // Whether the session builds a map (false: tracking only).
+  bool maps() const { return actor_ != nullptr; }
+
+  // Consistent copy, any thread.
+  PipelineStatus status() const;
+  // Map growth, sampled about every `period_s` of wall time by the mapper thread.
+  void set_growth_period(double period_s) { growth_period_s_ = period_s; }
+
+  // Drains the stages, finishes the map, runs `refine` (both limits 0: none) with
+  // optional progress, renders the held-out views. Once only (std::logic_error after).
+  // Throws std::runtime_error with the first stage's error when a stage failed (the
+  // pipeline is then kFailed).
+  PipelineResult finish(const mapping::RefineBudget& refine,
+                        const std::function<void(const RefineProgress&)>& progress = {});
+
+ private:
+  class FrameSource;
+  void frontend_loop();
+  void mapper_loop();
+  void fail(const std::string& stage, const std::string& what);
+  double wall_s() const;
+
+  PipelineConfig config_;
+  sensors::SensorConfig rig_;
+  std::unique_ptr<FrameSource> source_;
+  SegmentObserver observer_;
+  std::unique_ptr<mapping::FfmRunner> ffm_;
+  std::unique_ptr<mapping::MapActor> actor_;
+  std::unique_ptr<mapping::Mapper> mapper_;
+  std::string ffm_note_, backend_name_;
+
+  sensors::StreamOrderCheck order_;  // push() side
+  core::BoundedQueue<sensors::SensorPacket> ingest_;
+  core::BoundedQueue<frontend::FrontendFrame> frames_;
+  std::thread frontend_thread_, mapper_thread_;
+  std::atomic<bool> finished_{false};
+  double growth_period_s_ = 1.0;
+  std::chrono::steady_clock::time_point t_start_;
+
+  mutable std::mutex status_mutex_;
+  PipelineStatus status_;
+  core::TimeNs first_stamp_ = 0, last_stamp_ = 0;
+  bool have_stamp_ = false;
+  storage::TumTrajectory trajectory_;  // mapper thread
+  std::vector<GrowthSample> growth_;   // mapper thread
+};
+
+}  // namespace rmgs::service

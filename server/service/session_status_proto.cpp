@@ -1,0 +1,62 @@
+#include "service/session_status_proto.hpp"
+
+#include "sensors/proto_conversion.hpp"
+
+namespace rmgs::service {
+
+v1::SessionState to_proto(PipelineState s) {
+  switch (s) {
+    case PipelineState::kCreated:
+      return v1::SESSION_STATE_CREATED;
+    case PipelineState::kInitializing:
+      return v1::SESSION_STATE_INITIALIZING;
+    case PipelineState::kTracking:
+      return v1::SESSION_STATE_TRACKING;
+    case PipelineState::kDegraded:
+      return v1::SESSION_STATE_DEGRADED;
+    case PipelineState::kFinishing:
+      return v1::SESSION_STATE_FINISHING;
+    case PipelineState::kFinished:
+      return v1::SESSION_STATE_FINISHED;
+    case PipelineState::kFailed:
+      return v1::SESSION_STATE_FAILED;
+  }
+  return v1::SESSION_STATE_UNSPECIFIED;
+}
+
+v1::SessionStatus session_status_to_proto(const Session& session, const PipelineStatus& s) {
+  v1::SessionStatus p;
+  p.set_session_id(session.id);
+  p.set_map_id(session.map_id);
+  p.set_state(to_proto(s.state));
+  p.set_packets_accepted(s.packets_accepted);
+  p.set_packets_rejected(s.packets_rejected);
+  for (const auto& [why, n] : s.rejections) {
+    auto* r = p.add_rejections();
+    r->set_reason(why);
+    r->set_count(n);
+  }
+  for (const QueueStatus& q : s.queues) {
+    auto* d = p.add_queues();
+    d->set_name(q.name);
+    d->set_depth(std::uint32_t(q.depth));
+    d->set_capacity(std::uint32_t(q.capacity));
+  }
+  p.set_frames(s.frames);
+  p.set_keyframes(std::uint32_t(s.keyframes));
+  p.set_segments(std::uint32_t(s.segments));
+  p.set_gaussians(s.gaussians);
+  p.set_loop_closures(s.loop_closures);
+  p.set_real_time_factor(s.real_time_factor);
+  if (s.latest_pose) {
+    p.mutable_latest_pose()->set_stamp_ns(s.latest_pose->stamp);
+    *p.mutable_latest_pose()->mutable_pose() = sensors::to_proto(s.latest_pose->T_world_body);
+  }
+  for (const std::string& e : s.errors)
+    p.add_errors(e);
+  p.set_aligned_to_stored_map(false);
+  p.set_sensor_time_ns(s.sensor_time_ns);
+  return p;
+}
+
+}  // namespace rmgs::service

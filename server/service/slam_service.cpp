@@ -1,0 +1,412 @@
+#include "service/slam_service.hpp"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "sensors/packet_error.hpp"
+#include "sensors/proto_conversion.hpp"
+#include "sensors/sensor_config.hpp"
+#include "service/mapping_report.hpp"
+#include "service/session_status_proto.hpp"
+
+namespace rmgs::service {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+grpc::Status not_found(const std::string& what) {
+  return grpc::Status(grpc::StatusCode::NOT_FOUND, what);
+}
+
+}  // namespace
+
+SlamService::SlamService(ServerConfig config, std::string token)
+    : config_(std::move(config)), token_(std::move(token)), sessions_(config_.max_sessions) {
+  std::error_code ec;
+  fs::create_directories(fs::path(config_.data_dir) / "sessions", ec);
+  if (ec) throw core::InputError("data dir " + config_.data_dir + ": " + ec.message());
+  store_ = storage::MapStore::open_dir(config_.data_dir);
+}
+
+std::string SlamService::session_dir(const std::string& session_id) const {
+  return (fs::path(config_.data_dir) / "sessions" / session_id).string();
+}
+
+grpc::Status SlamService::admit(const grpc::ServerContext* ctx) const {
+  if (shutting_down_)
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
+  if (token_.empty()) return grpc::Status::OK;
+  const auto& md = ctx->client_metadata();
+  const auto it = md.find("authorization");
+  if (it == md.end())
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "missing `authorization: Bearer <token>` metadata");
+  if (std::string(it->second.data(), it->second.size()) != "Bearer " + token_)
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "wrong bearer token");
+  return grpc::Status::OK;
+}
+
+grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
+                                        const v1::CreateSessionRequest* req,
+                                        v1::CreateSessionResponse* resp) {
+  if (auto st = admit(ctx); !st.ok()) return st;
+  if (!req->extend_map_id().empty()) {
+    try {
+      store_->map_info(req->extend_map_id());
+    } catch (const storage::NotFoundError&) {
+      return not_found("map " + req->extend_map_id());
+    }
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                        "extending a stored map is not supported yet (needs the map store)");
+  }
+  if (!req->has_sensors())
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "sensors: required");
+  sensors::SensorConfig rig;
+  try {
+    rig = sensors::from_proto(req->sensors());
+  } catch (const std::exception& e) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, std::string("sensors: ") + e.what());
+  }
+  PipelineConfig pc = config_.pipeline;
+  switch (req->mode()) {
+    case v1::TRACKING_MODE_LIO:
+      pc.frontend.mode = frontend::FrontendMode::kLio;
+      break;
+    case v1::TRACKING_MODE_LIVO:
+      if (!rig.has_camera)
+        return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                            "mode: LIVO needs a camera in the sensor config");
+      pc.frontend.mode = frontend::FrontendMode::kLivo;
+      break;
+    default:
+      pc.frontend.mode =
+          rig.has_camera ? frontend::FrontendMode::kLivo : frontend::FrontendMode::kLio;
+  }
+  if (sessions_.active() >= sessions_.max_active())
+    return grpc::Status(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        "the server runs its maximum of " + std::to_string(sessions_.max_active()) + " sessions");
+  // The store gives the ids; the session is registered (counting against the cap) before
+  // its pipeline exists, since the pipeline's checkpoint observer refers to it.
+  std::string map_id, session_id;
+  try {
+    map_id = store_->create_map(req->name().empty() ? "session map" : req->name());
+    session_id = store_->create_session(map_id, sensors::sensor_config_to_yaml(rig));
+  } catch (const std::exception& e) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
+  }
+  const auto s = sessions_.create(req->name(), session_id, map_id);
+  if (!s)
+    return grpc::Status(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        "the server runs its maximum of " + std::to_string(sessions_.max_active()) + " sessions");
+  s->checkpoints = std::make_unique<storage::CheckpointBuffer>(
+      *store_, session_id, std::size_t(config_.checkpoint_every_segments));
+  Session* raw = s.get();
+  const auto observer = [raw](const map::Gaussians& g, std::uint32_t id,
+                              const std::vector<map::Keyframe>& kfs,
+                              const mapping::CameraIntrinsics& in) {
+    std::lock_guard<std::mutex> lock(raw->checkpoint_mutex);
+    storage::SegmentRecord rec;
+    rec.id = id;
+    rec.gaussians = g;
+    for (const map::Keyframe& k : kfs) {
+      if (k.is_loopframe && !rec.opened_by) rec.opened_by = k.id;
+      raw->checkpoints->add_keyframe(k);
+    }
+    rec.intrinsics = storage::Pinhole{in.fx, in.fy, in.cx, in.cy};
+    storage::SegmentRecord meta;
+    meta.opened_by = rec.opened_by;
+    meta.intrinsics = rec.intrinsics;
+    raw->segment_meta[id] = std::move(meta);
+    raw->checkpoints->add_segment(std::move(rec));
+    try {
+      raw->checkpoints->commit_if_due();
+    } catch (const std::exception& e) {  // kept pending; the next checkpoint retries
+      spdlog::warn("session {}: checkpoint failed: {}", raw->id, e.what());
+    }
+  };
+  try {
+    s->pipeline =
+        std::make_unique<Pipeline>(pc, rig, std::vector<frontend::PoseSample>{}, observer);
+  } catch (const core::InputError& e) {
+    sessions_.remove(s->id);
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what());
+  } catch (const std::exception& e) {
+    sessions_.remove(s->id);
+    return grpc::Status(grpc::StatusCode::INTERNAL, e.what());
+  }
+  spdlog::info("session {} (map {}) created: {}", s->id, s->map_id, req->name());
+  resp->set_session_id(s->id);
+  resp->set_map_id(s->map_id);
+  return grpc::Status::OK;
+}
+
+grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx,
+                                        grpc::ServerReader<v1::StreamSensorsRequest>* reader,
+                                        v1::StreamSensorsResponse* resp) {
+  if (auto st = admit(ctx); !st.ok()) return st;
+  v1::StreamSensorsRequest msg;
+  if (!reader->Read(&msg)) return grpc::Status::OK;  // an empty stream
+  const auto s = sessions_.find(msg.session_id());
+  if (!s) return not_found("session '" + msg.session_id() + "' (the first message names it)");
+  if (s->finished)
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION, "session " + s->id + " is finished");
+  std::map<std::string, std::uint64_t> rejected;
+  std::uint64_t accepted = 0;
+  const auto reject = [&](const std::string& why) {
+    s->pipeline->count_rejection(why);
+    ++rejected[why];
+  };
+  do {
+    for (const v1::SensorPacket& p : msg.packets()) {
+      // Reading on while the ingest queue is full is what pushes back: push() waits, this
+      // loop stops reading, and HTTP/2 flow control reaches the client.
+      const auto push = [&](sensors::SensorPacket packet) {
+        std::string why;
+        if (s->pipeline->push(std::move(packet), &why))
+          ++accepted;
+        else
+          ++rejected[why];
+      };
+      try {
+        switch (p.payload_case()) {
+          case v1::SensorPacket::kImu:
+            for (const sensors::ImuSample& i : sensors::from_proto(p.imu()))
+              push(i);
+            break;
+          case v1::SensorPacket::kLidar:
+            push(sensors::from_proto(p.lidar()));
+            break;
+          case v1::SensorPacket::kImage:
+            push(sensors::from_proto(p.image()));
+            break;
+          default:
+            reject("packet: no payload");
+        }
+      } catch (const sensors::PacketError& e) {
+        reject(e.reason());
+        spdlog::debug("session {}: rejected: {}", s->id, e.what());
+      }
+    }
+    if (ctx->IsCancelled()) break;
+  } while (reader->Read(&msg));
+  resp->set_accepted(accepted);
+  std::uint64_t total = 0;
+  for (const auto& [why, n] : rejected) {
+    auto* r = resp->add_rejections();
+    r->set_reason(why);
+    r->set_count(n);
+    total += n;
+  }
+  resp->set_rejected(total);
+  return grpc::Status::OK;
+}
+
+grpc::Status SlamService::WatchSession(grpc::ServerContext* ctx, const v1::WatchSessionRequest* req,
+                                       grpc::ServerWriter<v1::SessionUpdate>* writer) {
+  if (auto st = admit(ctx); !st.ok()) return st;
+  const auto s = sessions_.find(req->session_id());
+  if (!s) return not_found("session '" + req->session_id() + "'");
+  // Chosen: 2 updates per second by default, at most 50.
+  const double hz = req->max_rate_hz() > 0 ? std::min(50.0, req->max_rate_hz()) : 2.0;
+  const auto period = std::chrono::duration<double>(1.0 / hz);
+  for (;;) {
+    v1::SessionUpdate u;
+    const bool done = s->finished.load();
+    *u.mutable_status() = done ? session_status_to_proto(*s, s->final_status)
+                               : session_status_to_proto(*s, s->pipeline->status());
+    if (!writer->Write(u)) break;  // the client left
+    if (done || ctx->IsCancelled() || shutting_down_) break;
+    std::this_thread::sleep_for(period);
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status SlamService::GetSession(grpc::ServerContext* ctx, const v1::GetSessionRequest* req,
+                                     v1::SessionStatus* resp) {
+  if (auto st = admit(ctx); !st.ok()) return st;
+  const auto s = sessions_.find(req->session_id());
+  if (!s) return not_found("session '" + req->session_id() + "'");
+  *resp = s->finished ? session_status_to_proto(*s, s->final_status)
+                      : session_status_to_proto(*s, s->pipeline->status());
+  return grpc::Status::OK;
+}
+
+grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine) {
+  std::lock_guard<std::mutex> lock(s.finish_mutex);
+  if (s.finished) return grpc::Status::OK;
+  const auto t0 = std::chrono::steady_clock::now();
+  OfflineMappingResult r;
+  try {
+    static_cast<PipelineResult&>(r) = s.pipeline->finish(refine);
+  } catch (const std::exception& e) {
+    s.final_status = s.pipeline->status();
+    sessions_.mark_finished(s);
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                        "session " + s.id + " failed: " + e.what());
+  }
+  r.total_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + r.live_wall_s;
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  r.peak_rss_mib = double(ru.ru_maxrss) / 1024.0;
+  std::optional<eval::HeldoutReport> heldout;
+  if (!r.held_out.empty()) heldout = score_held_out(r, {});
+  RunDescription d;
+  d.bag = "grpc session " + s.id;
+  d.init_variant = mapping::to_string(config_.pipeline.mapper.variant);
+  d.train_scale = config_.pipeline.mapper.train_scale;
+  d.refine_s = refine.seconds;
+  d.refine_iterations = refine.iterations;
+  nlohmann::json report = mapping_report_json(d, r, heldout ? &*heldout : nullptr);
+  report["session"] = {{"id", s.id}, {"map_id", s.map_id}, {"name", s.name}};
+  s.final_status = s.pipeline->status();
+  try {
+    write_mapping_outputs(session_dir(s.id), d, r, heldout ? &*heldout : nullptr);
+    std::ofstream(fs::path(session_dir(s.id)) / "report.json") << report.dump(2) << "\n";
+    // The optimized Gaussians replace the checkpointed initial ones, segment by segment.
+    std::lock_guard<std::mutex> lock(s.checkpoint_mutex);
+    std::map<std::uint32_t, std::vector<std::uint8_t>> masks;
+    for (std::size_t i = 0; i < r.gaussian_segments.size(); ++i) {
+      auto& m = masks[r.gaussian_segments[i]];
+      if (m.empty()) m.assign(r.gaussians.size(), 0);
+      m[i] = 1;
+    }
+    for (auto& [id, mask] : masks) {
+      storage::SegmentRecord rec = s.segment_meta[id];  // loopframes, intrinsics
+      rec.id = id;
+      rec.gaussians = r.gaussians;
+      rec.gaussians.keep_if(mask);
+      s.checkpoints->add_segment(std::move(rec));
+    }
+    s.checkpoints->set_report(report.dump());
+    s.checkpoints->flush();
+    store_->finish_session(s.id, report.dump());
+  } catch (const std::exception& e) {
+    s.final_status.errors.push_back(std::string("storing the map: ") + e.what());
+  }
+  s.report_json = report.dump();
+  s.final_psnr_db = heldout ? heldout->psnr_mean : 0.0;
+  s.duration_s = r.stream_s;
+  s.processing_s = r.total_wall_s;
+  sessions_.mark_finished(s);
+  spdlog::info("session {} finished: {} frames, {} Gaussians, map {} stored, outputs in {}", s.id,
+               s.final_status.frames, r.gaussians.size(), s.map_id, session_dir(s.id));
+  return grpc::Status::OK;
+}
+
+grpc::Status SlamService::FinishSession(grpc::ServerContext* ctx,
+                                        const v1::FinishSessionRequest* req,
+                                        v1::FinishSessionResponse* resp) {
+  if (auto st = admit(ctx); !st.ok()) return st;
+  const auto s = sessions_.find(req->session_id());
+  if (!s) return not_found("session '" + req->session_id() + "'");
+  mapping::RefineBudget refine;
+  if (req->refinement_iterations() > 0)
+    refine.iterations = req->refinement_iterations();
+  else
+    refine.seconds = config_.finish_refine_s;
+  if (auto st = finish(*s, refine); !st.ok()) return st;
+  v1::SessionReport* rep = resp->mutable_report();
+  *rep->mutable_status() = session_status_to_proto(*s, s->final_status);
+  rep->set_duration_s(s->duration_s);
+  rep->set_processing_s(s->processing_s);
+  rep->set_final_psnr_db(s->final_psnr_db);
+  rep->set_report_json(s->report_json);
+  return grpc::Status::OK;
+}
+
+int SlamService::checkpoint_running_sessions() {
+  int stored = 0;
+  for (const auto& s : sessions_.all()) {
+    if (s->finished) continue;
+    mapping::RefineBudget none;  // a shutdown has no time for refinement
+    if (finish(*s, none).ok()) ++stored;
+  }
+  return stored;
+}
+
+grpc::Status SlamService::ListMaps(grpc::ServerContext* ctx, const v1::ListMapsRequest*,
+                                   v1::ListMapsResponse* resp) {
+  if (auto st = admit(ctx); !st.ok()) return st;
+  try {
+    for (const storage::MapInfo& i : store_->list_maps()) {
+      v1::MapInfo* m = resp->add_maps();
+      m->set_map_id(i.id);
+      m->set_name(i.name);
+      m->set_created_ns(i.created_ns);
+      m->set_updated_ns(i.updated_ns);
+      m->set_session_count(std::uint32_t(i.sessions));
+      m->set_gaussian_count(i.gaussians);
+      m->set_keyframe_count(std::uint32_t(i.keyframes));
+      m->set_segment_count(std::uint32_t(i.segments));
+    }
+  } catch (const std::exception& e) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status SlamService::ExportMap(grpc::ServerContext* ctx, const v1::ExportMapRequest* req,
+                                    grpc::ServerWriter<v1::ExportChunk>* writer) {
+  if (auto st = admit(ctx); !st.ok()) return st;
+  if (req->format() != v1::EXPORT_FORMAT_PLY && req->format() != v1::EXPORT_FORMAT_TUM)
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "format: PLY or TUM");
+  // Written by the store to a private temporary file, then streamed and removed.
+  const fs::path file = fs::path(config_.data_dir) / "sessions" /
+                        (".export-" + std::to_string(now_ns()) + "-" +
+                         std::to_string(std::hash<std::string>{}(req->map_id())));
+  try {
+    if (req->format() == v1::EXPORT_FORMAT_PLY)
+      store_->export_ply(req->map_id(), file.string());
+    else
+      store_->export_tum(req->map_id(), file.string());
+  } catch (const storage::NotFoundError& e) {
+    return not_found(e.what());
+  } catch (const std::exception& e) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, std::string("export: ") + e.what());
+  }
+  struct Remove {
+    fs::path p;
+    ~Remove() {
+      std::error_code ec;
+      fs::remove(p, ec);
+    }
+  } remove_after{file};
+  std::ifstream f(file, std::ios::binary);
+  if (!f) return grpc::Status(grpc::StatusCode::INTERNAL, "cannot read " + file.string());
+  const std::uint64_t total = fs::file_size(file);
+  const std::size_t chunk = req->chunk_bytes() > 0 ? req->chunk_bytes() : (1u << 20);
+  std::string buf(chunk, '\0');
+  std::uint64_t offset = 0;
+  do {
+    f.read(buf.data(), std::streamsize(chunk));
+    const std::size_t n = std::size_t(f.gcount());
+    v1::ExportChunk c;
+    c.set_data(buf.data(), n);
+    c.set_offset(offset);
+    c.set_total_bytes(total);
+    offset += n;
+    c.set_last(offset >= total);
+    if (!writer->Write(c)) break;
+    if (ctx->IsCancelled()) break;
+  } while (offset < total);
+  return grpc::Status::OK;
+}
+
+}  // namespace rmgs::service
