@@ -79,3 +79,11 @@ if(TARGET rmgs-bag AND TARGET rmgs-map)
       ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_rgbd ${PROJECT_SOURCE_DIR} 18)
   set_tests_properties(integration.mapping_rgbd PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+
+# rmgs-server + rmgs-upload + rmgs-maps over loopback (token, export, SIGTERM).
+if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmgs-sim)
+  add_test(NAME integration.server_upload
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/server_upload.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_server)
+  set_tests_properties(integration.server_upload PROPERTIES TIMEOUT 600)
+endif()
