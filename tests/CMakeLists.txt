@@ -65,7 +65,7 @@ endif()
 
 # rmgs-map on a short simulated walk (ground-truth poses, then the front-end's): outputs
 # written, held-out PSNR above a bound.
-if(TARGET rmgs-sim AND TARGET rmgs-map)
+if(TARGET rmgs-sim AND TARGET rmgs-map AND TARGET rmgs)
   add_test(NAME integration.mapping_heldout
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/mapping_heldout.sh
       ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_mapping 20)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# rmgs-map end to end on a short simulated walk: ground-truth poses, then the front-end's;
-# every output file is written and the held-out PSNR (the last line) clears the bound.
+# rmgs-map end to end on a short simulated walk with ground-truth poses, then `rmgs run`
+# (the same command under the offline runner's name) with the front-end's poses; every
+# output file is written and the held-out PSNR (the last line) clears the bound.
 # usage: mapping_heldout.sh BIN_DIR WORK_DIR [MIN_PSNR_DB]
 set -euo pipefail
 bin=$1
@@ -10,8 +11,9 @@ rm -rf "$work" && mkdir -p "$work"
 "$bin/rmgs-sim" --preset small_loop --duration 15 --out "$work" > "$work/sim.log"
 for run in gt frontend; do
   poses=()
-  [ "$run" = gt ] && poses=(--poses "$work/groundtruth.tum")
-  "$bin/rmgs-map" "$work/small_loop.bag" --dataset "$work/dataset.yaml" \
+  cmd=("$bin/rmgs" run)
+  [ "$run" = gt ] && poses=(--poses "$work/groundtruth.tum") && cmd=("$bin/rmgs-map")
+  "${cmd[@]}" "$work/small_loop.bag" --dataset "$work/dataset.yaml" \
     --sensors "$work/sensors.yaml" "${poses[@]}" --refine-iters 150 --out "$work/map_$run" \
     --log-level warn > "$work/map_$run.log" 2>&1 || { tail -20 "$work/map_$run.log"; exit 1; }
   for f in map.ply trajectory.tum report.json heldout.md growth.csv segments.csv; do
