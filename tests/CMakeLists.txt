@@ -87,3 +87,11 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmg
       ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_server)
   set_tests_properties(integration.server_upload PROPERTIES TIMEOUT 600)
 endif()
+
+# kill -9 of rmgs-server mid-session, restart: the checkpointed map lists and exports.
+if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmgs-sim)
+  add_test(NAME integration.server_crash
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/server_crash.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_server_crash)
+  set_tests_properties(integration.server_crash PROPERTIES TIMEOUT 600)
+endif()

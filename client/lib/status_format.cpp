@@ -99,13 +99,15 @@ std::string format_map_list(const std::vector<v1::MapInfo>& maps) {
                 "bounds min .. max [m]");
   out += buf;
   for (const auto& m : maps) {
-    std::snprintf(buf, sizeof buf,
-                  "%-24s %-20s %-19s %8u %10llu %9u %8u  (%.1f, %.1f, %.1f) .. (%.1f, %.1f, "
-                  "%.1f)\n",
-                  m.map_id().c_str(), m.name().c_str(), utc_time(m.updated_ns()).c_str(),
-                  m.session_count(), static_cast<unsigned long long>(m.gaussian_count()),
-                  m.keyframe_count(), m.segment_count(), m.bounds_min().x(), m.bounds_min().y(),
-                  m.bounds_min().z(), m.bounds_max().x(), m.bounds_max().y(), m.bounds_max().z());
+    char bounds[160] = "-";  // a server that does not know them leaves them unset
+    if (m.has_bounds_min() && m.has_bounds_max())
+      std::snprintf(bounds, sizeof bounds, "(%.1f, %.1f, %.1f) .. (%.1f, %.1f, %.1f)",
+                    m.bounds_min().x(), m.bounds_min().y(), m.bounds_min().z(), m.bounds_max().x(),
+                    m.bounds_max().y(), m.bounds_max().z());
+    std::snprintf(buf, sizeof buf, "%-24s %-20s %-19s %8u %10llu %9u %8u  %s\n", m.map_id().c_str(),
+                  m.name().c_str(), utc_time(m.updated_ns()).c_str(), m.session_count(),
+                  static_cast<unsigned long long>(m.gaussian_count()), m.keyframe_count(),
+                  m.segment_count(), bounds);
     out += buf;
   }
   return out;

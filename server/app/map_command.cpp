@@ -6,8 +6,8 @@
 #include <memory>
 #include <string>
 
-#include "bag/dataset_config.hpp"
 #include "app/map_command.hpp"
+#include "bag/dataset_config.hpp"
 #include "core/allocator_tuning.hpp"
 #include "core/command_line.hpp"
 #include "core/config_node.hpp"

@@ -17,6 +17,16 @@ namespace {
 
 using rmgs::eval::RgbImage;
 
+rmgs::eval::LpipsConfig cfg(std::string path, std::string a = "in0", std::string b = "in1",
+                            std::string output = "") {
+  rmgs::eval::LpipsConfig c;
+  c.model_path = std::move(path);
+  c.input_a = std::move(a);
+  c.input_b = std::move(b);
+  c.output = std::move(output);
+  return c;
+}
+
 bool python_has_onnx() {
   return std::system("/usr/bin/python3 -c 'import onnx' >/dev/null 2>&1") == 0;
 }
@@ -55,7 +65,7 @@ double mean_abs_diff(const RgbImage& a, const RgbImage& b) {
 
 TEST(Lpips, FeedsBothImagesInMinusOneToOneAndAveragesTheOutput) {
   REQUIRE_ONNX();
-  rmgs::eval::LpipsModel m({path});
+  rmgs::eval::LpipsModel m(cfg(path));
   std::mt19937 rng(4);
   const RgbImage a = random_image(rng), b = random_image(rng);
   // in = 2x - 1, so mean |in0 - in1| = 2 mean |a - b|.
@@ -90,19 +100,19 @@ TEST(Lpips, TheHeldoutReportCarriesItPerViewAndAsAMean) {
 }
 
 TEST(Lpips, ErrorsNameTheProblem) {
-  EXPECT_THROW(rmgs::eval::LpipsModel({""}), rmgs::core::ConfigError);
-  EXPECT_THROW(rmgs::eval::LpipsModel({"/nonexistent/lpips.onnx"}), rmgs::core::ConfigError);
+  EXPECT_THROW(rmgs::eval::LpipsModel(cfg("")), rmgs::core::ConfigError);
+  EXPECT_THROW(rmgs::eval::LpipsModel(cfg("/nonexistent/lpips.onnx")), rmgs::core::ConfigError);
   const auto junk = std::filesystem::temp_directory_path() / "rmgs_not_onnx.onnx";
   {
     std::FILE* f = std::fopen(junk.c_str(), "w");
     std::fputs("not a model", f);
     std::fclose(f);
   }
-  EXPECT_THROW(rmgs::eval::LpipsModel({junk.string()}), rmgs::core::InputError);
+  EXPECT_THROW(rmgs::eval::LpipsModel(cfg(junk.string())), rmgs::core::InputError);
   REQUIRE_ONNX();
-  EXPECT_THROW(rmgs::eval::LpipsModel({path, "in0", "in1", "no_such_output"}),
+  EXPECT_THROW(rmgs::eval::LpipsModel(cfg(path, "in0", "in1", "no_such_output")),
                rmgs::core::InputError);
-  rmgs::eval::LpipsModel wrong({path, "x", "y"});
+  rmgs::eval::LpipsModel wrong(cfg(path, "x", "y"));
   std::mt19937 rng(6);
   const RgbImage a = random_image(rng);
   try {
@@ -114,7 +124,7 @@ TEST(Lpips, ErrorsNameTheProblem) {
   RgbImage small = a;
   small.width = 8;
   small.rgb.resize(3 * small.pixels());
-  EXPECT_THROW(rmgs::eval::LpipsModel({path}).distance(a, small), std::invalid_argument);
+  EXPECT_THROW(rmgs::eval::LpipsModel(cfg(path)).distance(a, small), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# kill -9 of rmgs-server mid-session, then a restart on the same data dir: the store opens,
+# the map up to the last checkpoint is listed and exports as a non-empty PLY.
+# usage: server_crash.sh BIN_DIR WORK_DIR
+set -euo pipefail
+bin=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work"
+"$bin/rmgs-sim" --preset small_loop --duration 14 --out "$work/sim" > "$work/sim.log"
+start_server() {  # start_server LOG: sets pid and addr
+  "$bin/rmgs-server" --grpc-port 0 --data-dir "$work/data" > "$1" 2>&1 &
+  pid=$!
+  for _ in $(seq 1 100); do
+    grep -q '^listening grpc=' "$1" && break
+    kill -0 $pid 2>/dev/null || { cat "$1"; echo "FAIL: server exited"; exit 1; }
+    sleep 0.1
+  done
+  addr=$(sed -n 's/^listening grpc=//p' "$1")
+}
+start_server "$work/server1.log"
+trap 'kill -9 $pid 2>/dev/null || true; kill -9 $upload 2>/dev/null || true' EXIT
+# Paced at the recorded rate, so the session is mid-way when the server dies.
+"$bin/rmgs-upload" "$work/sim/small_loop.bag" --server "$addr" --dataset "$work/sim/dataset.yaml" \
+  --sensors "$work/sim/sensors.yaml" --rate 1 > "$work/upload.log" 2>&1 &
+upload=$!
+sleep 11
+kill -9 $pid
+wait $pid 2>/dev/null || true
+wait $upload 2>/dev/null && { echo "FAIL: the upload did not notice the server dying"; exit 1; }
+echo "server killed mid-session; upload ended with: $(tail -1 "$work/upload.log")"
+
+start_server "$work/server2.log"
+"$bin/rmgs-maps" --server "$addr" list > "$work/list.log"
+cat "$work/list.log"
+line=$(grep '^map-1 ' "$work/list.log") || { echo "FAIL: map-1 not listed after the restart"; exit 1; }
+# Columns: map, name, updated (date time), sessions, gaussians, ...
+gaussians=$(echo "$line" | sed -E 's/.* [0-9]{2}:[0-9]{2}:[0-9]{2} +[0-9]+ +([0-9]+) .*/\1/')
+[ "$gaussians" -gt 0 ] 2>/dev/null || { echo "FAIL: no checkpointed Gaussians ($line)"; exit 1; }
+"$bin/rmgs-maps" --server "$addr" export map-1 --format ply --out "$work/map.ply" > /dev/null
+n=$(grep -a -m1 '^element vertex' "$work/map.ply" | awk '{print $3}')
+[ "$n" = "$gaussians" ] || { echo "FAIL: exported $n Gaussians, listed $gaussians"; exit 1; }
+kill -TERM $pid
+wait $pid
+trap - EXIT
+echo "OK: after kill -9 the store reopened with $gaussians checkpointed Gaussians, exported"
