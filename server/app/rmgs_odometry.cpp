@@ -1,7 +1,5 @@
 // rmgs-odometry: the front-end alone on a bag, as fast as possible: writes the estimated
 // IMU trajectory (TUM) and prints per-frame timing and memory.
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,6 +13,7 @@
 #include "core/config_node.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/process_memory.hpp"
 #include "core/progress_bar.hpp"
 #include "frontend/estimator.hpp"
 #include "sensors/sensor_config.hpp"
@@ -142,8 +141,6 @@ int main(int argc, char** argv) {
 
     const auto& st = est.status();
     if (!st.initialized) throw core::InputError("the IMU never initialized: " + st.init_message);
-    rusage ru{};
-    getrusage(RUSAGE_SELF, &ru);
     double mean = 0;
     for (double v : frame_ms)
       mean += v;
@@ -155,8 +152,7 @@ int main(int argc, char** argv) {
     std::printf("| %zu | %.2f | %.2f | %.2f | %.2f | %.1f | %zu | %.1f |\n", frame_ms.size(), mean,
                 percentile(frame_ms, 0.5), percentile(frame_ms, 0.99),
                 frame_ms.empty() ? 0.0 : *std::max_element(frame_ms.begin(), frame_ms.end()),
-                double(ru.ru_maxrss) / 1024.0, st.map_voxels,
-                wall_s > 0 ? duration_s / wall_s : 0.0);
+                core::peak_resident_mib(), st.map_voxels, wall_s > 0 ? duration_s / wall_s : 0.0);
     const double nf = frame_ms.empty() ? 1.0 : double(frame_ms.size());
     std::printf(
         "\nmean ms per stage: propagate %.2f, undistort %.2f, LiDAR update %.2f, visual "

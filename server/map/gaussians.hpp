@@ -20,6 +20,9 @@ constexpr int sh_coeffs_for_degree(int degree) {
   return (degree + 1) * (degree + 1);
 }
 constexpr int kMaxShDegree = 3;
+// The degree-0 SH basis constant (INRIA 3DGS): colour = kShC0 · DC + 0.5, so the DC term of
+// a colour c ∈ [0, 1] is (c − 0.5) / kShC0.
+constexpr double kShC0 = 0.28209479177387814;
 
 template <class T>
 struct GaussiansT {

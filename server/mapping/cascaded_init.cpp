@@ -51,7 +51,6 @@ const char* to_string(InitVariant variant) {
 
 namespace {
 
-constexpr double kC0 = 0.28209479177387814;  // render/cpu/spherical_harmonics.hpp sh_const::C0
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Where one point lands in one view.
@@ -184,7 +183,7 @@ CascadedInitResult cascaded_init(const std::vector<map::WorldPoint>& points,
     float* sh = r.gaussians.sh_of(i);
     if (pt.colored)
       for (int c = 0; c < 3; ++c)
-        sh[c] = float((pt.rgb[c] / 255.0 - 0.5) / kC0);
+        sh[c] = float((pt.rgb[c] / 255.0 - 0.5) / map::kShC0);
 
     if (model[i]) {
       const FfmAttributes& a = *model[i];

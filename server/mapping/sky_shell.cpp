@@ -6,10 +6,6 @@
 
 namespace rmgs::mapping {
 
-namespace {
-constexpr double kC0 = 0.28209479177387814;  // SH degree-0 constant (render/cpu)
-}
-
 void SkyShellConfig::check() const {
   const auto fail = [](const char* what) {
     throw std::invalid_argument(std::string("SkyShellConfig: ") + what);
@@ -91,7 +87,7 @@ map::Gaussians sky_gaussians(const map::Keyframe& k, const CameraIntrinsics& in,
       // arc < tangent-plane step), so checking them would drop every other sample.
       if (shell.has_neighbor(pf)) continue;
       for (int ch = 0; ch < 3; ++ch)
-        sh[std::size_t(ch)] = float((k.rgb[3 * i + ch] / 255.0 - 0.5) / kC0);
+        sh[std::size_t(ch)] = float((k.rgb[3 * i + ch] / 255.0 - 0.5) / map::kShC0);
       out.push_back(pf, Eigen::Vector3f::Constant(log_s), Eigen::Vector4f(1, 0, 0, 0), logit, sh);
     }
   shell.insert(out);

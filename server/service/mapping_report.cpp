@@ -165,9 +165,10 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
   return j;
 }
 
-void write_mapping_outputs(const std::string& dir, const RunDescription& d,
-                           const OfflineMappingResult& r, const eval::HeldoutReport* heldout,
-                           int view_pngs) {
+nlohmann::json write_mapping_outputs(const std::string& dir, const RunDescription& d,
+                                     const OfflineMappingResult& r,
+                                     const eval::HeldoutReport* heldout, int view_pngs,
+                                     const nlohmann::json& extra) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -176,7 +177,9 @@ void write_mapping_outputs(const std::string& dir, const RunDescription& d,
 
   storage::write_gaussian_ply(path("map.ply"), r.gaussians);
   storage::write_tum_trajectory(path("trajectory.tum"), r.trajectory);
-  open_out(path("report.json")) << mapping_report_json(d, r, heldout).dump(2) << "\n";
+  nlohmann::json report = mapping_report_json(d, r, heldout);
+  report.update(extra);
+  open_out(path("report.json")) << report.dump(2) << "\n";
   {
     std::ofstream f = open_out(path("growth.csv"));
     f << "wall_s,stream_s,gaussians,segments,rss_mib\n";
@@ -194,17 +197,18 @@ void write_mapping_outputs(const std::string& dir, const RunDescription& d,
         << "," << s.candidates << "," << s.inserted << "," << s.model << "," << s.pca << ","
         << s.heuristic << "," << s.sky << "," << s.beta << "," << s.init_ms << "\n";
   }
-  if (!heldout) return;
+  if (!heldout) return report;
   open_out(path("heldout.md")) << eval::format_heldout_markdown(*heldout);
   const int n = int(r.held_out.size());
   const int k = std::min(view_pngs, n);
-  if (k <= 0) return;
+  if (k <= 0) return report;
   fs::create_directories(path("views"), ec);
   if (ec) throw core::InputError("cannot create " + path("views") + ": " + ec.message());
   for (int i = 0; i < k; ++i) {
     const auto& v = r.held_out[std::size_t(k == 1 ? 0 : i * (n - 1) / (k - 1))];
     write_view_png(path("views/" + view_name(v.keyframe) + ".png"), v);
   }
+  return report;
 }
 
 }  // namespace rmgs::service

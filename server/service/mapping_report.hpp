@@ -48,10 +48,12 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
 
 // Writes every file listed at the top into `dir` (created if needed); `heldout` may be null
 // (no held-out views), then heldout.md and views/ are not written. `view_pngs` = how many
-// held-out views get a PNG (evenly spread). Throws core::InputError naming a file it cannot
+// held-out views get a PNG (evenly spread). `extra`'s keys are added to report.json's top
+// level. Returns the report as written. Throws core::InputError naming a file it cannot
 // write.
-void write_mapping_outputs(const std::string& dir, const RunDescription& d,
-                           const OfflineMappingResult& r, const eval::HeldoutReport* heldout,
-                           int view_pngs = 4);
+nlohmann::json write_mapping_outputs(const std::string& dir, const RunDescription& d,
+                                     const OfflineMappingResult& r,
+                                     const eval::HeldoutReport* heldout, int view_pngs = 4,
+                                     const nlohmann::json& extra = nlohmann::json::object());
 
 }  // namespace rmgs::service

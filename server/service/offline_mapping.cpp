@@ -1,13 +1,12 @@
 #include "service/offline_mapping.hpp"
 
-#include <sys/resource.h>
-
 #include <chrono>
 #include <stdexcept>
 #include <thread>
 #include <utility>
 
 #include "bag/bag_reader.hpp"
+#include "core/process_memory.hpp"
 
 namespace rmgs::service {
 
@@ -54,9 +53,7 @@ OfflineMappingResult run_offline_mapping(
   OfflineMappingResult res;
   static_cast<PipelineResult&>(res) = pipeline.finish(o.refine, refine_progress);
   res.total_wall_s = seconds_since(t0);
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  res.peak_rss_mib = double(ru.ru_maxrss) / 1024.0;  // KiB on Linux
+  res.peak_rss_mib = core::peak_resident_mib();
   return res;
 }
 

@@ -1,14 +1,12 @@
 #include "service/pipeline.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <stdexcept>
 #include <utility>
 
 #include "core/error.hpp"
+#include "core/process_memory.hpp"
 #include "frontend/estimator.hpp"
 #include "mapping/ffm/ffm_runner.hpp"
 #include "sensors/packet_error.hpp"
@@ -22,15 +20,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-double rss_mib() {
-  long pages = 0, resident = 0;
-  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
-    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
-    std::fclose(f);
-  }
-  return double(resident) * double(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
 mapping::MapperCamera mapper_camera(const sensors::SensorConfig& rig) {
@@ -101,9 +90,7 @@ class Pipeline::FrameSource {
 
 Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& rig,
                    std::vector<frontend::PoseSample> poses, SegmentObserver observer)
-    : config_(config),
-      rig_(rig),
-      observer_(std::move(observer)),
+    : observer_(std::move(observer)),
       ingest_(config.ingest_capacity),
       frames_(config.frame_capacity),
       t_start_(Clock::now()) {
@@ -248,7 +235,7 @@ void Pipeline::mapper_loop() {
       if (actor_ && wall >= next_growth) {
         const mapping::MapActorStats as = actor_->stats();
         growth_.push_back({wall, have_stamp_ ? double(pose.stamp - first_stamp_) * 1e-9 : 0.0,
-                           as.gaussians, as.segments, rss_mib()});
+                           as.gaussians, as.segments, core::resident_mib()});
         next_growth = wall + growth_period_s_;
       }
     }
@@ -324,7 +311,8 @@ PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
   }
   actor_->stop();
   const mapping::MapActorStats live = actor_->stats();
-  growth_.push_back({res.live_wall_s, res.stream_s, live.gaussians, live.segments, rss_mib()});
+  growth_.push_back(
+      {res.live_wall_s, res.stream_s, live.gaussians, live.segments, core::resident_mib()});
 
   if (refine.iterations > 0 || refine.seconds > 0) {
     // In chunks of at most 2 s, so progress can be shown; the budget is the whole's.

@@ -164,8 +164,6 @@ class Pipeline {
   void fail(const std::string& stage, const std::string& what);
   double wall_s() const;
 
-  PipelineConfig config_;
-  sensors::SensorConfig rig_;
   std::unique_ptr<FrameSource> source_;
   SegmentObserver observer_;
   std::unique_ptr<mapping::FfmRunner> ffm_;

@@ -1,7 +1,5 @@
 #include "service/slam_service.hpp"
 
-#include <sys/resource.h>
-
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/process_memory.hpp"
 #include "sensors/packet_error.hpp"
 #include "sensors/proto_conversion.hpp"
 #include "sensors/sensor_config.hpp"
@@ -262,9 +261,7 @@ grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine
   }
   r.total_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + r.live_wall_s;
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  r.peak_rss_mib = double(ru.ru_maxrss) / 1024.0;
+  r.peak_rss_mib = core::peak_resident_mib();
   std::optional<eval::HeldoutReport> heldout;
   if (!r.held_out.empty()) heldout = score_held_out(r, {});
   RunDescription d;
@@ -273,32 +270,40 @@ grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine
   d.train_scale = config_.pipeline.mapper.train_scale;
   d.refine_s = refine.seconds;
   d.refine_iterations = refine.iterations;
-  nlohmann::json report = mapping_report_json(d, r, heldout ? &*heldout : nullptr);
-  report["session"] = {{"id", s.id}, {"map_id", s.map_id}, {"name", s.name}};
+  const nlohmann::json session = {
+      {"session", {{"id", s.id}, {"map_id", s.map_id}, {"name", s.name}}}};
+  nlohmann::json report = session;
   s.final_status = s.pipeline->status();
   try {
-    write_mapping_outputs(session_dir(s.id), d, r, heldout ? &*heldout : nullptr);
-    std::ofstream(fs::path(session_dir(s.id)) / "report.json") << report.dump(2) << "\n";
+    report =
+        write_mapping_outputs(session_dir(s.id), d, r, heldout ? &*heldout : nullptr, 4, session);
     // The optimized Gaussians replace the checkpointed initial ones, segment by segment.
     std::lock_guard<std::mutex> lock(s.checkpoint_mutex);
-    std::map<std::uint32_t, std::vector<std::uint8_t>> masks;
+    std::map<std::uint32_t, storage::SegmentRecord> records;
+    const map::Gaussians& g = r.gaussians;
+    const std::size_t coeffs = std::size_t(g.sh_coeffs()) * 3;
     for (std::size_t i = 0; i < r.gaussian_segments.size(); ++i) {
-      auto& m = masks[r.gaussian_segments[i]];
-      if (m.empty()) m.assign(r.gaussians.size(), 0);
-      m[i] = 1;
+      const std::uint32_t id = r.gaussian_segments[i];
+      auto [it, fresh] = records.try_emplace(id, s.segment_meta[id]);  // loopframes, intrinsics
+      if (fresh) {
+        it->second.id = id;
+        it->second.gaussians = map::Gaussians(g.sh_degree);
+      }
+      it->second.gaussians.push_back(g.means[i], g.log_scales[i], g.rotations[i],
+                                     g.opacity_logits[i],
+                                     std::vector<float>(g.sh_of(i), g.sh_of(i) + coeffs));
     }
-    for (auto& [id, mask] : masks) {
-      storage::SegmentRecord rec = s.segment_meta[id];  // loopframes, intrinsics
-      rec.id = id;
-      rec.gaussians = r.gaussians;
-      rec.gaussians.keep_if(mask);
+    for (auto& [id, rec] : records)
       s.checkpoints->add_segment(std::move(rec));
-    }
     s.checkpoints->set_report(report.dump());
     s.checkpoints->flush();
     store_->finish_session(s.id, report.dump());
   } catch (const std::exception& e) {
     s.final_status.errors.push_back(std::string("storing the map: ") + e.what());
+    if (!report.contains("timing")) {  // the outputs were not written: the report still is
+      report = mapping_report_json(d, r, heldout ? &*heldout : nullptr);
+      report.update(session);
+    }
   }
   s.report_json = report.dump();
   s.final_psnr_db = heldout ? heldout->psnr_mean : 0.0;

@@ -4,10 +4,12 @@
 
 #include <Eigen/Core>
 
+#include "map/gaussians.hpp"
+
 namespace rmgs::render::cpu {
 
 namespace sh_const {
-constexpr double C0 = 0.28209479177387814;
+constexpr double C0 = map::kShC0;
 constexpr double C1 = 0.4886025119029199;
 constexpr double C2[5] = {1.0925484305920792, -1.0925484305920792, 0.31539156525252005,
                           -1.0925484305920792, 0.5462742152960396};
