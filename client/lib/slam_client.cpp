@@ -95,7 +95,7 @@ SessionIds SlamClient::create_session(const std::string& name, const sensors::Se
   req.set_mode(mode_to_proto(mode));
   if (!extend_map_id.empty()) {
     req.set_extend_map_id(extend_map_id);
-    *req.mutable_initial_pose() = sensors::to_proto(initial_pose.value_or(core::SE3()));
+    if (initial_pose) *req.mutable_initial_pose() = sensors::to_proto(*initial_pose);
   }
   grpc::ClientContext ctx;
   prepare(ctx, options_.rpc_timeout);

@@ -82,9 +82,10 @@ class SlamClient {
 
   // Opens a session with the rig's calibration (sent as sensors::to_proto(sensors)).
   // extend_map_id empty: a new map. With extend_map_id, initial_pose is the first IMU pose
-  // in the stored map's world frame (identity when not given); without it, initial_pose is
-  // ignored. Returns the server's ids; throws RpcError (INVALID_ARGUMENT for a bad config,
-  // NOT_FOUND for an unknown map, RESOURCE_EXHAUSTED at the session cap, ...).
+  // in the stored map's world frame (not given: the session's world frame is the map's);
+  // without it, initial_pose is ignored. Returns the server's ids; throws RpcError
+  // (INVALID_ARGUMENT for a bad config, NOT_FOUND for an unknown map, RESOURCE_EXHAUSTED at the
+  // session cap, ...).
   SessionIds create_session(const std::string& name, const sensors::SensorConfig& sensors,
                             TrackingMode mode = TrackingMode::kAuto,
                             const std::string& extend_map_id = "",

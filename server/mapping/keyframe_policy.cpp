@@ -45,6 +45,13 @@ bool KeyframePolicy::exceeds_loopframe_motion(const core::SE3& T_world_imu) cons
          angle_deg > config_.loopframe_rotation_deg;
 }
 
+void KeyframePolicy::continue_ids(std::uint64_t next_keyframe_id, std::uint64_t next_segment_id) {
+  if (last_frame_ || finished_)
+    throw std::logic_error("KeyframePolicy::continue_ids after the first frame");
+  next_keyframe_id_ = next_keyframe_id;
+  next_segment_id_ = next_segment_id;
+}
+
 KeyframeDecision KeyframePolicy::add(const FrameSummary& f) {
   if (finished_) throw std::logic_error("KeyframePolicy::add after finish()");
   if (last_frame_) {

@@ -83,6 +83,10 @@ class KeyframePolicy {
   // training keyframe yet, or finish() already called). Afterwards add() throws.
   std::optional<map::Segment> finish();
 
+  // Numbers the next keyframe and segment from these ids (a session that extends a stored
+  // map continues its numbering). Only before the first add(), else std::logic_error.
+  void continue_ids(std::uint64_t next_keyframe_id, std::uint64_t next_segment_id);
+
   // The segment being filled, if any.
   const std::optional<map::Segment>& open_segment() const { return open_; }
   const KeyframePolicyConfig& config() const { return config_; }

@@ -164,6 +164,18 @@ void Mapper::add(MapperFrame f) {
   }
 }
 
+void Mapper::continue_map(const map::Gaussians& existing, std::uint64_t next_keyframe_id,
+                          std::uint64_t next_segment_id) {
+  if (stats_.frames > 0 || finished_)
+    throw std::logic_error("Mapper::continue_map after the first frame");
+  policy_.continue_ids(next_keyframe_id, next_segment_id);
+  // Every index sees every stored mean: far ones (the stored sky shell among them) are
+  // looked up in the coarse and sky indices, near ones in the fine one.
+  index_.insert(existing);
+  far_index_.insert(existing);
+  sky_index_.insert(existing);
+}
+
 void Mapper::finish() {
   if (finished_) return;
   policy_.finish();

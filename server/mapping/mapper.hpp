@@ -138,6 +138,14 @@ class Mapper {
   // Closes the open segment and sends it. Afterwards add() throws std::logic_error.
   void finish();
 
+  // Continues a stored map (a session extending it): keyframe and segment ids start at the
+  // given ones, and `existing` (the stored Gaussians, world frame) joins the de-duplication
+  // indices, so new segments add only what the stored map lacks (its sky shell included).
+  // Only before the first add(), else std::logic_error; std::invalid_argument for a
+  // non-finite mean.
+  void continue_map(const map::Gaussians& existing, std::uint64_t next_keyframe_id,
+                    std::uint64_t next_segment_id);
+
   const MapperStats& stats() const { return stats_; }
   const std::vector<SegmentReport>& segment_reports() const { return reports_; }
   // Every held-out keyframe so far (images at the training resolution), for evaluation.

@@ -25,4 +25,14 @@ mapping::MapperFrame to_mapper_frame(frontend::FrontendFrame&& f) {
   return m;
 }
 
+void move_to_world(const core::SE3& T, mapping::MapperFrame* f) {
+  const Eigen::Matrix3d R = T.rotation().matrix();
+  if (T.translation().isZero(0) && R.isIdentity(0)) return;
+  f->T_world_imu = T * f->T_world_imu;
+  for (map::WorldPoint& p : f->points) {
+    p.p = T * p.p;
+    p.cov = R * p.cov * R.transpose();
+  }
+}
+
 }  // namespace rmgs::service

@@ -89,8 +89,9 @@ class Pipeline::FrameSource {
 };
 
 Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& rig,
-                   std::vector<frontend::PoseSample> poses, SegmentObserver observer)
+                   std::vector<frontend::PoseSample> poses, SegmentObserver observer, MapSeed seed)
     : observer_(std::move(observer)),
+      T_map_first_imu_(seed.T_map_first_imu),
       ingest_(config.ingest_capacity),
       frames_(config.frame_capacity),
       t_start_(Clock::now()) {
@@ -99,6 +100,9 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
   const bool maps =
       rig.has_camera && !(poses.empty() && config.frontend.mode == frontend::FrontendMode::kLio);
   source_ = std::make_unique<FrameSource>(config.frontend, rig, std::move(poses));
+  if (!maps && !seed.empty())
+    throw core::ConfigError(
+        "extending a stored map needs a mapping session (a camera, and not the lio mode)");
   if (!maps) {
     ffm_note_ = "tracking only (no camera frames to map)";
     backend_name_ = "none";
@@ -119,6 +123,18 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
           if (observer_) observer_(g, id, kfs, in);
           actor_->insert_segment(std::move(g), id, std::move(kfs), in);
         });
+    if (!seed.empty()) {
+      map::Gaussians stored(seed.segments.front().gaussians.sh_degree);
+      for (const SeedSegment& sg : seed.segments)
+        stored.append(sg.gaussians);
+      mapper_->continue_map(stored, seed.next_keyframe_id, seed.next_segment_id);
+      for (SeedSegment& sg : seed.segments) {
+        // A segment without training views still renders; the actor wants a camera anyway.
+        const mapping::CameraIntrinsics in =
+            sg.intrinsics.fx > 0 ? sg.intrinsics : mapping::CameraIntrinsics{1, 1, 0, 0};
+        actor_->insert_segment(std::move(sg.gaussians), sg.id, std::move(sg.keyframes), in);
+      }
+    }
   }
   status_.state = PipelineState::kInitializing;
   if (actor_) actor_->start();
@@ -220,9 +236,14 @@ void Pipeline::mapper_loop() {
   try {
     double next_growth = 0;
     while (auto f = frames_.pop()) {
-      const storage::StampedPose pose{f->stamp, f->T_world_imu};
+      if (!T_map_session_)
+        T_map_session_ =
+            T_map_first_imu_ ? *T_map_first_imu_ * f->T_world_imu.inverse() : core::SE3();
+      mapping::MapperFrame m = to_mapper_frame(std::move(*f));
+      move_to_world(*T_map_session_, &m);
+      const storage::StampedPose pose{m.stamp, m.T_world_imu};
       trajectory_.push_back(pose);
-      if (mapper_) mapper_->add(to_mapper_frame(std::move(*f)));
+      if (mapper_) mapper_->add(std::move(m));
       const double wall = wall_s();
       std::lock_guard<std::mutex> lock(status_mutex_);
       ++status_.frames;

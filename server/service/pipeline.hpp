@@ -35,6 +35,7 @@
 #include "sensors/sensor_config.hpp"
 #include "sensors/stream_order.hpp"
 #include "sensors/types.hpp"
+#include "service/map_seed.hpp"
 #include "storage/tum_trajectory.hpp"
 
 namespace rmgs::service {
@@ -128,8 +129,13 @@ class Pipeline {
   // A rig without camera, or the front-end in lio mode (no images at its updates), tracks
   // only: no mapper, no map. Throws core::ConfigError for an unavailable render backend
   // or a bad model, std::invalid_argument for bad poses. The threads start here.
+  // A non-empty `seed` continues a stored map: its segments go to the optimizer first (the
+  // observer does not see them: they are stored already), new ids follow its, and the
+  // session's frames are moved into the map's frame (MapSeed::T_map_first_imu). A seed
+  // for a session that does not map is a core::ConfigError.
   Pipeline(const PipelineConfig& config, const sensors::SensorConfig& rig,
-           std::vector<frontend::PoseSample> poses = {}, SegmentObserver observer = {});
+           std::vector<frontend::PoseSample> poses = {}, SegmentObserver observer = {},
+           MapSeed seed = {});
   // Abandons a running pipeline: stops every thread (queued data is dropped).
   ~Pipeline();
   Pipeline(const Pipeline&) = delete;
@@ -170,6 +176,10 @@ class Pipeline {
   std::unique_ptr<mapping::MapActor> actor_;
   std::unique_ptr<mapping::Mapper> mapper_;
   std::string ffm_note_, backend_name_;
+  // World frame change applied to every frame (mapper thread): set at the first frame
+  // from the seed's T_map_first_imu, identity otherwise.
+  std::optional<core::SE3> T_map_first_imu_;
+  std::optional<core::SE3> T_map_session_;
 
   sensors::StreamOrderCheck order_;  // push() side
   core::BoundedQueue<sensors::SensorPacket> ingest_;

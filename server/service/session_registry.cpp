@@ -25,7 +25,10 @@ std::shared_ptr<Session> SessionRegistry::create(const std::string& name,
 
 void SessionRegistry::remove(const std::string& id) {
   std::lock_guard<std::mutex> lock(mutex_);
-  sessions_.erase(id);
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) return;
+  claimed_maps_.erase(it->second->map_id);
+  sessions_.erase(it);
 }
 
 std::shared_ptr<Session> SessionRegistry::find(const std::string& id) const {
@@ -53,6 +56,17 @@ int SessionRegistry::active() const {
 void SessionRegistry::mark_finished(Session& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   s.finished = true;
+  claimed_maps_.erase(s.map_id);
+}
+
+bool SessionRegistry::claim_map(const std::string& map_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return claimed_maps_.insert(map_id).second;
+}
+
+void SessionRegistry::release_map(const std::string& map_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  claimed_maps_.erase(map_id);
 }
 
 }  // namespace rmgs::service

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -49,13 +50,18 @@ class SessionRegistry {
   std::vector<std::shared_ptr<Session>> all() const;
   int active() const;
   int max_active() const { return max_active_; }
-  // Marks a session finished (it no longer counts against the cap).
+  // Marks a session finished (it no longer counts against the cap, its map is released).
   void mark_finished(Session& s);
+  // One running session per stored map: false when `map_id` is claimed already. A claim
+  // ends when the session with that map finishes or is removed, or by release_map().
+  bool claim_map(const std::string& map_id);
+  void release_map(const std::string& map_id);
 
  private:
   const int max_active_;
   mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
+  std::set<std::string> claimed_maps_;
 };
 
 }  // namespace rmgs::service

@@ -12,7 +12,9 @@
 #include "sensors/packet_error.hpp"
 #include "sensors/proto_conversion.hpp"
 #include "sensors/sensor_config.hpp"
+#include "service/map_seed.hpp"
 #include "service/mapping_report.hpp"
+#include "service/session_checkpoints.hpp"
 #include "service/session_status_proto.hpp"
 
 namespace rmgs::service {
@@ -63,15 +65,6 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
                                         const v1::CreateSessionRequest* req,
                                         v1::CreateSessionResponse* resp) {
   if (auto st = admit(ctx); !st.ok()) return st;
-  if (!req->extend_map_id().empty()) {
-    try {
-      store_->map_info(req->extend_map_id());
-    } catch (const storage::NotFoundError&) {
-      return not_found("map " + req->extend_map_id());
-    }
-    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
-                        "extending a stored map is not supported yet (needs the map store)");
-  }
   if (!req->has_sensors())
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "sensors: required");
   sensors::SensorConfig rig;
@@ -95,61 +88,117 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
       pc.frontend.mode =
           rig.has_camera ? frontend::FrontendMode::kLivo : frontend::FrontendMode::kLio;
   }
-  if (sessions_.active() >= sessions_.max_active())
+  const auto exhausted = [&] {
     return grpc::Status(
         grpc::StatusCode::RESOURCE_EXHAUSTED,
         "the server runs its maximum of " + std::to_string(sessions_.max_active()) + " sessions");
+  };
+  if (sessions_.active() >= sessions_.max_active()) return exhausted();
+
+  // A stored map to extend: claimed (one running session per map), loaded with its images,
+  // and handed to the pipeline as its seed.
+  const bool extending = !req->extend_map_id().empty();
+  if (!extending && req->has_initial_pose())
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "initial_pose: only meaningful with extend_map_id");
+  std::string map_id = req->extend_map_id();
+  struct Claim {
+    SessionRegistry* registry = nullptr;
+    std::string map_id;
+    ~Claim() {
+      if (registry) registry->release_map(map_id);
+    }
+  } claim;
+  MapSeed seed;
+  std::vector<storage::SegmentInfo> stored_segments;
+  if (extending) {
+    storage::MapInfo info;
+    try {
+      info = store_->map_info(map_id);
+    } catch (const storage::NotFoundError&) {
+      return not_found("map " + map_id);
+    } catch (const std::exception& e) {
+      return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
+    }
+    if (pc.frontend.mode == frontend::FrontendMode::kLio)
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "extend_map_id: extending a map needs a mapping session (a camera "
+                          "and the livo mode)");
+    const int degree = pc.mapper.init.sh_degree;
+    if (info.sh_degree >= 0 && info.sh_degree != degree)
+      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                          "map " + map_id + " has SH degree " + std::to_string(info.sh_degree) +
+                              ", this server maps with degree " + std::to_string(degree));
+    if (!sessions_.claim_map(map_id))
+      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                          "map " + map_id + " is being extended by another running session");
+    claim = {&sessions_, map_id};
+    try {
+      if (req->has_initial_pose())
+        seed.T_map_first_imu = sensors::from_proto(req->initial_pose(), "initial_pose");
+    } catch (const std::exception& e) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what());
+    }
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      storage::LoadOptions lo;
+      lo.skip_corrupt = true;  // a damaged segment is left out, not the whole map
+      storage::StoredMap stored = store_->load_map(map_id, lo);
+      for (const std::string& p : stored.problems)
+        spdlog::warn("map {}: left out of the extension: {}", map_id, p);
+      stored_segments = stored.segments;
+      const std::optional<core::SE3> T0 = seed.T_map_first_imu;
+      seed = map_seed_from_store(std::move(stored));
+      seed.T_map_first_imu = T0;
+      spdlog::info("map {} loaded to extend: {} segments, {} Gaussians, {} keyframes ({:.1f} s)",
+                   map_id, seed.segments.size(), seed.gaussians(), seed.keyframes(),
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    } catch (const core::InputError& e) {
+      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                          "map " + map_id + " cannot be extended: " + e.what());
+    } catch (const std::exception& e) {
+      return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
+    }
+  }
+
   // The store gives the ids; the session is registered (counting against the cap) before
   // its pipeline exists, since the pipeline's checkpoint observer refers to it.
-  std::string map_id, session_id;
+  std::string session_id;
   try {
-    map_id = store_->create_map(req->name().empty() ? "session map" : req->name());
+    if (!extending) map_id = store_->create_map(req->name().empty() ? "session map" : req->name());
     session_id = store_->create_session(map_id, sensors::sensor_config_to_yaml(rig));
   } catch (const std::exception& e) {
     return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
   }
-  const auto s = sessions_.create(req->name(), session_id, map_id);
-  if (!s)
-    return grpc::Status(
-        grpc::StatusCode::RESOURCE_EXHAUSTED,
-        "the server runs its maximum of " + std::to_string(sessions_.max_active()) + " sessions");
-  s->checkpoints = std::make_unique<storage::CheckpointBuffer>(
-      *store_, session_id, std::size_t(config_.checkpoint_every_segments));
-  Session* raw = s.get();
-  const auto observer = [raw](const map::Gaussians& g, std::uint32_t id,
-                              const std::vector<map::Keyframe>& kfs,
-                              const mapping::CameraIntrinsics& in) {
-    std::lock_guard<std::mutex> lock(raw->checkpoint_mutex);
-    storage::SegmentRecord rec;
-    rec.id = id;
-    rec.gaussians = g;
-    for (const map::Keyframe& k : kfs) {
-      if (k.is_loopframe && !rec.opened_by) rec.opened_by = k.id;
-      raw->checkpoints->add_keyframe(k);
-    }
-    rec.intrinsics = storage::Pinhole{in.fx, in.fy, in.cx, in.cy};
-    storage::SegmentRecord meta;
-    meta.opened_by = rec.opened_by;
-    meta.intrinsics = rec.intrinsics;
-    raw->segment_meta[id] = std::move(meta);
-    raw->checkpoints->add_segment(std::move(rec));
+  // A stored session that never runs is closed at once, with why, so no open one dangles.
+  const auto abandon = [&](const std::string& why) {
     try {
-      raw->checkpoints->commit_if_due();
-    } catch (const std::exception& e) {  // kept pending; the next checkpoint retries
-      spdlog::warn("session {}: checkpoint failed: {}", raw->id, e.what());
+      store_->finish_session(session_id, nlohmann::json{{"error", why}}.dump());
+    } catch (const std::exception& e) {
+      spdlog::warn("session {}: closing it in the store failed: {}", session_id, e.what());
     }
   };
+  const auto s = sessions_.create(req->name(), session_id, map_id);
+  if (!s) {
+    abandon("not started: the server was at its session cap");
+    return exhausted();
+  }
+  claim.registry = nullptr;  // the session holds the map now; finishing it releases it
+  s->checkpoints = std::make_unique<storage::CheckpointBuffer>(
+      *store_, session_id, std::size_t(config_.checkpoint_every_segments));
+  if (extending) remember_stored_segments(*s, stored_segments);
   try {
-    s->pipeline =
-        std::make_unique<Pipeline>(pc, rig, std::vector<frontend::PoseSample>{}, observer);
-  } catch (const core::InputError& e) {
-    sessions_.remove(s->id);
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what());
+    s->pipeline = std::make_unique<Pipeline>(pc, rig, std::vector<frontend::PoseSample>{},
+                                             checkpoint_observer(*s), std::move(seed));
   } catch (const std::exception& e) {
     sessions_.remove(s->id);
-    return grpc::Status(grpc::StatusCode::INTERNAL, e.what());
+    abandon(std::string("not started: ") + e.what());
+    const bool input = dynamic_cast<const core::InputError*>(&e) != nullptr;
+    return grpc::Status(input ? grpc::StatusCode::INVALID_ARGUMENT : grpc::StatusCode::INTERNAL,
+                        e.what());
   }
-  spdlog::info("session {} (map {}) created: {}", s->id, s->map_id, req->name());
+  spdlog::info("session {} (map {}{}) created: {}", s->id, s->map_id,
+               extending ? ", extending it" : "", req->name());
   resp->set_session_id(s->id);
   resp->set_map_id(s->map_id);
   return grpc::Status::OK;
@@ -360,6 +409,15 @@ grpc::Status SlamService::ListMaps(grpc::ServerContext* ctx, const v1::ListMapsR
       m->set_gaussian_count(i.gaussians);
       m->set_keyframe_count(std::uint32_t(i.keyframes));
       m->set_segment_count(std::uint32_t(i.segments));
+      if (i.bounds) {
+        const auto set = [](v1::Vec3* v, const core::Vec3& p) {
+          v->set_x(p.x());
+          v->set_y(p.y());
+          v->set_z(p.z());
+        };
+        set(m->mutable_bounds_min(), i.bounds->min);
+        set(m->mutable_bounds_max(), i.bounds->max);
+      }
     }
   } catch (const std::exception& e) {
     return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());

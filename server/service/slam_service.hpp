@@ -3,12 +3,18 @@
 // report, and the stored maps.
 //
 // Maps live in the map store (storage::MapStore, DATA_DIR/rmgs.db): every session is a
-// map (or, later, extends one) whose segments and keyframes are checkpointed every
+// new map or extends a stored one, whose segments and keyframes are checkpointed every
 // `checkpoint_every_segments` segments while it runs, and whose optimized Gaussians and
 // report are written when it finishes (or at a graceful shutdown). Each session's outputs
 // as rmgs-map writes them (report.json, heldout.md, views/*.png, ...) go to
-// DATA_DIR/sessions/<session_id>/. Extending a stored map is not wired yet
-// (FAILED_PRECONDITION says so).
+// DATA_DIR/sessions/<session_id>/.
+//
+// Extending (CreateSession.extend_map_id): the stored map's Gaussians and keyframes are
+// loaded into the new session's optimizer, its ids continue the map's, and its frames are
+// moved into the map's frame by initial_pose (the first IMU pose in the map; absent: the
+// session's world frame is the map's). One running session per map (FAILED_PRECONDITION
+// for a second). At the end the whole map, old segments included, is re-written with
+// the optimized Gaussians.
 #pragma once
 
 #include <atomic>

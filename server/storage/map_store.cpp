@@ -152,8 +152,11 @@ constexpr const char* kMapInfoSql =
     " (SELECT count(*) FROM segments x WHERE x.map_id = m.id),"
     " (SELECT count(*) FROM keyframes x WHERE x.map_id = m.id),"
     " (SELECT count(*) FROM sessions x WHERE x.map_id = m.id),"
-    " (SELECT count(*) FROM edges x WHERE x.map_id = m.id)"
-    " FROM maps m";
+    " (SELECT count(*) FROM edges x WHERE x.map_id = m.id),"
+    " b.lo_x, b.lo_y, b.lo_z, b.hi_x, b.hi_y, b.hi_z"
+    " FROM maps m LEFT JOIN (SELECT map_id, MIN(min_x) lo_x, MIN(min_y) lo_y, MIN(min_z) lo_z,"
+    " MAX(max_x) hi_x, MAX(max_y) hi_y, MAX(max_z) hi_z FROM segments"
+    " WHERE min_x IS NOT NULL GROUP BY map_id) b ON b.map_id = m.id";
 
 MapInfo read_map_info(const Statement& s) {
   MapInfo m;
@@ -167,6 +170,9 @@ MapInfo read_map_info(const Statement& s) {
   m.keyframes = static_cast<std::uint64_t>(s.column_int(7));
   m.sessions = static_cast<std::uint64_t>(s.column_int(8));
   m.edges = static_cast<std::uint64_t>(s.column_int(9));
+  if (!s.is_null(10))
+    m.bounds = Box{{s.column_double(10), s.column_double(11), s.column_double(12)},
+                   {s.column_double(13), s.column_double(14), s.column_double(15)}};
   return m;
 }
 
@@ -269,8 +275,9 @@ void MapStore::checkpoint(const std::string& session_id, const CheckpointData& d
 
   Statement seg = db_->prepare(
       "INSERT OR REPLACE INTO segments (map_id, segment_id, session_id, updated_ns, sh_degree,"
-      " gaussian_count, gaussians, opened_by, closed_by, fx, fy, cx, cy)"
-      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      " gaussian_count, gaussians, opened_by, closed_by, fx, fy, cx, cy,"
+      " min_x, min_y, min_z, max_x, max_y, max_z)"
+      " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   for (const SegmentRecord& r : data.segments) {
     std::vector<std::uint8_t> blob;
     try {
@@ -287,6 +294,12 @@ void MapStore::checkpoint(const std::string& session_id, const CheckpointData& d
     if (r.intrinsics) {
       seg.bind(10, r.intrinsics->fx).bind(11, r.intrinsics->fy);
       seg.bind(12, r.intrinsics->cx).bind(13, r.intrinsics->cy);
+    }
+    if (const std::optional<Box> b = segment_bounds(r.gaussians)) {
+      for (int a = 0; a < 3; ++a) {
+        seg.bind(14 + a, b->min[a]);
+        seg.bind(17 + a, b->max[a]);
+      }
     }
     seg.run();
     row_done();

@@ -51,6 +51,7 @@
 #include "map/keyframe.hpp"
 #include "map/segment.hpp"
 #include "storage/keyframe_codec.hpp"
+#include "storage/segment_bounds.hpp"
 
 namespace rmgs::storage {
 
@@ -102,6 +103,10 @@ struct MapInfo {
   core::TimeNs created_ns = 0, updated_ns = 0;
   int sh_degree = -1;  // -1 until a segment is stored
   std::uint64_t gaussians = 0, segments = 0, keyframes = 0, sessions = 0, edges = 0;
+  // The box of its segments' boxes (segment_bounds.hpp; the sky shell left out); nullopt
+  // while no segment with a known box is stored (segments of schema version 1 files have
+  // none until re-written).
+  std::optional<Box> bounds;
 };
 
 struct SessionInfo {

@@ -81,6 +81,18 @@ CREATE TABLE edges (
 );
 )sql";
 
+// Version 2: each segment's bounding box (map_bounds.hpp: the means near the segment's
+// median, so the sky shell does not swamp it), for MapInfo's bounds. NULL for segments
+// written before: unknown until a session re-writes them.
+constexpr const char* kSchemaV2 = R"sql(
+ALTER TABLE segments ADD COLUMN min_x REAL;
+ALTER TABLE segments ADD COLUMN min_y REAL;
+ALTER TABLE segments ADD COLUMN min_z REAL;
+ALTER TABLE segments ADD COLUMN max_x REAL;
+ALTER TABLE segments ADD COLUMN max_y REAL;
+ALTER TABLE segments ADD COLUMN max_z REAL;
+)sql";
+
 constexpr const char* kVersionTable = R"sql(
 CREATE TABLE IF NOT EXISTS schema_version (
   version     INTEGER PRIMARY KEY,
@@ -100,6 +112,7 @@ std::int64_t now_ns() {
 const std::vector<Migration>& store_migrations() {
   static const std::vector<Migration> kMigrations = {
       {1, "initial schema: maps, sessions, segments, keyframes, edges", kSchemaV1},
+      {2, "segment bounding boxes", kSchemaV2},
   };
   return kMigrations;
 }
