@@ -23,6 +23,8 @@ PACKAGES=(
   python3-rosbag python3-sensor-msgs
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the libFuzzer target of the sensor decoder (tests/fuzz; skipped without them)
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -95,3 +95,17 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmg
       ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_server_crash)
   set_tests_properties(integration.server_crash PROPERTIES TIMEOUT 600)
 endif()
+
+# An unpaced upload into a slower pipeline: the client is held back, the server's memory
+# stays bounded (sampled VmRSS against the bag's size), the session ends with rejected=0.
+if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-watch AND TARGET rmgs-sim)
+  add_test(NAME integration.server_overload
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/server_overload.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_server_overload)
+  set_tests_properties(integration.server_overload PROPERTIES TIMEOUT 600)
+endif()
+
+# Fuzzing the proto -> sensors decoder: corpus replay always, a short libFuzzer run with clang.
+if(TARGET rmgs_sensors)
+  add_subdirectory(fuzz)
+endif()

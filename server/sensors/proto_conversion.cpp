@@ -2,12 +2,25 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace rmgs::sensors {
 namespace {
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
               "the wire point layout is little-endian; add byte swapping for this target");
+
+// A rig's clock offsets are at most this, either way.
+constexpr TimeNs kMaxTimeOffset = 1'000'000'000;
+// The latest stamp a packet may carry: the pipeline adds a point's offset (uint32 ns) and a
+// rig's time offset to stamps, and those sums must not overflow int64. Any stamp before the
+// year 2262 is still accepted.
+constexpr TimeNs kMaxStamp =
+    std::numeric_limits<TimeNs>::max() - std::numeric_limits<std::uint32_t>::max() - kMaxTimeOffset;
+
+bool stamp_ok(std::int64_t t) {
+  return t > 0 && t <= kMaxStamp;
+}
 
 bool finite3(double x, double y, double z) {
   return std::isfinite(x) && std::isfinite(y) && std::isfinite(z);
@@ -72,7 +85,7 @@ std::vector<ImuSample> from_proto(const v1::ImuBatch& batch) {
   for (int i = 0; i < batch.samples_size(); ++i) {
     const auto& s = batch.samples(i);
     const std::string at = "sample " + std::to_string(i);
-    if (s.stamp_ns() <= 0)
+    if (!stamp_ok(s.stamp_ns()))
       throw PacketError("imu: bad stamp", at + " has stamp " + std::to_string(s.stamp_ns()));
     if (s.stamp_ns() < last)
       throw PacketError("imu: stamp went backwards", at + " is older than the one before it");
@@ -92,7 +105,7 @@ std::vector<ImuSample> from_proto(const v1::ImuBatch& batch) {
 }
 
 LidarScan from_proto(const v1::LidarScan& scan) {
-  if (scan.stamp_ns() <= 0)
+  if (!stamp_ok(scan.stamp_ns()))
     throw PacketError("lidar: bad stamp", "stamp " + std::to_string(scan.stamp_ns()));
   const std::uint32_t n = scan.point_count();
   const std::uint32_t stride = scan.point_stride();
@@ -130,7 +143,7 @@ LidarScan from_proto(const v1::LidarScan& scan) {
 
 CameraImage from_proto(const v1::CameraImage& image) {
   CameraImage out;
-  if (image.stamp_ns() <= 0)
+  if (!stamp_ok(image.stamp_ns()))
     throw PacketError("image: bad stamp", "stamp " + std::to_string(image.stamp_ns()));
   switch (image.encoding()) {
     case v1::IMAGE_ENCODING_JPEG:
@@ -233,9 +246,10 @@ SensorConfig from_proto(const v1::SensorConfig& in) {
   c.imu_noise = {n.gyro_noise_density(), n.accel_noise_density(), n.gyro_bias_random_walk(),
                  n.accel_bias_random_walk(), n.rate_hz() > 0 ? n.rate_hz() : 200.0};
   c.accel_unit = unit_from_proto(in.accel_unit());
-  constexpr std::int64_t kMaxOffset = 1'000'000'000;
-  require(std::abs(in.lidar_time_offset_ns()) <= kMaxOffset &&
-              std::abs(in.camera_time_offset_ns()) <= kMaxOffset,
+  // Compared both ways, not through std::abs: abs(INT64_MIN) overflows (to INT64_MIN, which
+  // passed as "within 1 s").
+  const auto offset_ok = [](std::int64_t t) { return t >= -kMaxTimeOffset && t <= kMaxTimeOffset; };
+  require(offset_ok(in.lidar_time_offset_ns()) && offset_ok(in.camera_time_offset_ns()),
           "time offsets", "more than 1 s");
   c.lidar_time_offset_ns = in.lidar_time_offset_ns();
   c.camera_time_offset_ns = in.camera_time_offset_ns();

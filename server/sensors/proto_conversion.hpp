@@ -19,7 +19,8 @@ constexpr std::uint32_t kDefaultPointStride = 24;
 constexpr std::uint32_t kMaxPointsPerScan = 2'000'000;
 constexpr std::uint32_t kMaxImageSide = 16384;
 
-// Samples in the batch's order; throws on a non-finite value, a stamp <= 0 or a stamp that
+// Samples in the batch's order; throws on a non-finite value, a stamp <= 0 (or within
+// ~5 s of INT64_MAX, where the pipeline's stamp sums would overflow) or a stamp that
 // goes back within the batch.
 std::vector<ImuSample> from_proto(const v1::ImuBatch& batch);
 // Throws on a stride < 22, a byte count that is not point_count * stride, a non-finite
