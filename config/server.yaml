@@ -14,3 +14,5 @@ server:
   finish_refine_s: 60      # end-of-session refinement when FinishSession gives no budget
   ingest_capacity: 512     # packets queued per session before StreamSensors waits
   checkpoint_every_segments: 5  # map-store checkpoint period while a session runs
+  idle_finish_s: 600       # finish a session whose client left this long ago (no open
+                           # stream); until then it can be resumed; 0: never

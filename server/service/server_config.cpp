@@ -29,6 +29,7 @@ ServerConfig parse_server_config(const core::ConfigNode& root) {
     c.finish_refine_s = s->get_in_range<double>("finish_refine_s", c.finish_refine_s, 0.0, 1e6);
     c.checkpoint_every_segments =
         s->get_in_range<int>("checkpoint_every_segments", c.checkpoint_every_segments, 1, 100000);
+    c.idle_finish_s = s->get_in_range<double>("idle_finish_s", c.idle_finish_s, 0.0, 1e7);
     c.pipeline.ingest_capacity = std::size_t(
         s->get_in_range<int>("ingest_capacity", int(c.pipeline.ingest_capacity), 1, 1000000));
   }

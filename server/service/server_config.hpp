@@ -15,6 +15,8 @@
 //     finish_refine_s: 60         default end-of-session refinement budget, seconds
 //     ingest_capacity: 512        per-session packet queue
 //     checkpoint_every_segments: 5  map-store checkpoint period while a session runs
+//     idle_finish_s: 600          a session with no open stream for this long is finished
+//                                 (its client is gone); 0: never
 //   frontend: ...                 config/frontend.yaml's section
 //   mapping: ...                  config/mapping.yaml's section (with actor:, ffm:)
 //   render: ...                   config/mapping.yaml's render section
@@ -40,6 +42,8 @@ struct ServerConfig {
   double finish_refine_s = 60;  // chosen: a minute of refinement at the end of a session
   // Chosen: ~5 m of a walk; a crash loses at most that much of a live map.
   int checkpoint_every_segments = 5;
+  // Chosen: 10 minutes without a stream; a client that reconnects within it resumes.
+  double idle_finish_s = 600;
   PipelineConfig pipeline;
 };
 

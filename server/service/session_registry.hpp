@@ -22,6 +22,10 @@ struct Session {
   std::string id, map_id, name;
   std::int64_t created_ns = 0;
   std::unique_ptr<Pipeline> pipeline;  // set right after create()
+  // Client activity, for finishing abandoned sessions: streams open now, and when the last
+  // one ended or the session was created (steady clock, ns).
+  std::atomic<int> open_streams{0};
+  std::atomic<std::int64_t> last_activity_ns{0};
   // Segments and keyframes written to the map store every few segments (mapper thread
   // while live, then the finisher).
   std::mutex checkpoint_mutex;
@@ -31,6 +35,7 @@ struct Session {
   std::mutex finish_mutex;
   std::atomic<bool> finished{false};
   std::string report_json;
+  std::string finished_by;  // "client", "idle" (no stream for idle_finish_s), "shutdown"
   double final_psnr_db = 0;
   double duration_s = 0, processing_s = 0;
   PipelineStatus final_status;  // the status when it finished

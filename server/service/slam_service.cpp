@@ -23,6 +23,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
+std::int64_t steady_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
 std::int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::system_clock::now().time_since_epoch())
@@ -41,6 +47,44 @@ SlamService::SlamService(ServerConfig config, std::string token)
   fs::create_directories(fs::path(config_.data_dir) / "sessions", ec);
   if (ec) throw core::InputError("data dir " + config_.data_dir + ": " + ec.message());
   store_ = storage::MapStore::open_dir(config_.data_dir);
+  if (config_.idle_finish_s > 0) idle_finisher_ = std::thread([this] { finish_idle_loop(); });
+}
+
+SlamService::~SlamService() {
+  {
+    std::lock_guard<std::mutex> lock(idle_mutex_);
+    stopping_ = true;
+  }
+  idle_cv_.notify_all();
+  if (idle_finisher_.joinable()) idle_finisher_.join();
+}
+
+int SlamService::finish_idle_sessions() {
+  int n = 0;
+  const std::int64_t limit_ns = std::int64_t(config_.idle_finish_s * 1e9);
+  for (const auto& s : sessions_.all()) {
+    if (s->finished || !s->pipeline || s->open_streams > 0) continue;
+    if (steady_ns() - s->last_activity_ns < limit_ns) continue;
+    spdlog::info("session {}: no client has streamed for {:.0f} s: finishing it", s->id,
+                 config_.idle_finish_s);
+    mapping::RefineBudget refine;
+    refine.seconds = config_.finish_refine_s;
+    if (config_.finish_refine_s <= 0) refine = {};
+    if (finish(*s, refine, "idle").ok()) ++n;
+  }
+  return n;
+}
+
+void SlamService::finish_idle_loop() {
+  // Checked every second, or a tenth of the timeout when that is shorter (tests).
+  const auto period = std::chrono::duration<double>(std::min(1.0, config_.idle_finish_s / 10));
+  std::unique_lock<std::mutex> lock(idle_mutex_);
+  while (!idle_cv_.wait_for(lock, period, [this] { return stopping_; })) {
+    if (shutting_down_) continue;
+    lock.unlock();
+    finish_idle_sessions();
+    lock.lock();
+  }
 }
 
 std::string SlamService::session_dir(const std::string& session_id) const {
@@ -120,6 +164,11 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
     } catch (const std::exception& e) {
       return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
     }
+    if (!sessions_.claim_map(map_id))
+      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                          "map " + map_id + " is in use by another running session");
+    claim.registry = &sessions_;
+    claim.map_id = map_id;
     if (pc.frontend.mode == frontend::FrontendMode::kLio)
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "extend_map_id: extending a map needs a mapping session (a camera "
@@ -129,10 +178,6 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
       return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
                           "map " + map_id + " has SH degree " + std::to_string(info.sh_degree) +
                               ", this server maps with degree " + std::to_string(degree));
-    if (!sessions_.claim_map(map_id))
-      return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
-                          "map " + map_id + " is being extended by another running session");
-    claim = {&sessions_, map_id};
     try {
       if (req->has_initial_pose())
         seed.T_map_first_imu = sensors::from_proto(req->initial_pose(), "initial_pose");
@@ -165,7 +210,12 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
   // its pipeline exists, since the pipeline's checkpoint observer refers to it.
   std::string session_id;
   try {
-    if (!extending) map_id = store_->create_map(req->name().empty() ? "session map" : req->name());
+    if (!extending) {
+      map_id = store_->create_map(req->name().empty() ? "session map" : req->name());
+      sessions_.claim_map(map_id);  // a new id: nobody else holds it
+      claim.registry = &sessions_;
+      claim.map_id = map_id;
+    }
     session_id = store_->create_session(map_id, sensors::sensor_config_to_yaml(rig));
   } catch (const std::exception& e) {
     return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
@@ -184,6 +234,7 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
     return exhausted();
   }
   claim.registry = nullptr;  // the session holds the map now; finishing it releases it
+  s->last_activity_ns = steady_ns();
   s->checkpoints = std::make_unique<storage::CheckpointBuffer>(
       *store_, session_id, std::size_t(config_.checkpoint_every_segments));
   if (extending) remember_stored_segments(*s, stored_segments);
@@ -214,6 +265,15 @@ grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx,
   if (!s) return not_found("session '" + msg.session_id() + "' (the first message names it)");
   if (s->finished)
     return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION, "session " + s->id + " is finished");
+  // Open while reading: an idle session is one no client streams to (see idle_finish_s).
+  struct Streaming {
+    Session& s;
+    explicit Streaming(Session& x) : s(x) { ++s.open_streams; }
+    ~Streaming() {
+      s.last_activity_ns = steady_ns();
+      --s.open_streams;
+    }
+  } streaming(*s);
   std::map<std::string, std::uint64_t> rejected;
   std::uint64_t accepted = 0;
   const auto reject = [&](const std::string& why) {
@@ -295,9 +355,10 @@ grpc::Status SlamService::GetSession(grpc::ServerContext* ctx, const v1::GetSess
   return grpc::Status::OK;
 }
 
-grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine) {
+grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine, const char* by) {
   std::lock_guard<std::mutex> lock(s.finish_mutex);
   if (s.finished) return grpc::Status::OK;
+  s.finished_by = by;
   const auto t0 = std::chrono::steady_clock::now();
   OfflineMappingResult r;
   try {
@@ -320,7 +381,8 @@ grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine
   d.refine_s = refine.seconds;
   d.refine_iterations = refine.iterations;
   const nlohmann::json session = {
-      {"session", {{"id", s.id}, {"map_id", s.map_id}, {"name", s.name}}}};
+      {"session",
+       {{"id", s.id}, {"map_id", s.map_id}, {"name", s.name}, {"finished_by", s.finished_by}}}};
   nlohmann::json report = session;
   s.final_status = s.pipeline->status();
   try {
@@ -375,7 +437,7 @@ grpc::Status SlamService::FinishSession(grpc::ServerContext* ctx,
     refine.iterations = req->refinement_iterations();
   else
     refine.seconds = config_.finish_refine_s;
-  if (auto st = finish(*s, refine); !st.ok()) return st;
+  if (auto st = finish(*s, refine, "client"); !st.ok()) return st;
   v1::SessionReport* rep = resp->mutable_report();
   *rep->mutable_status() = session_status_to_proto(*s, s->final_status);
   rep->set_duration_s(s->duration_s);
@@ -390,7 +452,7 @@ int SlamService::checkpoint_running_sessions() {
   for (const auto& s : sessions_.all()) {
     if (s->finished) continue;
     mapping::RefineBudget none;  // a shutdown has no time for refinement
-    if (finish(*s, none).ok()) ++stored;
+    if (finish(*s, none, "shutdown").ok()) ++stored;
   }
   return stored;
 }

@@ -15,11 +15,19 @@
 // session's world frame is the map's). One running session per map (FAILED_PRECONDITION
 // for a second). At the end the whole map, old segments included, is re-written with
 // the optimized Gaussians.
+//
+// A client that disconnects mid-stream leaves its session open and resumable: another
+// StreamSensors call naming it goes on (packets must continue the stamp order), and what
+// was checkpointed stays stored. A session nobody streams to for idle_finish_s is finished
+// as FinishSession would (report finished_by "idle"); a SIGTERM finishes running sessions
+// without refinement ("shutdown").
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "rmgs/v1/slam.grpc.pb.h"
 #include "service/server_config.hpp"
@@ -33,6 +41,8 @@ class SlamService final : public v1::Slam::Service {
   // `token` empty: no authentication. Opens (or creates) the store in DATA_DIR
   // (core::InputError if it cannot).
   SlamService(ServerConfig config, std::string token);
+  // Stops the idle finisher; sessions still running are abandoned (their checkpoints stay).
+  ~SlamService() override;
 
   grpc::Status CreateSession(grpc::ServerContext* ctx, const v1::CreateSessionRequest* req,
                              v1::CreateSessionResponse* resp) override;
@@ -55,6 +65,10 @@ class SlamService final : public v1::Slam::Service {
   // Finishes every running session without refinement and stores its map (the
   // checkpoint of a graceful shutdown). Returns how many it stored.
   int checkpoint_running_sessions();
+  // Finishes (with the default refinement) every session that has had no open stream for
+  // idle_finish_s; returns how many. A thread calls it about every second when
+  // idle_finish_s > 0.
+  int finish_idle_sessions();
 
   const ServerConfig& config() const { return config_; }
   SessionRegistry& sessions() { return sessions_; }
@@ -62,7 +76,9 @@ class SlamService final : public v1::Slam::Service {
  private:
   grpc::Status admit(const grpc::ServerContext* ctx) const;  // auth + shutdown
   // Finishes `s` (once; later calls return the stored outcome) with `refine`.
-  grpc::Status finish(Session& s, const mapping::RefineBudget& refine);
+  // `by` goes to the report (Session::finished_by).
+  grpc::Status finish(Session& s, const mapping::RefineBudget& refine, const char* by);
+  void finish_idle_loop();
   std::string session_dir(const std::string& session_id) const;
 
   ServerConfig config_;
@@ -70,6 +86,10 @@ class SlamService final : public v1::Slam::Service {
   SessionRegistry sessions_;
   std::unique_ptr<storage::MapStore> store_;
   std::atomic<bool> shutting_down_{false};
+  std::mutex idle_mutex_;
+  std::condition_variable idle_cv_;
+  bool stopping_ = false;
+  std::thread idle_finisher_;
 };
 
 }  // namespace rmgs::service
