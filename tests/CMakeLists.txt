@@ -105,6 +105,15 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-watch AND TARGET rm
   set_tests_properties(integration.server_overload PROPERTIES TIMEOUT 600)
 endif()
 
+# Two sessions on one stored map (the second extends the first's): ids continue, the
+# stored map de-duplicates the second walk, the merged map's PSNR holds.
+if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmgs-sim)
+  add_test(NAME integration.server_extend
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/server_extend.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_server_extend)
+  set_tests_properties(integration.server_extend PROPERTIES TIMEOUT 600)
+endif()
+
 # Fuzzing the proto -> sensors decoder: corpus replay always, a short libFuzzer run with clang.
 if(TARGET rmgs_sensors)
   add_subdirectory(fuzz)
