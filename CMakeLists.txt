@@ -79,7 +79,12 @@ function(rmgs_executable name)
   add_executable(${name} ${E_SOURCES})
   target_compile_options(${name} PRIVATE ${RMGS_WARNINGS})
   target_link_libraries(${name} PRIVATE ${E_LIBS})
+  install(TARGETS ${name} RUNTIME DESTINATION bin)  # cmake --install build --prefix /opt/rmgs
 endfunction()
+
+install(DIRECTORY config/ DESTINATION share/rmgs/config)
+install(FILES README.md DESTINATION share/doc/rmgs)
+install(FILES deploy/rmgs-server.service DESTINATION share/rmgs/deploy)
 
 add_subdirectory(proto)
 add_subdirectory(server)

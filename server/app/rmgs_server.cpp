@@ -32,9 +32,10 @@ void on_signal(int sig) {
 
 void usage(std::FILE* f) {
   std::fprintf(f,
-               "usage: rmgs-server [--config F.yaml] [--grpc-port P] [--http-port P]\n"
+               "usage: rmgs-server [--config F.yaml] [--host H] [--grpc-port P] [--http-port P]\n"
                "                   [--data-dir DIR] [--token-file F] [--log-level L]\n"
                "  --config      server settings (config/server.yaml lists every key)\n"
+               "  --host        bind address (default 127.0.0.1; 0.0.0.0: every interface)\n"
                "  --grpc-port   gRPC port (0: any free port); overrides the file\n"
                "  --http-port   viewer port (reserved: the viewer is not served yet)\n"
                "  --data-dir    maps and session outputs\n"
@@ -61,13 +62,15 @@ int port_of(core::CommandLine& cl, const std::string& v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path, data_dir, token_file, log_level = "info";
+  std::string config_path, host, data_dir, token_file, log_level = "info";
   int grpc_port = -1, http_port = -1;
   core::CommandLine cl(argc, argv, "rmgs-server");
   while (cl.next()) {
     const std::string a = cl.arg();
     if (a == "--config")
       config_path = cl.value();
+    else if (a == "--host")
+      host = cl.value();
     else if (a == "--grpc-port")
       grpc_port = port_of(cl, cl.value());
     else if (a == "--http-port")
@@ -90,6 +93,7 @@ int main(int argc, char** argv) {
     core::keep_freed_memory();
     service::ServerConfig cfg;
     if (!config_path.empty()) cfg = service::load_server_config(config_path);
+    if (!host.empty()) cfg.host = host;
     if (grpc_port >= 0) cfg.grpc_port = grpc_port;
     if (http_port >= 0) cfg.http_port = http_port;
     if (!data_dir.empty()) cfg.data_dir = data_dir;
