@@ -41,6 +41,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(SQLite3 REQUIRED)  # the map store (server/storage)
+find_package(Ceres REQUIRED)    # the loop-closure pose graph (server/loop)
+# Loop closure's k-d trees and the GICP baseline of rmgs-register (server/loop, bench/).
+find_package(PCL REQUIRED COMPONENTS common kdtree search registration io)
 
 # CUDA: AUTO builds cuda/ when nvcc is found.
 set(RMGS_HAVE_CUDA OFF)

@@ -40,6 +40,7 @@ rmgs_test_folder(render LIBS rmgs_render)
 rmgs_test_folder(mapping LIBS rmgs_mapping)
 rmgs_test_folder(storage LIBS rmgs_storage rmgs_render)
 rmgs_test_folder(eval LIBS rmgs_eval)
+rmgs_test_folder(loop LIBS rmgs_loop rmgs_storage)  # storage: PLY readers for the real pair
 rmgs_test_folder(service LIBS rmgs_service rmgs_render_backends opencv_core opencv_imgcodecs)
 rmgs_test_folder(client LIBS rmgs_client rmgs_bag)  # against an in-process fake server
 if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
