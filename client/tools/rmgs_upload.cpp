@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "bag/bag_reader.hpp"
 #include "bag/dataset_config.hpp"
@@ -30,12 +32,17 @@ using namespace rmgs;
 constexpr const char* kUsage =
     "usage: rmgs-upload BAG --server HOST:PORT --dataset D.yaml --sensors S.yaml\n"
     "                   [--rate R|max] [--token-file F] [--name NAME] [--mode auto|lio|livo]\n"
-    "                   [--extend-map MAP] [--refine-iters N]\n"
+    "                   [--extend-map MAP [--initial-pose 'TX TY TZ QX QY QZ QW']]\n"
+    "                   [--refine-iters N]\n"
     "\n"
     "Streams the bag's IMU, LiDAR and camera packets (topics from the dataset config) to the\n"
     "server as one session, with a progress bar and the live session status (frames,\n"
     "Gaussians, real-time factor, queue depths), then finishes the session (final\n"
-    "refinement, map stored) and prints the report. The last line printed is\n"
+    "refinement, map stored) and prints the report. After streaming, one line\n"
+    "  throughput: packets=<n> messages=<n> mib=<x> wall_s=<s> blocked_s=<s> packets_per_s=<x>\n"
+    "  mib_per_s=<x> unblocked_mib_per_s=<x> sensor_s=<s> x_real_time=<x>\n"
+    "(wall_s: first packet read to the server's answer; blocked_s: held by the server's\n"
+    "backpressure); the last line printed is\n"
     "  session=<id> map=<id> frames=<n> rejected=<n>\n"
     "\n"
     "  BAG               ROS1 bag\n"
@@ -47,7 +54,11 @@ constexpr const char* kUsage =
     "  --token-file F    bearer token: the first line of F (sent as authorization metadata)\n"
     "  --name NAME       session name (default: the bag's file name)\n"
     "  --mode M          auto (default: livo with a camera, else lio), lio or livo\n"
-    "  --extend-map MAP  extend a stored map instead of starting a new one\n"
+    "  --extend-map MAP  extend a stored map instead of starting a new one: the session\n"
+    "                    starts from its Gaussians and keyframes and adds to it\n"
+    "  --initial-pose P  with --extend-map: the session's first IMU pose in the stored map\n"
+    "                    (TUM order: metres, then the quaternion x y z w; spaces or commas).\n"
+    "                    Default: the session's world frame is the map's (same start)\n"
     "  --refine-iters N  final refinement iterations (default 0: the server's default)\n"
     "  -h, --help        this text\n"
     "\n"
@@ -60,10 +71,36 @@ constexpr const char* kUsage =
 
 struct Options {
   std::string bag, server, dataset, sensors, token_file, name, extend_map;
+  std::optional<core::SE3> initial_pose;
   std::string mode = "auto";
   double rate = 1.0;  // 0: max
   std::uint32_t refine_iters = 0;
 };
+
+// "TX TY TZ QX QY QZ QW" (a TUM line's pose; commas allowed): nullopt unless 7 finite numbers
+// with a quaternion of unit length (within 1e-3).
+std::optional<core::SE3> parse_tum_pose(std::string text) {
+  std::replace(text.begin(), text.end(), ',', ' ');
+  std::vector<double> v;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    while (i < text.size() && text[i] == ' ')
+      ++i;
+    std::size_t j = i;
+    while (j < text.size() && text[j] != ' ')
+      ++j;
+    if (j > i) {
+      const auto x = core::parse_decimal(text.substr(i, j - i));
+      if (!x || !std::isfinite(*x)) return std::nullopt;
+      v.push_back(*x);
+    }
+    i = j;
+  }
+  if (v.size() != 7) return std::nullopt;
+  const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
+  if (std::abs(q.norm() - 1.0) > 1e-3) return std::nullopt;
+  return core::SE3(core::SO3(q), core::Vec3(v[0], v[1], v[2]));
+}
 
 Options parse(int argc, char** argv) {
   Options o;
@@ -85,6 +122,14 @@ Options parse(int argc, char** argv) {
       o.name = cl.value();
     } else if (a == "--extend-map") {
       o.extend_map = cl.value();
+    } else if (a == "--initial-pose") {
+      const std::string v = cl.value();
+      o.initial_pose = parse_tum_pose(v);
+      if (!o.initial_pose)
+        usage_error(
+            "--initial-pose needs 7 numbers 'TX TY TZ QX QY QZ QW' with a unit "
+            "quaternion, got '" +
+            v + "'");
     } else if (a == "--mode") {
       o.mode = cl.value();
       if (o.mode != "auto" && o.mode != "lio" && o.mode != "livo")
@@ -117,6 +162,8 @@ Options parse(int argc, char** argv) {
   if (o.server.empty()) usage_error("--server is required");
   if (o.dataset.empty()) usage_error("--dataset is required");
   if (o.sensors.empty()) usage_error("--sensors is required");
+  if (o.initial_pose && o.extend_map.empty())
+    usage_error("--initial-pose is only meaningful with --extend-map");
   if (o.name.empty()) {
     const auto slash = o.bag.find_last_of('/');
     o.name = slash == std::string::npos ? o.bag : o.bag.substr(slash + 1);
@@ -147,6 +194,23 @@ std::string live_detail(const std::optional<v1::SessionStatus>& s, double blocke
   return d;
 }
 
+// One machine-readable line on the streaming phase (first packet read to the server's
+// answer to the half-close): what crossed the wire, how fast, and how long push() was held
+// by the server (backpressure). unblocked_mib_per_s is the rate over the time the client
+// was not held: what this client reads, converts and sends on its own.
+void print_throughput(const client::StreamStats& st, double wall_s, double sensor_s) {
+  const double mib = static_cast<double>(st.bytes) / (1024.0 * 1024.0);
+  const double blocked_s = std::chrono::duration<double>(st.blocked).count();
+  const auto per = [](double x, double s) { return s > 0 ? x / s : 0.0; };
+  std::printf(
+      "throughput: packets=%llu messages=%llu mib=%.2f wall_s=%.3f blocked_s=%.3f "
+      "packets_per_s=%.1f mib_per_s=%.2f unblocked_mib_per_s=%.2f sensor_s=%.3f "
+      "x_real_time=%.2f\n",
+      static_cast<unsigned long long>(st.packets), static_cast<unsigned long long>(st.messages),
+      mib, wall_s, blocked_s, per(static_cast<double>(st.packets), wall_s), per(mib, wall_s),
+      per(mib, wall_s - blocked_s), sensor_s, per(sensor_s, wall_s));
+}
+
 int run(const Options& o) {
   const sensors::SensorConfig rig = sensors::load_sensor_config(o.sensors);
   const bag::DatasetConfig dataset = bag::load_dataset_config(o.dataset);
@@ -156,8 +220,8 @@ int run(const Options& o) {
   co.target = o.server;
   if (!o.token_file.empty()) co.token = client::read_token_file(o.token_file);
   const client::SlamClient slam(co);
-  const client::SessionIds ids =
-      slam.create_session(o.name, rig, client::parse_tracking_mode(o.mode), o.extend_map);
+  const client::SessionIds ids = slam.create_session(
+      o.name, rig, client::parse_tracking_mode(o.mode), o.extend_map, o.initial_pose);
   char rate[32] = "max";
   if (o.rate > 0) std::snprintf(rate, sizeof rate, "%gx", o.rate);
   std::printf("rmgs-upload: %s -> %s: session %s, map %s%s, rig %s, %zu messages, rate %s\n",
@@ -220,6 +284,8 @@ int run(const Options& o) {
         live_detail(latest(), std::chrono::duration<double>(stream.stats().blocked).count()));
   }
   const v1::StreamSensorsResponse streamed = stream.close();
+  const double stream_wall_s =
+      n == 0 ? 0.0 : std::chrono::duration<double>(clock::now() - wall0).count();
   const auto& st = stream.stats();
   std::printf(
       "streamed: %llu packets in %llu messages (%.1f MiB), %.2f s of sensor time; server "
@@ -229,6 +295,7 @@ int run(const Options& o) {
       static_cast<unsigned long long>(streamed.accepted()),
       static_cast<unsigned long long>(streamed.rejected()),
       std::chrono::duration<double>(st.blocked).count());
+  print_throughput(st, stream_wall_s, core::to_seconds(newest - first));
   for (const auto& r : streamed.rejections())
     std::printf("  rejected %llu: %s\n", static_cast<unsigned long long>(r.count()),
                 r.reason().c_str());
