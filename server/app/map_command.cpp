@@ -20,6 +20,7 @@
 #include "sensors/sensor_config.hpp"
 #include "service/mapping_report.hpp"
 #include "service/offline_mapping.hpp"
+#include "service/pipeline_config.hpp"
 #include "storage/tum_trajectory.hpp"
 
 namespace {
@@ -152,17 +153,7 @@ int rmgs::app::run_map_command(int argc, char** argv, int first, const char* too
     service::OfflineMappingOptions opt;
     if (!o.config.empty()) {
       const core::ConfigNode root = core::ConfigNode::load_file(o.config);
-      if (auto s = root.optional_child("frontend"))
-        opt.pipeline.frontend = frontend::parse_frontend_config(*s);
-      if (auto s = root.optional_child("mapping")) {
-        opt.pipeline.mapper = mapping::parse_mapper_config(*s);
-        if (auto a = s->optional_child("actor"))
-          opt.pipeline.actor = mapping::parse_map_actor_config(*a);
-        if (auto f = s->optional_child("ffm")) opt.pipeline.ffm = mapping::parse_ffm_config(*f);
-        s->check_no_unknown_keys();
-      }
-      if (auto s = root.optional_child("render"))
-        opt.pipeline.render = render::parse_backend_config(*s);
+      service::read_pipeline_sections(root, opt.pipeline);
       root.check_no_unknown_keys();
     }
     if (!o.mode.empty()) opt.pipeline.frontend.mode = frontend::parse_frontend_mode(o.mode);

@@ -52,6 +52,11 @@ void KeyframePolicy::continue_ids(std::uint64_t next_keyframe_id, std::uint64_t 
   next_segment_id_ = next_segment_id;
 }
 
+void KeyframePolicy::move_world(const core::SE3& T) {
+  T_world_last_loopframe_ = T * T_world_last_loopframe_;
+  if (last_frame_) last_frame_->T_world_imu = T * last_frame_->T_world_imu;
+}
+
 KeyframeDecision KeyframePolicy::add(const FrameSummary& f) {
   if (finished_) throw std::logic_error("KeyframePolicy::add after finish()");
   if (last_frame_) {

@@ -87,6 +87,10 @@ class KeyframePolicy {
   // map continues its numbering). Only before the first add(), else std::logic_error.
   void continue_ids(std::uint64_t next_keyframe_id, std::uint64_t next_segment_id);
 
+  // The world frame moved (a loop correction, world ← world): the poses it compares new
+  // frames with move too, so the jump is not taken for motion.
+  void move_world(const core::SE3& T);
+
   // The segment being filled, if any.
   const std::optional<map::Segment>& open_segment() const { return open_; }
   const KeyframePolicyConfig& config() const { return config_; }

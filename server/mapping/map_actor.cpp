@@ -132,6 +132,21 @@ std::future<map::Gaussians> MapActor::request_snapshot() {
   return f;
 }
 
+std::future<MapActor::SegmentedSnapshot> MapActor::request_segmented_snapshot() {
+  Snapshot s;
+  s.segmented = std::make_shared<std::promise<SegmentedSnapshot>>();
+  std::future<SegmentedSnapshot> f = s.segmented->get_future();
+  {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    if (failed_)
+      s.segmented->set_exception(failed_);
+    else
+      queue_.push_back(std::move(s));
+  }
+  queue_cv_.notify_all();
+  return f;
+}
+
 MapActorStats MapActor::stats() const {
   std::lock_guard<std::mutex> lock(stats_mutex_);
   return stats_;
@@ -174,7 +189,12 @@ void MapActor::run() {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     failed_ = std::make_exception_ptr(std::runtime_error(std::string("MapActor: ") + e.what()));
     for (Command& c : queue_)
-      if (auto* snap = std::get_if<Snapshot>(&c)) snap->promise.set_exception(failed_);
+      if (auto* snap = std::get_if<Snapshot>(&c)) {
+        if (snap->segmented)
+          snap->segmented->set_exception(failed_);
+        else
+          snap->promise.set_exception(failed_);
+      }
     queue_.clear();
   }
 }
@@ -221,7 +241,10 @@ void MapActor::apply(Correction& c) {
 }
 
 void MapActor::apply(Snapshot& c) {
-  c.promise.set_value(backend_->snapshot());
+  if (c.segmented)
+    c.segmented->set_value({backend_->snapshot(), backend_->segment_ids()});
+  else
+    c.promise.set_value(backend_->snapshot());
 }
 
 void MapActor::update_frozen() {

@@ -134,6 +134,13 @@ class MapActor {
   // If the actor thread died on an exception (stats().error), the future holds a
   // std::runtime_error instead of blocking.
   std::future<map::Gaussians> request_snapshot();
+  // The same, with the segment id of each Gaussian (for loop closure's source and target
+  // sets); the copy is taken between two iterations, so the optimizer barely pauses.
+  struct SegmentedSnapshot {
+    map::Gaussians gaussians;
+    std::vector<std::uint32_t> segment_ids;  // one per Gaussian
+  };
+  std::future<SegmentedSnapshot> request_segmented_snapshot();
 
   // Consistent copy, any thread.
   MapActorStats stats() const;
@@ -174,6 +181,7 @@ class MapActor {
   };
   struct Snapshot {
     std::promise<map::Gaussians> promise;
+    std::shared_ptr<std::promise<SegmentedSnapshot>> segmented;  // set: that one instead
   };
   using Command = std::variant<Insert, Correction, Snapshot>;
 

@@ -176,6 +176,39 @@ void Mapper::continue_map(const map::Gaussians& existing, std::uint64_t next_key
   sky_index_.insert(existing);
 }
 
+void Mapper::move_world(const core::SE3& T) {
+  const Eigen::Matrix3d R = T.rotation().matrix();
+  const auto move_points = [&](std::vector<map::WorldPoint>& pts) {
+    for (map::WorldPoint& p : pts) {
+      p.p = T * p.p;
+      p.cov = R * p.cov * R.transpose();
+    }
+  };
+  const auto move_keyframes = [&](std::vector<map::Keyframe>& kfs) {
+    for (map::Keyframe& k : kfs) {
+      k.T_world_imu = T * k.T_world_imu;
+      k.T_world_camera = T * k.T_world_camera;
+    }
+  };
+  move_points(before_first_);
+  move_keyframes(held_out_before_first_);
+  if (open_) {
+    move_points(open_->points);
+    move_keyframes(open_->keyframes);
+    const Eigen::Matrix3f Rf = R.cast<float>();
+    const Eigen::Vector3f tf = T.translation().cast<float>();
+    const Eigen::Quaternionf qT = T.rotation().quaternion().cast<float>();
+    map::Gaussians& g = open_->sky;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      g.means[i] = Rf * g.means[i] + tf;
+      const Eigen::Vector4f& r = g.rotations[i];
+      const Eigen::Quaternionf q = qT * Eigen::Quaternionf(r[0], r[1], r[2], r[3]);
+      g.rotations[i] = Eigen::Vector4f(q.w(), q.x(), q.y(), q.z());
+    }
+  }
+  policy_.move_world(T);
+}
+
 void Mapper::finish() {
   if (finished_) return;
   policy_.finish();

@@ -146,6 +146,17 @@ class Mapper {
   void continue_map(const map::Gaussians& existing, std::uint64_t next_keyframe_id,
                     std::uint64_t next_segment_id);
 
+  // A loop correction moved the world (world ← world): what the mapper holds for segments
+  // not yet sent (the open segment's points, keyframes and sky, points and held-out
+  // keyframes before the first keyframe) and the keyframe policy's poses move by T, so the
+  // segment lands in the corrected frame as its later frames do.
+  void move_world(const core::SE3& T);
+  // The segment a frame added now would go to (nullopt before the first keyframe: segment
+  // of the first loopframe then).
+  std::optional<std::uint64_t> open_segment_id() const {
+    return open_ ? std::optional<std::uint64_t>(open_->id) : std::nullopt;
+  }
+
   const MapperStats& stats() const { return stats_; }
   const std::vector<SegmentReport>& segment_reports() const { return reports_; }
   // Every held-out keyframe so far (images at the training resolution), for evaluation.

@@ -147,6 +147,34 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
                    {"inserted", rv.inserted},
                    {"map_before", rv.map_before},
                    {"added_ratio", rv.added_ratio}};
+  {
+    const loop::LoopClosureStats& l = r.loop;
+    json loops = json::array();
+    for (const loop::LoopClosure& c : l.loops)
+      loops.push_back({{"from", c.from},
+                       {"to", c.to},
+                       {"to_stored_map", c.to_stored_map},
+                       {"correction_m", c.correction_m},
+                       {"correction_deg", c.correction_deg},
+                       {"rmse_m", c.rmse_m},
+                       {"inliers", c.inliers},
+                       {"source", c.source},
+                       {"target", c.target},
+                       {"seconds", c.seconds}});
+    const double total = r.total_wall_s > 0 ? r.total_wall_s : r.live_wall_s;
+    j["loop_closure"] = {{"events", l.events},
+                         {"events_with_candidates", l.with_candidates},
+                         {"candidates_tried", l.candidates_tried},
+                         {"accepted", l.accepted},
+                         {"rejections", l.rejections},
+                         {"loops", loops},
+                         {"segments_corrected", l.segments_corrected},
+                         {"aligned_to_stored_map", l.aligned_to_stored},
+                         {"busy_s", l.busy_s},
+                         {"max_event_s", l.max_event_s},
+                         {"share_of_runtime", total > 0 ? l.busy_s / total : 0.0},
+                         {"error", l.error}};
+  }
   json growth = json::array();
   for (const GrowthSample& g : r.growth)
     growth.push_back({{"wall_s", g.wall_s},
@@ -177,6 +205,8 @@ nlohmann::json write_mapping_outputs(const std::string& dir, const RunDescriptio
 
   storage::write_gaussian_ply(path("map.ply"), r.gaussians);
   storage::write_tum_trajectory(path("trajectory.tum"), r.trajectory);
+  if (r.loop.accepted > 0)  // the poses before the loop corrections, for comparison
+    storage::write_tum_trajectory(path("trajectory_odometry.tum"), r.trajectory_as_mapped);
   nlohmann::json report = mapping_report_json(d, r, heldout);
   report.update(extra);
   open_out(path("report.json")) << report.dump(2) << "\n";

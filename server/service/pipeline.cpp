@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <stdexcept>
 #include <utility>
 
@@ -121,8 +122,10 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
         [this](map::Gaussians g, std::uint32_t id, std::vector<map::Keyframe> kfs,
                const mapping::CameraIntrinsics& in) {
           if (observer_) observer_(g, id, kfs, in);
+          if (loop_) post_loopframe(id, kfs, in);  // queued: handled after this insert
           actor_->insert_segment(std::move(g), id, std::move(kfs), in);
         });
+    if (config.loop.enabled) start_loop_closure(config, seed);
     if (!seed.empty()) {
       map::Gaussians stored(seed.segments.front().gaussians.sh_degree);
       for (const SeedSegment& sg : seed.segments)
@@ -147,6 +150,8 @@ Pipeline::~Pipeline() {
   frames_.close();
   if (frontend_thread_.joinable()) frontend_thread_.join();
   if (mapper_thread_.joinable()) mapper_thread_.join();
+  // Before the optimizer: the loop closer may be waiting for a snapshot from it.
+  if (loop_) loop_->stop();
   if (actor_) actor_->stop();
 }
 
@@ -239,11 +244,36 @@ void Pipeline::mapper_loop() {
       if (!T_map_session_)
         T_map_session_ =
             T_map_first_imu_ ? *T_map_first_imu_ * f->T_world_imu.inverse() : core::SE3();
+      {
+        // A loop correction since the last frame: new frames, and what the mapper holds
+        // for segments not yet sent, move into the corrected frame.
+        std::lock_guard<std::mutex> lock(world_mutex_);
+        if (pending_world_) {
+          T_map_session_ = *pending_world_ * *T_map_session_;
+          if (mapper_) mapper_->move_world(*pending_world_);
+          pending_world_.reset();
+        }
+      }
+      FrameRecord rec;
+      rec.stamp = f->stamp;
+      rec.T_odom = f->T_world_imu;
+      // [δθ, δp] (the filter's order) → ξ = [ρ; φ] (se3.hpp's).
+      rec.cov_xi.topLeftCorner<3, 3>() = f->pose_cov.bottomRightCorner<3, 3>();
+      rec.cov_xi.bottomRightCorner<3, 3>() = f->pose_cov.topLeftCorner<3, 3>();
+      rec.cov_xi.topRightCorner<3, 3>() = f->pose_cov.bottomLeftCorner<3, 3>();
+      rec.cov_xi.bottomLeftCorner<3, 3>() = f->pose_cov.topRightCorner<3, 3>();
+      const std::uint64_t frame_id = f->frame_id;
       mapping::MapperFrame m = to_mapper_frame(std::move(*f));
       move_to_world(*T_map_session_, &m);
       const storage::StampedPose pose{m.stamp, m.T_world_imu};
       trajectory_.push_back(pose);
-      if (mapper_) mapper_->add(std::move(m));
+      rec.T_mapped = m.T_world_imu;
+      frame_index_[frame_id] = frames_seen_.size();
+      frames_seen_.push_back(rec);
+      if (mapper_) {
+        mapper_->add(std::move(m));
+        frames_seen_.back().segment = mapper_->open_segment_id();
+      }
       const double wall = wall_s();
       std::lock_guard<std::mutex> lock(status_mutex_);
       ++status_.frames;
@@ -283,6 +313,11 @@ PipelineStatus Pipeline::status() const {
   s.optimizer_iterations = a.iterations + a.refine_iterations;
   s.last_loss = a.refine_iterations > 0 ? a.refine_last_loss : a.last_loss;
   if (!a.error.empty()) s.errors.push_back("optimizer: " + a.error);
+  if (loop_) {
+    const loop::LoopClosureStats l = loop_->stats();
+    s.loop_closures = std::uint32_t(l.accepted);
+    if (!l.error.empty()) s.errors.push_back("loop closure: " + l.error);
+  }
   return s;
 }
 
@@ -324,7 +359,13 @@ PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
     res.packets = status_.packets_accepted;
     res.rejected = status_.packets_rejected;
   }
-  res.trajectory = std::move(trajectory_);
+  if (loop_) {  // every segment's loop query done before the optimizer stops
+    loop_->drain();
+    loop_->stop();
+    res.loop = loop_->stats();
+  }
+  res.trajectory = loop_ ? corrected_trajectory() : trajectory_;
+  res.trajectory_as_mapped = std::move(trajectory_);
   if (!actor_) {  // tracking only
     std::lock_guard<std::mutex> lock(status_mutex_);
     status_.state = PipelineState::kFinished;
@@ -376,6 +417,90 @@ PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
     status_.state = PipelineState::kFinished;
   }
   return res;
+}
+
+void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& seed) {
+  loop::MapAccess access;
+  access.snapshot = [this] {
+    mapping::MapActor::SegmentedSnapshot s = actor_->request_segmented_snapshot().get();
+    return loop::MapAccess::Snapshot{std::move(s.gaussians), std::move(s.segment_ids)};
+  };
+  access.correct_segment = [this](std::uint32_t segment, const core::SE3& T) {
+    actor_->apply_correction(segment, T);
+  };
+  access.correct_world = [this](const core::SE3& T) {
+    std::lock_guard<std::mutex> lock(world_mutex_);
+    pending_world_ = pending_world_ ? T * *pending_world_ : T;
+  };
+  loop_ = std::make_unique<loop::LoopCloser>(config.loop, std::move(access));
+  for (const SeedSegment& sg : seed.segments) {
+    loop::LoopframeEvent e;
+    e.segment_id = sg.id;
+    for (const map::Keyframe& k : sg.keyframes) {
+      if (k.held_out) continue;
+      map::Keyframe pose_only = k;
+      pose_only.rgb.clear();
+      pose_only.depth.clear();
+      e.keyframes.push_back(std::move(pose_only));
+    }
+    const auto lf = std::find_if(sg.keyframes.begin(), sg.keyframes.end(),
+                                 [](const map::Keyframe& k) { return k.is_loopframe; });
+    if (lf == sg.keyframes.end()) continue;  // no opening loopframe stored: not a node
+    e.loopframe_id = lf->id;
+    e.stamp = lf->stamp;
+    e.T_world_imu = e.T_odom_imu = lf->T_world_imu;
+    e.intrinsics = {sg.intrinsics.fx, sg.intrinsics.fy, sg.intrinsics.cx, sg.intrinsics.cy};
+    loop_->add_stored(e);
+  }
+  loop_->start();
+}
+
+void Pipeline::post_loopframe(std::uint32_t segment, const std::vector<map::Keyframe>& keyframes,
+                              const mapping::CameraIntrinsics& in) {
+  loop::LoopframeEvent e;
+  e.segment_id = segment;
+  e.intrinsics = {in.fx, in.fy, in.cx, in.cy};
+  const map::Keyframe* opening = nullptr;
+  for (const map::Keyframe& k : keyframes) {
+    if (k.held_out) continue;
+    if (k.is_loopframe && !opening) opening = &k;
+    map::Keyframe pose_only;
+    pose_only.id = k.id;
+    pose_only.frame_id = k.frame_id;
+    pose_only.stamp = k.stamp;
+    pose_only.T_world_imu = k.T_world_imu;
+    pose_only.T_world_camera = k.T_world_camera;
+    pose_only.width = k.width;
+    pose_only.height = k.height;
+    pose_only.segment_id = segment;
+    e.keyframes.push_back(std::move(pose_only));
+  }
+  if (!opening) return;  // not opened by a loopframe: no node for it
+  e.loopframe_id = opening->id;
+  e.stamp = opening->stamp;
+  e.T_world_imu = opening->T_world_imu;
+  const auto it = frame_index_.find(opening->frame_id);
+  if (it == frame_index_.end()) return;
+  e.T_odom_imu = frames_seen_[it->second].T_odom;
+  e.odometry_covariance = frames_seen_[it->second].cov_xi;
+  loop_->post(std::move(e));
+}
+
+storage::TumTrajectory Pipeline::corrected_trajectory() const {
+  const std::map<std::uint32_t, loop::NodePoses> nodes = loop_->session_nodes();
+  storage::TumTrajectory out;
+  out.reserve(frames_seen_.size());
+  for (const FrameRecord& r : frames_seen_) {
+    // Frames before the first keyframe went to the first segment.
+    auto it = r.segment ? nodes.find(std::uint32_t(*r.segment)) : nodes.begin();
+    if (it == nodes.end()) {
+      out.push_back({r.stamp, r.T_mapped});
+      continue;
+    }
+    const loop::NodePoses& n = it->second;
+    out.push_back({r.stamp, n.T_world * n.T_odom.inverse() * r.T_odom});
+  }
+  return out;
 }
 
 }  // namespace rmgs::service

@@ -28,6 +28,7 @@
 #include "frontend/frontend_config.hpp"
 #include "frontend/frontend_frame.hpp"
 #include "frontend/posed_frames.hpp"
+#include "loop/loop_closer.hpp"
 #include "mapping/ffm/ffm_config.hpp"
 #include "mapping/map_actor.hpp"
 #include "mapping/mapper.hpp"
@@ -46,6 +47,7 @@ struct PipelineConfig {
   mapping::MapActorConfig actor;
   mapping::FfmConfig ffm;  // model_path empty: no model
   render::BackendConfig render;
+  loop::LoopClosureConfig loop;  // runs in mapping sessions with loop.enabled
   // Chosen: ~2 s of a 200 Hz IMU + 10 Hz LiDAR + 10 Hz camera stream; the queues hold
   // packets and frames, so memory stays bounded by these counts times their sizes.
   std::size_t ingest_capacity = 512;
@@ -77,7 +79,7 @@ struct PipelineStatus {
   std::size_t gaussians = 0;
   std::uint64_t optimizer_iterations = 0;
   double last_loss = 0;
-  std::uint32_t loop_closures = 0;  // loop closure is not wired yet (issue 7)
+  std::uint32_t loop_closures = 0;  // accepted loops
   // Wall time spent over sensor time covered so far (<= 1 keeps up); 0 before data.
   double real_time_factor = 0;
   std::optional<storage::StampedPose> latest_pose;  // T_world_imu of the latest frame
@@ -111,7 +113,12 @@ struct PipelineResult {
   mapping::MapActorStats actor;  // after refinement
   mapping::RefineReport refine;
   std::vector<GrowthSample> growth;
-  storage::TumTrajectory trajectory;                       // T_world_imu per frame
+  // T_world_imu per frame, with every loop correction applied: each frame keeps its
+  // odometry pose relative to its segment's loopframe, attached to that loopframe's final
+  // pose (without loop closure: the poses as mapped).
+  storage::TumTrajectory trajectory;
+  storage::TumTrajectory trajectory_as_mapped;             // the poses when each frame was mapped
+  loop::LoopClosureStats loop;                             // empty when loop closure did not run
   map::Gaussians gaussians;                                // the final map
   std::vector<std::uint32_t> gaussian_segments;            // segment id of each Gaussian
   std::vector<mapping::MapActor::HeldOutRender> held_out;  // at training resolution
@@ -167,6 +174,11 @@ class Pipeline {
   class FrameSource;
   void frontend_loop();
   void mapper_loop();
+  void start_loop_closure(const PipelineConfig& config, const MapSeed& seed);
+  // The loop closer's event for a segment just sent to the optimizer (mapper thread).
+  void post_loopframe(std::uint32_t segment, const std::vector<map::Keyframe>& keyframes,
+                      const mapping::CameraIntrinsics& in);
+  storage::TumTrajectory corrected_trajectory() const;  // after the loop closer stopped
   void fail(const std::string& stage, const std::string& what);
   double wall_s() const;
 
@@ -180,6 +192,17 @@ class Pipeline {
   // from the seed's T_map_first_imu, identity otherwise.
   std::optional<core::SE3> T_map_first_imu_;
   std::optional<core::SE3> T_map_session_;
+  std::unique_ptr<loop::LoopCloser> loop_;
+  std::mutex world_mutex_;                  // pending_world_: loop thread → mapper thread
+  std::optional<core::SE3> pending_world_;  // corrections not yet applied to new frames
+  struct FrameRecord {
+    core::TimeNs stamp = 0;
+    core::SE3 T_mapped, T_odom;
+    core::Mat6 cov_xi;                     // front-end covariance, ξ = [ρ; φ] order
+    std::optional<std::uint64_t> segment;  // the segment its points went to
+  };
+  std::vector<FrameRecord> frames_seen_;              // mapper thread; every frame
+  std::map<std::uint64_t, std::size_t> frame_index_;  // frame id → frames_seen_ slot
 
   sensors::StreamOrderCheck order_;  // push() side
   core::BoundedQueue<sensors::SensorPacket> ingest_;

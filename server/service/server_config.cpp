@@ -3,8 +3,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
-#include "frontend/frontend_config.hpp"
-#include "mapping/ffm/ffm_config.hpp"
+#include "service/pipeline_config.hpp"
 
 namespace rmgs::service {
 
@@ -33,15 +32,7 @@ ServerConfig parse_server_config(const core::ConfigNode& root) {
     c.pipeline.ingest_capacity = std::size_t(
         s->get_in_range<int>("ingest_capacity", int(c.pipeline.ingest_capacity), 1, 1000000));
   }
-  if (auto s = root.optional_child("frontend"))
-    c.pipeline.frontend = frontend::parse_frontend_config(*s);
-  if (auto s = root.optional_child("mapping")) {
-    c.pipeline.mapper = mapping::parse_mapper_config(*s);
-    if (auto a = s->optional_child("actor")) c.pipeline.actor = mapping::parse_map_actor_config(*a);
-    if (auto f = s->optional_child("ffm")) c.pipeline.ffm = mapping::parse_ffm_config(*f);
-    s->check_no_unknown_keys();
-  }
-  if (auto s = root.optional_child("render")) c.pipeline.render = render::parse_backend_config(*s);
+  read_pipeline_sections(root, c.pipeline);
   root.check_no_unknown_keys();
   return c;
 }

@@ -20,6 +20,7 @@
 //   frontend: ...                 config/frontend.yaml's section
 //   mapping: ...                  config/mapping.yaml's section (with actor:, ffm:)
 //   render: ...                   config/mapping.yaml's render section
+//   loop: ...                     config/mapping.yaml's loop section
 #pragma once
 
 #include <cstdint>

@@ -1,0 +1,418 @@
+#include "loop/loop_closer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/log.hpp"
+#include "loop/gaussian_gicp.hpp"
+#include "loop/registration_cloud.hpp"
+#include "loop/source_set.hpp"
+
+namespace rmgs::loop {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+double angle_deg(const core::SE3& T) {
+  return T.rotation().log().norm() * kRadToDeg;
+}
+
+// The odometry edge's information: the front-end's covariance at the loopframe with its
+// standard deviations floored (the filter is confident relative to its local map, which
+// itself drifts).
+core::Mat6 odometry_information(const core::Mat6& cov, const LoopClosureConfig& c) {
+  core::Mat6 s = 0.5 * (cov + cov.transpose());
+  const double t2 = c.odometry_min_sigma_m * c.odometry_min_sigma_m;
+  const double r = c.odometry_min_sigma_deg / kRadToDeg;
+  for (int i = 0; i < 6; ++i)
+    s(i, i) = std::max(s(i, i), i < 3 ? t2 : r * r);
+  Eigen::LLT<core::Mat6> llt(s);
+  if (llt.info() != Eigen::Success) {  // not positive definite: keep the floors only
+    s.setZero();
+    for (int i = 0; i < 6; ++i)
+      s(i, i) = i < 3 ? t2 : r * r;
+    return s.inverse();
+  }
+  return llt.solve(core::Mat6::Identity());
+}
+
+}  // namespace
+
+LoopCloser::LoopCloser(const LoopClosureConfig& config, MapAccess access)
+    : config_(config), access_(std::move(access)), graph_(config.graph) {
+  config_.check();
+  if (!access_.snapshot || !access_.correct_segment || !access_.correct_world)
+    throw std::invalid_argument("LoopCloser: every map access function is required");
+}
+
+LoopCloser::~LoopCloser() {
+  stop();
+}
+
+void LoopCloser::add_stored(const LoopframeEvent& e) {
+  if (thread_.joinable()) throw std::logic_error("LoopCloser::add_stored after start()");
+  Node n;
+  n.id = e.loopframe_id;
+  n.segment = e.segment_id;
+  n.index = order_.size();
+  n.stored = true;
+  n.stamp = e.stamp;
+  n.T_world = e.T_world_imu;
+  n.T_odom = e.T_odom_imu;
+  n.keyframes = e.keyframes;
+  n.intrinsics = e.intrinsics;
+  graph_.add_node(n.id, n.T_world);
+  graph_.set_fixed(n.id);
+  candidates_.add({n.id, std::uint64_t(n.index), n.stamp, n.T_world.translation(), true});
+  order_.push_back(n.id);
+  nodes_[n.id] = std::move(n);
+  has_stored_ = true;
+}
+
+void LoopCloser::start() {
+  if (thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = false;
+  }
+  thread_ = std::thread([this] { run(); });
+}
+
+void LoopCloser::post(LoopframeEvent e) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!stats_.error.empty()) return;  // the thread is gone
+    queue_.push_back(std::move(e));
+  }
+  cv_.notify_all();
+}
+
+void LoopCloser::drain() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait(lock, [this] {
+    return (queue_.empty() && !busy_) || !stats_.error.empty() || !thread_.joinable();
+  });
+}
+
+void LoopCloser::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  std::lock_guard<std::mutex> lock(mutex_);
+  queue_.clear();
+  cv_.notify_all();
+}
+
+LoopClosureStats LoopCloser::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+std::map<std::uint32_t, NodePoses> LoopCloser::session_nodes() const {
+  if (thread_.joinable()) throw std::logic_error("LoopCloser::session_nodes while running");
+  std::map<std::uint32_t, NodePoses> out;
+  for (const auto& [id, n] : nodes_)
+    if (!n.stored) out[n.segment] = {n.T_world, n.T_odom};
+  return out;
+}
+
+void LoopCloser::run() {
+  for (;;) {
+    LoopframeEvent e;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      e = std::move(queue_.front());
+      queue_.pop_front();
+      busy_ = true;
+    }
+    const auto t0 = Clock::now();
+    try {
+      handle(e);
+    } catch (const std::exception& ex) {
+      spdlog::error("loop closure stopped: {}", ex.what());
+      std::lock_guard<std::mutex> lock(mutex_);
+      stats_.error = ex.what();
+      busy_ = false;
+      queue_.clear();
+      cv_.notify_all();
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double s = seconds_since(t0);
+    stats_.busy_s += s;
+    stats_.max_event_s = std::max(stats_.max_event_s, s);
+    busy_ = false;
+    cv_.notify_all();
+  }
+}
+
+void LoopCloser::reject(const std::string& why) {
+  spdlog::info("loop candidate rejected: {}", why);
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.rejections[why];
+}
+
+void LoopCloser::handle(const LoopframeEvent& e) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.events;
+  }
+  if (nodes_.count(e.loopframe_id))
+    throw std::invalid_argument("LoopCloser: loopframe " + std::to_string(e.loopframe_id) +
+                                " posted twice");
+  Node n;
+  n.id = e.loopframe_id;
+  n.segment = e.segment_id;
+  n.index = order_.size();
+  n.stamp = e.stamp;
+  n.T_world = e.T_world_imu;
+  n.T_odom = e.T_odom_imu;
+  n.keyframes = e.keyframes;
+  n.intrinsics = e.intrinsics;
+  graph_.add_node(n.id, n.T_world);
+  if (last_session_node_) {
+    const Node& prev = nodes_.at(*last_session_node_);
+    const core::SE3 rel = prev.T_odom.inverse() * n.T_odom;
+    n.path_m = prev.path_m + rel.translation().norm();
+    graph_.add_odometry_edge(prev.id, n.id, rel,
+                             odometry_information(e.odometry_covariance, config_));
+  }
+  last_session_node_ = n.id;
+  order_.push_back(n.id);
+  nodes_[n.id] = n;
+  candidates_.add({n.id, std::uint64_t(n.index), n.stamp, n.T_world.translation(), false});
+  if (!config_.enabled) return;
+
+  // Nearest first: the session's own history, and the stored map's loopframes (farther out
+  // while the session is not aligned to it yet).
+  const bool unaligned = has_stored_ && !stats().aligned_to_stored;
+  CandidateQuery q;
+  q.radius_m = config_.candidate_radius_m;
+  q.skip_recent_count = std::size_t(config_.skip_recent);
+  q.min_time_gap_s = config_.min_time_gap_s;
+  std::vector<LoopCandidate> found = candidates_.query(n.id, q);
+  if (unaligned) {  // the stored map's loopframes from farther out, nearest first
+    q.radius_m = config_.stored_candidate_radius_m;
+    std::vector<LoopCandidate> far = candidates_.query(n.id, q);
+    std::vector<LoopCandidate> merged;
+    for (const LoopCandidate& c : far)
+      if (c.stored) merged.push_back(c);
+    for (const LoopCandidate& c : found)
+      if (!c.stored) merged.push_back(c);
+    std::stable_sort(
+        merged.begin(), merged.end(),
+        [](const LoopCandidate& a, const LoopCandidate& b) { return a.distance_m < b.distance_m; });
+    found = std::move(merged);
+  }
+  if (found.empty()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.with_candidates;
+  }
+  std::optional<MapAccess::Snapshot> snap;
+  int tried = 0;
+  for (const LoopCandidate& c : found) {
+    if (tried >= config_.max_attempts) break;
+    ++tried;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.candidates_tried;
+    }
+    if (!snap) snap = access_.snapshot();
+    if (try_candidate(nodes_.at(n.id), nodes_.at(c.id), *snap)) break;
+  }
+}
+
+bool LoopCloser::try_candidate(const Node& cur, const Node& cand, MapAccess::Snapshot& snap) {
+  const auto t0 = Clock::now();
+  // Source: the current segment near its keyframes; target: what the candidate's keyframes
+  // (and their neighbours') see, without the source segment.
+  std::vector<std::size_t> src = segment_source_set(snap.gaussians, snap.segment_ids, cur.segment,
+                                                    cur.keyframes, config_.target_max_distance_m);
+  src = thin_by_voxel(snap.gaussians, src, config_.voxel_m);
+  if (src.size() < config_.min_source) {
+    reject("source set too small");
+    return false;
+  }
+  std::vector<map::Keyframe> views;
+  PinholeIntrinsics in = cand.intrinsics;
+  const std::size_t lo = cand.index >= std::size_t(config_.target_segments_around)
+                             ? cand.index - std::size_t(config_.target_segments_around)
+                             : 0;
+  for (std::size_t i = lo;
+       i <= cand.index + std::size_t(config_.target_segments_around) && i < order_.size(); ++i) {
+    const Node& m = nodes_.at(order_[i]);
+    if (m.stored != cand.stored || m.id == cur.id) continue;  // the same map's neighbours only
+    views.insert(views.end(), m.keyframes.begin(), m.keyframes.end());
+  }
+  TargetSetConfig tc;
+  tc.d_max_m = config_.target_max_distance_m;
+  std::vector<std::size_t> tgt =
+      target_set(snap.gaussians, snap.segment_ids, views, in, {cur.segment}, tc);
+  tgt = thin_by_voxel(snap.gaussians, tgt, config_.voxel_m);
+  if (tgt.size() < config_.min_target) {
+    reject("target set too small");
+    return false;
+  }
+
+  if (spdlog::should_log(spdlog::level::debug)) {
+    const auto centroid = [&](const std::vector<std::size_t>& idx) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (const std::size_t i : idx)
+        c += snap.gaussians.means[i].cast<double>();
+      return Eigen::Vector3d(c / double(std::max<std::size_t>(1, idx.size())));
+    };
+    const Eigen::Vector3d a = centroid(src), b = centroid(tgt);
+    spdlog::debug(
+        "loop {} -> {}: source centroid ({:.1f} {:.1f} {:.1f}), target ({:.1f} {:.1f} "
+        "{:.1f}), loopframes at ({:.1f} {:.1f}) and ({:.1f} {:.1f})",
+        cur.id, cand.id, a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), cur.T_world.translation().x(),
+        cur.T_world.translation().y(), cand.T_world.translation().x(),
+        cand.T_world.translation().y());
+  }
+  const RegistrationCloud source = cloud_from_gaussians(snap.gaussians, src);
+  const GicpTarget target(cloud_from_gaussians(snap.gaussians, tgt));
+  GicpConfig coarse = config_.gicp;
+  coarse.max_correspondence_m =
+      std::max(config_.coarse_max_correspondence_m, config_.gicp.max_correspondence_m);
+  const GicpResult c1 = register_gaussian_gicp(source, target, core::SE3(), coarse);
+  const GicpResult fine = register_gaussian_gicp(source, target, c1.T_target_source, config_.gicp);
+  spdlog::debug(
+      "loop {} -> {}: source {}, target {}, coarse {} it, fine {} it, rmse {:.3f} m, "
+      "inliers {:.2f}, converged {}",
+      cur.id, cand.id, src.size(), tgt.size(), c1.iterations, fine.iterations, fine.rmse_m,
+      fine.inlier_ratio, fine.converged);
+  if (fine.inliers < config_.gicp.min_inliers) {
+    reject("no overlap");
+    return false;
+  }
+  if (!fine.converged) {
+    reject("registration did not converge");
+    return false;
+  }
+  if (!is_accepted(fine, config_.acceptance)) {
+    reject(fine.inlier_ratio < config_.acceptance.min_inlier_ratio ? "too little overlap"
+                                                                   : "residual too large");
+    return false;
+  }
+  // How far the loop moves the current loopframe (world ← world correction applied to it).
+  const core::SE3& C = fine.T_target_source;
+  const core::SE3 moved = C * cur.T_world;
+  const double dist_m = (moved.translation() - cur.T_world.translation()).norm();
+  const double dist_deg = angle_deg(moved * cur.T_world.inverse());
+  const bool cross = cand.stored && !stats().aligned_to_stored;
+  const double allowed_m = cross
+                               ? config_.stored_candidate_radius_m
+                               : config_.max_correction_m + config_.max_correction_drift_ratio *
+                                                                std::abs(cur.path_m - cand.path_m);
+  if (dist_m > allowed_m || (!cross && dist_deg > config_.max_correction_deg)) {
+    reject("correction larger than the drift allows");
+    return false;
+  }
+
+  if (cross) move_session(C);  // the session joins the stored map's frame
+  const Node& now = nodes_.at(cur.id);
+  // Loop edge cand → cur: T_cand⁻¹ · (C · T_cur) (after an alignment, C is already applied).
+  const core::SE3 T_cur = cross ? now.T_world : moved;
+  const core::SE3 meas = cand.T_world.inverse() * T_cur;
+  // The registration's information is for a right perturbation of C; the edge's is for one
+  // of the measurement: C Exp(ξ) T_cur = C T_cur Exp(Ad(T_cur⁻¹) ξ), so Λ = Adᵀ H Ad with
+  // Ad = Ad(T_cur).
+  const core::Mat6 Ad = T_cur.adjoint();
+  core::Mat6 info = config_.loop_information_scale * (Ad.transpose() * fine.information * Ad);
+  info = 0.5 * (info + info.transpose()) + 1e-6 * core::Mat6::Identity();
+  const EdgeId edge = graph_.add_loop_edge(cand.id, cur.id, meas, info);
+  const PoseGraphSolution sol = graph_.solve(config_.solve);
+  if (!sol.report.usable) {
+    graph_.remove_edge(edge);
+    reject("pose graph failed: " + sol.report.message);
+    return false;
+  }
+  apply_solution(sol);
+
+  LoopClosure l;
+  l.from = cand.id;
+  l.to = cur.id;
+  l.to_stored_map = cand.stored;
+  l.correction_m = dist_m;
+  l.correction_deg = dist_deg;
+  l.rmse_m = fine.rmse_m;
+  l.inliers = fine.inliers;
+  l.source = src.size();
+  l.target = tgt.size();
+  l.seconds = seconds_since(t0);
+  spdlog::info(
+      "loop closed: loopframe {} -> {}{}: moved {:.3f} m / {:.2f} deg, rmse {:.3f} m, {} of {} "
+      "inliers, {:.2f} s",
+      cur.id, cand.id, cand.stored ? " (stored map)" : "", dist_m, dist_deg, fine.rmse_m,
+      fine.inliers, src.size(), l.seconds);
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.accepted;
+  stats_.loops.push_back(l);
+  return true;
+}
+
+void LoopCloser::apply_solution(const PoseGraphSolution& sol) {
+  const double min_rad = config_.min_correction_deg / kRadToDeg;
+  std::uint64_t moved = 0;
+  for (const auto& [id, u] : sol.nodes) {
+    Node& n = nodes_.at(id);
+    if (n.stored) continue;
+    const core::SE3& C = u.T_correction;
+    n.T_world = u.T_world_node;
+    if (C.translation().norm() < config_.min_correction_m && C.rotation().log().norm() < min_rad)
+      continue;
+    for (map::Keyframe& k : n.keyframes) {
+      k.T_world_camera = C * k.T_world_camera;
+      k.T_world_imu = C * k.T_world_imu;
+    }
+    candidates_.update_position(id, n.T_world.translation());
+    access_.correct_segment(n.segment, C);
+    ++moved;
+  }
+  // Frames after the newest node follow its correction.
+  if (last_session_node_) {
+    const auto it = sol.nodes.find(*last_session_node_);
+    if (it != sol.nodes.end()) access_.correct_world(it->second.T_correction);
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_.segments_corrected += moved;
+}
+
+void LoopCloser::move_session(const core::SE3& C) {
+  std::uint64_t moved = 0;
+  for (auto& [id, n] : nodes_) {
+    if (n.stored) continue;
+    n.T_world = C * n.T_world;
+    graph_.set_pose(id, n.T_world);
+    for (map::Keyframe& k : n.keyframes) {
+      k.T_world_camera = C * k.T_world_camera;
+      k.T_world_imu = C * k.T_world_imu;
+    }
+    candidates_.update_position(id, n.T_world.translation());
+    access_.correct_segment(n.segment, C);
+    ++moved;
+  }
+  access_.correct_world(C);
+  spdlog::info("session aligned to the stored map: moved {:.2f} m / {:.1f} deg",
+               C.translation().norm(), angle_deg(C));
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_.aligned_to_stored = true;
+  stats_.alignment = C;
+  stats_.segments_corrected += moved;
+}
+
+}  // namespace rmgs::loop

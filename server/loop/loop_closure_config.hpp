@@ -1,0 +1,74 @@
+// Settings of loop closure on the Gaussian map (PAPER.md Sec. III-D; config key `loop:` in
+// config/mapping.yaml and config/server.yaml). Distances in metres, angles in degrees,
+// times in seconds.
+#pragma once
+
+#include "core/config_node.hpp"
+#include "loop/gaussian_gicp.hpp"
+#include "loop/pose_graph.hpp"
+
+namespace rmgs::loop {
+
+struct LoopClosureConfig {
+  bool enabled = true;
+  // Candidates: historical loopframes within this distance of the current one (corrected
+  // positions), skipping the `skip_recent` latest loopframes and those less than
+  // `min_time_gap_s` older: those are the odometry's own neighbourhood, not a revisit.
+  // Chosen: a LiDAR's overlap at 10 m is still most of the scene; 5 loopframes and 20 s
+  // keep the previous lap out of a straight stretch.
+  double candidate_radius_m = 10.0;
+  int skip_recent = 5;
+  double min_time_gap_s = 20.0;
+  int max_attempts = 2;  // candidates registered per event, nearest first
+  // Before a session extending a stored map is aligned to it, its loopframes look for the
+  // stored ones this far away (its initial pose may be off by metres).
+  double stored_candidate_radius_m = 30.0;
+
+  // Target set: Gaussians seen by the keyframes of the candidate's segment and of
+  // `target_segments_around` segments on each side, within target_max_distance_m of a
+  // keyframe; the source: the current segment's Gaussians within the same distance of its
+  // keyframes (the sky shell is left out). Both thinned to one Gaussian per voxel.
+  int target_segments_around = 1;
+  double target_max_distance_m = 30.0;
+  double voxel_m = 0.2;
+  std::size_t min_source = 200, min_target = 500;
+
+  // Registration: a coarse pass (wide correspondences, for an initial error of metres),
+  // then a fine one; acceptance on the fine one.
+  double coarse_max_correspondence_m = 2.5;
+  GicpConfig gicp;  // the fine pass (max_correspondence_m 1.0 by default)
+  AcceptanceConfig acceptance;
+  // A loop may not move the current segment by more than this plus drift_ratio × the
+  // distance travelled since the candidate: a larger correction is a wrong match (e.g. a
+  // repeated facade one bay over), not drift. Chosen: 1 m + 5 % of the path, well above
+  // LiDAR-inertial drift (< 1 %) and below a facade bay (≥ 3 m) for the paths a candidate
+  // radius allows.
+  double max_correction_m = 1.0;
+  double max_correction_drift_ratio = 0.05;
+  double max_correction_deg = 10.0;
+  // Information of a loop edge: the registration's Hessian times this. Its covariances are
+  // the (1, 1, 1e-3) m² plane model, not measured noise, so the raw Hessian would make every
+  // loop edge thousands of times stiffer than the odometry; chosen so one loop of ~10k
+  // Gaussians weighs like a few centimetres / tenths of a degree.
+  double loop_information_scale = 0.01;
+  // Odometry edges: the front-end's covariance at the loopframe, floored at these standard
+  // deviations (the filter's covariance is relative to its local map, so it understates the
+  // drift between loopframes).
+  double odometry_min_sigma_m = 0.02;
+  double odometry_min_sigma_deg = 0.2;
+
+  PoseGraphOptions graph;
+  PoseGraphSolveConfig solve;
+  // Corrections smaller than these are not sent to the map (they would only churn it).
+  double min_correction_m = 0.002;
+  double min_correction_deg = 0.02;
+
+  void check() const;  // std::invalid_argument naming the bad value
+};
+
+// Reads the `loop` section: every key above by its name (gicp and acceptance keys flat:
+// fine_max_correspondence_m, max_iterations, min_inlier_ratio, max_rmse_m), range-checked;
+// unknown keys are a core::ConfigError naming them.
+LoopClosureConfig parse_loop_closure_config(const core::ConfigNode& section);
+
+}  // namespace rmgs::loop
