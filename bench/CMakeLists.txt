@@ -10,5 +10,10 @@ foreach(src ${bench_srcs})
   if(stem STREQUAL "bench_raster")
     # rmgs_render_backends: every backend of this build (--backend cuda when built).
     target_link_libraries(${exe} PRIVATE rmgs_render_backends rmgs_storage)
+  elseif(stem STREQUAL "bench_register")
+    # Ours against PCL's GICP (both in rmgs_loop); the default pair is in ../shared/data.
+    get_filename_component(shared_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+    target_link_libraries(${exe} PRIVATE rmgs_loop rmgs_storage ${PCL_LIBRARIES})
+    target_compile_definitions(${exe} PRIVATE RMGS_BENCH_SHARED_DATA="${shared_data}")
   endif()
 endforeach()

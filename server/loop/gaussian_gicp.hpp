@@ -4,9 +4,10 @@
 // over the source elements m whose nearest target mean n (after applying T) lies within
 // max_correspondence_m. Correspondences are found again every iteration (k-d tree on the
 // target means); each iteration is a Levenberg-Marquardt step on SE(3) with the right
-// perturbation of core/se3.hpp, T ← T · Exp(ξ), ξ = [ρ; φ] (metres; radians), and
-// Σ_m held fixed while linearizing (as in GICP). H and b are accumulated in parallel (TBB,
-// deterministic reduction: the same input gives the same output).
+// perturbation of core/se3.hpp, T ← T · Exp(ξ), ξ = [ρ; φ] (metres; radians), with
+// Σ_m⁻¹ computed once per iteration at the current T and held fixed for its trial steps
+// (as in Segal et al. and PCL). H and b are accumulated in parallel (TBB, deterministic
+// reduction: the same input gives the same output).
 #pragma once
 
 #include <Eigen/Core>
@@ -102,11 +103,12 @@ struct AcceptanceConfig {
   // lies inside the target set by construction, so half of it overlapping is a low bar.
   double min_inlier_ratio = 0.5;
   // Point-to-point RMSE (metres) of the inliers. It includes the in-plane offsets of
-  // differently sampled surfaces and any pair up to max_correspondence_m, so a correct
-  // alignment is not near 0: the small_gicp LiDAR pair measures 0.21 m at 0.1 m voxels and
-  // 0.27 m at 0.25 m (1 m correspondences), a wrong one heads for ~0.5 m (pairs spread
-  // over the 1 m ball).
-  double max_rmse_m = 0.3;
+  // differently sampled surfaces and every pair up to max_correspondence_m, so a correct
+  // alignment is not near 0. Chosen for the loop closer's input, Gaussians thinned at
+  // 0.2 m: its test scene measures 0.15 m when right and 0.28 m for a wrong local fit. Raw
+  // LiDAR scans measure more when right (the small_gicp pair: 0.20 m at 0.1 m voxels,
+  // 0.27 m at 0.25 m, 1 m correspondences): use ~0.3 for those.
+  double max_rmse_m = 0.2;
   // Throws std::invalid_argument naming the field out of range.
   void validate() const;
 };

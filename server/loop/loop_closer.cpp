@@ -195,6 +195,9 @@ void LoopCloser::handle(const LoopframeEvent& e) {
   nodes_[n.id] = n;
   candidates_.add({n.id, std::uint64_t(n.index), n.stamp, n.T_world.translation(), false});
   if (!config_.enabled) return;
+  if (last_loop_index_ &&
+      n.index - *last_loop_index_ <= std::size_t(config_.loopframes_between_loops))
+    return;  // this stretch has its loop
 
   // Nearest first: the session's own history, and the stored map's loopframes (farther out
   // while the session is not aligned to it yet).
@@ -232,17 +235,29 @@ void LoopCloser::handle(const LoopframeEvent& e) {
       ++stats_.candidates_tried;
     }
     if (!snap) snap = access_.snapshot();
-    if (try_candidate(nodes_.at(n.id), nodes_.at(c.id), *snap)) break;
+    if (try_candidate(nodes_.at(n.id), nodes_.at(c.id), e.source, *snap)) {
+      last_loop_index_ = n.index;
+      break;
+    }
   }
 }
 
-bool LoopCloser::try_candidate(const Node& cur, const Node& cand, MapAccess::Snapshot& snap) {
+bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gaussians& given,
+                               MapAccess::Snapshot& snap) {
   const auto t0 = Clock::now();
   // Source: the current segment near its keyframes; target: what the candidate's keyframes
   // (and their neighbours') see, without the source segment.
-  std::vector<std::size_t> src = segment_source_set(snap.gaussians, snap.segment_ids, cur.segment,
-                                                    cur.keyframes, config_.target_max_distance_m);
-  src = thin_by_voxel(snap.gaussians, src, config_.voxel_m);
+  const map::Gaussians& src_g = given.size() == 0 ? snap.gaussians : given;
+  std::vector<std::size_t> src;
+  if (given.size() == 0) {
+    src = segment_source_set(snap.gaussians, snap.segment_ids, cur.segment, cur.keyframes,
+                             config_.target_max_distance_m);
+  } else {
+    const std::vector<std::uint32_t> same(given.size(), cur.segment);
+    src =
+        segment_source_set(given, same, cur.segment, cur.keyframes, config_.target_max_distance_m);
+  }
+  src = thin_by_voxel(src_g, src, config_.voxel_m);
   if (src.size() < config_.min_source) {
     reject("source set too small");
     return false;
@@ -283,17 +298,24 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, MapAccess::Sna
         cur.T_world.translation().y(), cand.T_world.translation().x(),
         cand.T_world.translation().y());
   }
-  const RegistrationCloud source = cloud_from_gaussians(snap.gaussians, src);
+  const RegistrationCloud source = cloud_from_gaussians(src_g, src);
   const GicpTarget target(cloud_from_gaussians(snap.gaussians, tgt));
-  GicpConfig coarse = config_.gicp;
-  coarse.max_correspondence_m =
-      std::max(config_.coarse_max_correspondence_m, config_.gicp.max_correspondence_m);
-  const GicpResult c1 = register_gaussian_gicp(source, target, core::SE3(), coarse);
-  const GicpResult fine = register_gaussian_gicp(source, target, c1.T_target_source, config_.gicp);
+  const bool cross = cand.stored && !stats().aligned_to_stored;
+  core::SE3 init;
+  int coarse_iterations = 0;
+  if (cross) {  // metres off: a wide pass first
+    GicpConfig coarse = config_.gicp;
+    coarse.max_correspondence_m =
+        std::max(config_.coarse_max_correspondence_m, config_.gicp.max_correspondence_m);
+    const GicpResult c1 = register_gaussian_gicp(source, target, core::SE3(), coarse);
+    init = c1.T_target_source;
+    coarse_iterations = c1.iterations;
+  }
+  const GicpResult fine = register_gaussian_gicp(source, target, init, config_.gicp);
   spdlog::debug(
       "loop {} -> {}: source {}, target {}, coarse {} it, fine {} it, rmse {:.3f} m, "
       "inliers {:.2f}, converged {}",
-      cur.id, cand.id, src.size(), tgt.size(), c1.iterations, fine.iterations, fine.rmse_m,
+      cur.id, cand.id, src.size(), tgt.size(), coarse_iterations, fine.iterations, fine.rmse_m,
       fine.inlier_ratio, fine.converged);
   if (fine.inliers < config_.gicp.min_inliers) {
     reject("no overlap");
@@ -313,7 +335,6 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, MapAccess::Sna
   const core::SE3 moved = C * cur.T_world;
   const double dist_m = (moved.translation() - cur.T_world.translation()).norm();
   const double dist_deg = angle_deg(moved * cur.T_world.inverse());
-  const bool cross = cand.stored && !stats().aligned_to_stored;
   const double allowed_m = cross
                                ? config_.stored_candidate_radius_m
                                : config_.max_correction_m + config_.max_correction_drift_ratio *

@@ -57,6 +57,10 @@ struct LoopframeEvent {
   core::Mat6 odometry_covariance = core::Mat6::Identity() * 1e-4;  // ξ = [ρ; φ], m², rad²
   // The segment's training keyframes (images not needed: poses and sizes).
   std::vector<map::Keyframe> keyframes;
+  // The registration source: the segment's Gaussians as initialized, before the mapper's
+  // de-duplication (on a revisit that leaves little of it), in the same world frame as
+  // T_world_imu. Empty: the segment's Gaussians in the map snapshot are used instead.
+  map::Gaussians source;
   PinholeIntrinsics intrinsics;
 };
 
@@ -141,7 +145,8 @@ class LoopCloser {
   void run();
   void handle(const LoopframeEvent& e);
   // Tries one candidate; true when the loop was accepted and applied.
-  bool try_candidate(const Node& current, const Node& candidate, MapAccess::Snapshot& snap);
+  bool try_candidate(const Node& current, const Node& candidate, const map::Gaussians& source,
+                     MapAccess::Snapshot& snap);
   void apply_solution(const PoseGraphSolution& sol);
   void move_session(const core::SE3& C);  // a cross-session alignment: every session node
   void reject(const std::string& why);
@@ -154,6 +159,7 @@ class LoopCloser {
   std::vector<std::uint64_t> order_;  // node ids by index
   std::optional<std::uint64_t> last_session_node_;
   bool has_stored_ = false;
+  std::optional<std::size_t> last_loop_index_;  // index of the node that closed the last loop
 
   mutable std::mutex mutex_;  // queue_, busy_, stats_
   std::condition_variable cv_;

@@ -21,7 +21,7 @@ void LoopClosureConfig::check() const {
   positive(loop_information_scale, "loop_information_scale");
   positive(odometry_min_sigma_m, "odometry_min_sigma_m");
   positive(odometry_min_sigma_deg, "odometry_min_sigma_deg");
-  if (skip_recent < 0 || max_attempts < 1 || target_segments_around < 0 || min_time_gap_s < 0 ||
+  if (skip_recent < 0 || max_attempts < 1 || loopframes_between_loops < 0 || target_segments_around < 0 || min_time_gap_s < 0 ||
       max_correction_drift_ratio < 0 || min_correction_m < 0 || min_correction_deg < 0)
     throw std::invalid_argument("loop: counts, gaps and ratios must not be negative");
   gicp.validate();
@@ -38,6 +38,8 @@ LoopClosureConfig parse_loop_closure_config(const core::ConfigNode& s) {
   c.skip_recent = s.get_in_range<int>("skip_recent", c.skip_recent, 0, 100000);
   c.min_time_gap_s = s.get_in_range<double>("min_time_gap_s", c.min_time_gap_s, 0.0, 1e6);
   c.max_attempts = s.get_in_range<int>("max_attempts", c.max_attempts, 1, 100);
+  c.loopframes_between_loops =
+      s.get_in_range<int>("loopframes_between_loops", c.loopframes_between_loops, 0, 100000);
   c.stored_candidate_radius_m =
       s.get_in_range<double>("stored_candidate_radius_m", c.stored_candidate_radius_m, 0.1, 1e4);
   c.target_segments_around =

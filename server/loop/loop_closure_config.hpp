@@ -20,6 +20,10 @@ struct LoopClosureConfig {
   int skip_recent = 5;
   double min_time_gap_s = 20.0;
   int max_attempts = 2;  // candidates registered per event, nearest first
+  // After an accepted loop, the next this many loopframes search no candidates: they
+  // revisit the same place, and one loop per stretch is what the graph needs (chosen:
+  // ~5 m of a walk).
+  int loopframes_between_loops = 5;
   // Before a session extending a stored map is aligned to it, its loopframes look for the
   // stored ones this far away (its initial pose may be off by metres).
   double stored_candidate_radius_m = 30.0;
@@ -33,19 +37,20 @@ struct LoopClosureConfig {
   double voxel_m = 0.2;
   std::size_t min_source = 200, min_target = 500;
 
-  // Registration: a coarse pass (wide correspondences, for an initial error of metres),
-  // then a fine one; acceptance on the fine one.
+  // Registration: within a session, one pass from the current estimate (the odometry's
+  // drift is small); against a stored map not yet aligned, first a coarse pass (wide
+  // correspondences, for an initial error of metres), then the fine one. Acceptance on
+  // the fine one.
   double coarse_max_correspondence_m = 2.5;
   GicpConfig gicp;  // the fine pass (max_correspondence_m 1.0 by default)
   AcceptanceConfig acceptance;
   // A loop may not move the current segment by more than this plus drift_ratio × the
   // distance travelled since the candidate: a larger correction is a wrong match (e.g. a
-  // repeated facade one bay over), not drift. Chosen: 1 m + 5 % of the path, well above
-  // LiDAR-inertial drift (< 1 %) and below a facade bay (≥ 3 m) for the paths a candidate
-  // radius allows.
-  double max_correction_m = 1.0;
-  double max_correction_drift_ratio = 0.05;
-  double max_correction_deg = 10.0;
+  // repeated facade one bay over), not drift. Chosen: 0.5 m + 1 % of the path (LiDAR-
+  // inertial odometry drifts well under 1 %: FAST-LIVO2 3.55 m on 551 m is 0.6 %), 5°.
+  double max_correction_m = 0.5;
+  double max_correction_drift_ratio = 0.01;
+  double max_correction_deg = 5.0;
   // Information of a loop edge: the registration's Hessian times this. Its covariances are
   // the (1, 1, 1e-3) m² plane model, not measured noise, so the raw Hessian would make every
   // loop edge thousands of times stiffer than the odometry; chosen so one loop of ~10k

@@ -1,8 +1,9 @@
-#include "loop/pcl_gicp.hpp"
-
 // GCC 12 reports -Warray-bounds inside PCL's GICP templates (Eigen SSE loads of a
-// Vector3f, instantiated here); the code is PCL's, not ours.
+// Vector3f, instantiated here); the code is PCL's, not ours. Before every include: the
+// warning is attributed to xmmintrin.h, which the first Eigen include brings in.
 #pragma GCC diagnostic ignored "-Warray-bounds"
+
+#include "loop/pcl_gicp.hpp"
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>

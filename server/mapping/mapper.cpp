@@ -246,6 +246,7 @@ void Mapper::close(OpenSegment seg, const map::Keyframe* closing) {
   r.points = seg.points.size();
 
   map::Gaussians novel(config_.init.sh_degree);
+  last_candidates_ = map::Gaussians(config_.init.sh_degree);
   if (!seg.points.empty()) {
     const VoxelPcaResult pca = compute_voxel_pca(seg.points, config_.pca);
     InitView cur{camera_at(*current), nullptr}, prev{camera_at(*opening), nullptr};
@@ -280,6 +281,7 @@ void Mapper::close(OpenSegment seg, const map::Keyframe* closing) {
       index_.insert(p);
       far_index_.insert(p);
     }
+    last_candidates_ = init.gaussians;  // before de-duplication: the segment's whole view
     init.gaussians.keep_if(keep);
     novel = std::move(init.gaussians);
   }

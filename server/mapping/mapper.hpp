@@ -157,6 +157,12 @@ class Mapper {
     return open_ ? std::optional<std::uint64_t>(open_->id) : std::nullopt;
   }
 
+  // The segment the sink is being called with, as initialized BEFORE de-duplication (what
+  // the segment's frames saw, also where the map already had Gaussians): loop closure
+  // registers this, since on a revisit de-duplication leaves little of a segment. Valid
+  // inside the sink call (and until the next segment closes).
+  const map::Gaussians& last_candidates() const { return last_candidates_; }
+
   const MapperStats& stats() const { return stats_; }
   const std::vector<SegmentReport>& segment_reports() const { return reports_; }
   // Every held-out keyframe so far (images at the training resolution), for evaluation.
@@ -189,6 +195,7 @@ class Mapper {
   std::vector<map::Keyframe> held_out_before_first_;
   std::vector<map::Keyframe> held_out_;
   std::vector<SegmentReport> reports_;
+  map::Gaussians last_candidates_;
   MapperStats stats_;
   bool finished_ = false;
 };

@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "core/process_memory.hpp"
 #include "frontend/estimator.hpp"
+#include "loop/source_set.hpp"
 #include "mapping/ffm/ffm_runner.hpp"
 #include "sensors/packet_error.hpp"
 #include "service/frame_conversion.hpp"
@@ -433,6 +434,7 @@ void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& s
     pending_world_ = pending_world_ ? T * *pending_world_ : T;
   };
   loop_ = std::make_unique<loop::LoopCloser>(config.loop, std::move(access));
+  config_loop_voxel_m_ = config.loop.voxel_m;
   for (const SeedSegment& sg : seed.segments) {
     loop::LoopframeEvent e;
     e.segment_id = sg.id;
@@ -476,6 +478,16 @@ void Pipeline::post_loopframe(std::uint32_t segment, const std::vector<map::Keyf
     e.keyframes.push_back(std::move(pose_only));
   }
   if (!opening) return;  // not opened by a loopframe: no node for it
+  // The registration source without SH (geometry only), thinned here so the event is small.
+  const map::Gaussians& all = mapper_->last_candidates();
+  std::vector<std::size_t> idx(all.size());
+  for (std::size_t i = 0; i < idx.size(); ++i)
+    idx[i] = i;
+  idx = loop::thin_by_voxel(all, idx, config_loop_voxel_m_);
+  e.source = map::Gaussians(0);
+  for (const std::size_t i : idx)
+    e.source.push_back(all.means[i], all.log_scales[i], all.rotations[i], all.opacity_logits[i],
+                       {});
   e.loopframe_id = opening->id;
   e.stamp = opening->stamp;
   e.T_world_imu = opening->T_world_imu;

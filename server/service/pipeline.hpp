@@ -193,6 +193,7 @@ class Pipeline {
   std::optional<core::SE3> T_map_first_imu_;
   std::optional<core::SE3> T_map_session_;
   std::unique_ptr<loop::LoopCloser> loop_;
+  double config_loop_voxel_m_ = 0.2;
   std::mutex world_mutex_;                  // pending_world_: loop thread → mapper thread
   std::optional<core::SE3> pending_world_;  // corrections not yet applied to new frames
   struct FrameRecord {

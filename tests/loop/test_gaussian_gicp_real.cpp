@@ -21,6 +21,13 @@ namespace {
 constexpr double kVoxel = 0.1;
 constexpr int kNeighbors = 10;
 
+// LiDAR scans at 0.1 m: a correct alignment measures ~0.2 m RMSE (see AcceptanceConfig).
+AcceptanceConfig scan_acceptance() {
+  AcceptanceConfig a;
+  a.max_rmse_m = 0.3;
+  return a;
+}
+
 CovarianceOptions covariances(bool regularize = true) {
   CovarianceOptions o;
   o.k_neighbors = kNeighbors;
@@ -48,11 +55,12 @@ class RealPairTest : public ::testing::Test {
 };
 
 TEST_F(RealPairTest, PointsFromIdentity) {
-  const GicpResult r =
-      register_gaussian_gicp(cloud_from_points(source_pts_), cloud_from_points(target_pts_));
+  const GicpResult r = register_gaussian_gicp(cloud_from_points(source_pts_, covariances()),
+                                              cloud_from_points(target_pts_, covariances()));
   EXPECT_TRUE(r.converged);
   expect_close(r, 0.05, 0.02);
-  EXPECT_TRUE(is_accepted(r)) << "rmse " << r.rmse_m << " inliers " << r.inlier_ratio;
+  EXPECT_TRUE(is_accepted(r, scan_acceptance()))
+      << "rmse " << r.rmse_m << " inliers " << r.inlier_ratio;
 }
 
 TEST_F(RealPairTest, GaussiansFromIdentity) {
@@ -73,14 +81,16 @@ TEST_F(RealPairTest, GaussiansFromIdentity) {
   std::filesystem::remove_all(dir);
   EXPECT_TRUE(r.converged);
   expect_close(r, 0.05, 0.02);
-  EXPECT_TRUE(is_accepted(r));
+  EXPECT_TRUE(is_accepted(r, scan_acceptance()));
 }
 
 TEST_F(RealPairTest, FarApartIsNotAccepted) {
   const GicpResult r = register_gaussian_gicp(
-      cloud_from_points(test::transformed(test::pose(0, 0, 25, 0, 0, 0), source_pts_)),
-      cloud_from_points(target_pts_));
-  EXPECT_FALSE(is_accepted(r)) << "rmse " << r.rmse_m << " inliers " << r.inlier_ratio;
+      cloud_from_points(test::transformed(test::pose(0, 0, 25, 0, 0, 0), source_pts_),
+                        covariances()),
+      cloud_from_points(target_pts_, covariances()));
+  EXPECT_FALSE(is_accepted(r, scan_acceptance()))
+      << "rmse " << r.rmse_m << " inliers " << r.inlier_ratio;
 }
 
 TEST_F(RealPairTest, AgreesWithPclGicp) {
