@@ -115,6 +115,14 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmg
   set_tests_properties(integration.server_extend PROPERTIES TIMEOUT 600)
 endif()
 
+# rmgs-register on the real LiDAR pair: within 0.05 deg / 2 cm of the reference, both methods.
+if(TARGET rmgs-register)
+  add_test(NAME integration.register_pair
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/register_pair.sh ${PROJECT_BINARY_DIR}/bin
+      ${RMGS_SHARED_DATA})
+  set_tests_properties(integration.register_pair PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+
 # Fuzzing the proto -> sensors decoder: corpus replay always, a short libFuzzer run with clang.
 if(TARGET rmgs_sensors)
   add_subdirectory(fuzz)
