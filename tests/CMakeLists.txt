@@ -115,12 +115,30 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmg
   set_tests_properties(integration.server_extend PROPERTIES TIMEOUT 600)
 endif()
 
+# Loop closure across sessions: a second session with a wrong initial pose (0.8 m, 4 deg)
+# is aligned to the stored map by its first loop; the merged map's PSNR holds.
+if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-sim)
+  add_test(NAME integration.loop_cross_session
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/loop_cross_session.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_loop_cross_session)
+  set_tests_properties(integration.loop_cross_session PROPERTIES TIMEOUT 600)
+endif()
+
 # rmgs-register on the real LiDAR pair: within 0.05 deg / 2 cm of the reference, both methods.
 if(TARGET rmgs-register)
   add_test(NAME integration.register_pair
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/register_pair.sh ${PROJECT_BINARY_DIR}/bin
       ${RMGS_SHARED_DATA})
   set_tests_properties(integration.register_pair PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+
+# No false loops (issue 7): `rmgs run` on the facades preset (identical buildings every
+# 6 m); every accepted loop agrees with the ground truth within 0.5 m and 2 degrees.
+if(TARGET rmgs-sim AND TARGET rmgs)
+  add_test(NAME integration.loop_false_facades
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/loop_false_facades.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_loop_false_facades)
+  set_tests_properties(integration.loop_false_facades PROPERTIES TIMEOUT 600)
 endif()
 
 # Fuzzing the proto -> sensors decoder: corpus replay always, a short libFuzzer run with clang.

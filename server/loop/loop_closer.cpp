@@ -165,7 +165,34 @@ void LoopCloser::reject(const std::string& why) {
   ++stats_.rejections[why];
 }
 
-void LoopCloser::handle(const LoopframeEvent& e) {
+void LoopCloser::issue_world(const core::SE3& T) {
+  world_issued_ = T * world_issued_;
+  access_.correct_world(T);
+}
+
+void LoopCloser::handle(const LoopframeEvent& posted) {
+  // Mapped before the latest corrections reached the mapper: bring it up to date first.
+  LoopframeEvent e = posted;
+  const core::SE3 behind = world_issued_ * posted.world_applied.inverse();
+  if (behind.translation().norm() > 1e-9 || behind.rotation().log().norm() > 1e-12) {
+    e.T_world_imu = behind * e.T_world_imu;
+    for (map::Keyframe& k : e.keyframes) {
+      k.T_world_imu = behind * k.T_world_imu;
+      k.T_world_camera = behind * k.T_world_camera;
+    }
+    const Eigen::Matrix3f R = behind.rotation().matrix().cast<float>();
+    const Eigen::Vector3f t = behind.translation().cast<float>();
+    const Eigen::Quaternionf qT = behind.rotation().quaternion().cast<float>();
+    for (std::size_t i = 0; i < e.source.size(); ++i) {
+      e.source.means[i] = R * e.source.means[i] + t;
+      const Eigen::Vector4f& r = e.source.rotations[i];
+      const Eigen::Quaternionf q = qT * Eigen::Quaternionf(r[0], r[1], r[2], r[3]);
+      e.source.rotations[i] = {q.w(), q.x(), q.y(), q.z()};
+    }
+    access_.correct_segment(e.segment_id, behind);
+    if (access_.deduplicate_segment && stats().aligned_to_stored)
+      access_.deduplicate_segment(e.segment_id);
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     ++stats_.events;
@@ -344,6 +371,14 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
     return false;
   }
 
+  if (!cross && dist_m < config_.min_loop_correction_m &&
+      dist_deg < config_.min_loop_correction_deg) {
+    spdlog::debug("loop {} -> {}: consistent with the odometry ({:.3f} m, {:.2f} deg)", cur.id,
+                  cand.id, dist_m, dist_deg);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.consistent;
+    return true;  // this stretch is checked: the cool-down applies
+  }
   if (cross) move_session(C);  // the session joins the stored map's frame
   const Node& now = nodes_.at(cur.id);
   // Loop edge cand → cur: T_cand⁻¹ · (C · T_cur) (after an alignment, C is already applied).
@@ -367,6 +402,9 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   LoopClosure l;
   l.from = cand.id;
   l.to = cur.id;
+  l.from_stamp = cand.stamp;
+  l.to_stamp = cur.stamp;
+  l.T_from_to = meas;
   l.to_stored_map = cand.stored;
   l.correction_m = dist_m;
   l.correction_deg = dist_deg;
@@ -407,7 +445,7 @@ void LoopCloser::apply_solution(const PoseGraphSolution& sol) {
   // Frames after the newest node follow its correction.
   if (last_session_node_) {
     const auto it = sol.nodes.find(*last_session_node_);
-    if (it != sol.nodes.end()) access_.correct_world(it->second.T_correction);
+    if (it != sol.nodes.end()) issue_world(it->second.T_correction);
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.segments_corrected += moved;
@@ -425,9 +463,10 @@ void LoopCloser::move_session(const core::SE3& C) {
     }
     candidates_.update_position(id, n.T_world.translation());
     access_.correct_segment(n.segment, C);
+    if (access_.deduplicate_segment) access_.deduplicate_segment(n.segment);
     ++moved;
   }
-  access_.correct_world(C);
+  issue_world(C);
   spdlog::info("session aligned to the stored map: moved {:.2f} m / {:.1f} deg",
                C.translation().norm(), angle_deg(C));
   std::lock_guard<std::mutex> lock(mutex_);

@@ -62,6 +62,10 @@ struct LoopframeEvent {
   // T_world_imu. Empty: the segment's Gaussians in the map snapshot are used instead.
   map::Gaussians source;
   PinholeIntrinsics intrinsics;
+  // The product of the world corrections (MapAccess::correct_world) the mapper had applied
+  // when it mapped this segment. The closer runs behind the mapper: a segment mapped before
+  // a correction reached it is moved by the rest (issued · applied⁻¹) when it is handled.
+  core::SE3 world_applied;
 };
 
 // What the closer may do to the map (the service wires these to the MapActor and mapper).
@@ -76,11 +80,16 @@ struct MapAccess {
   std::function<void(std::uint32_t segment, const core::SE3& T)> correct_segment;
   // Frames not yet mapped: W ← T · W (and the mapper's open segment moves by T).
   std::function<void(const core::SE3& T)> correct_world;
+  // Optional: drops a segment's Gaussians that duplicate other segments' (after a session
+  // inserted before its alignment to a stored map was moved into place).
+  std::function<void(std::uint32_t segment)> deduplicate_segment;
 };
 
 struct LoopClosure {
-  std::uint64_t from = 0, to = 0;               // candidate node, current node
-  bool to_stored_map = false;                   // the candidate is from a stored map
+  std::uint64_t from = 0, to = 0;  // candidate node, current node
+  core::TimeNs from_stamp = 0, to_stamp = 0;
+  core::SE3 T_from_to;         // the loop edge's measurement: to's IMU pose in from's
+  bool to_stored_map = false;  // the candidate is from a stored map
   double correction_m = 0, correction_deg = 0;  // how far the loop moved the current segment
   double rmse_m = 0;
   std::size_t inliers = 0, source = 0, target = 0;
@@ -92,6 +101,9 @@ struct LoopClosureStats {
   std::uint64_t with_candidates = 0;
   std::uint64_t candidates_tried = 0;
   std::uint64_t accepted = 0;
+  // Registered and within the gates, but too small a correction to apply (see
+  // LoopClosureConfig::min_loop_correction_m).
+  std::uint64_t consistent = 0;
   std::map<std::string, std::uint64_t> rejections;  // reason → count
   std::vector<LoopClosure> loops;                   // accepted, in order
   bool aligned_to_stored = false;      // a session extending a stored map was aligned to it
@@ -159,7 +171,9 @@ class LoopCloser {
   std::vector<std::uint64_t> order_;  // node ids by index
   std::optional<std::uint64_t> last_session_node_;
   bool has_stored_ = false;
-  std::optional<std::size_t> last_loop_index_;  // index of the node that closed the last loop
+  std::optional<std::size_t> last_loop_index_;
+  core::SE3 world_issued_;               // product of every correct_world call
+  void issue_world(const core::SE3& T);  // index of the node that closed the last loop
 
   mutable std::mutex mutex_;  // queue_, busy_, stats_
   std::condition_variable cv_;

@@ -21,8 +21,10 @@ void LoopClosureConfig::check() const {
   positive(loop_information_scale, "loop_information_scale");
   positive(odometry_min_sigma_m, "odometry_min_sigma_m");
   positive(odometry_min_sigma_deg, "odometry_min_sigma_deg");
-  if (skip_recent < 0 || max_attempts < 1 || loopframes_between_loops < 0 || target_segments_around < 0 || min_time_gap_s < 0 ||
-      max_correction_drift_ratio < 0 || min_correction_m < 0 || min_correction_deg < 0)
+  if (skip_recent < 0 || max_attempts < 1 || loopframes_between_loops < 0 ||
+      target_segments_around < 0 || min_time_gap_s < 0 || max_correction_drift_ratio < 0 ||
+      min_correction_m < 0 || min_correction_deg < 0 || min_loop_correction_m < 0 ||
+      min_loop_correction_deg < 0)
     throw std::invalid_argument("loop: counts, gaps and ratios must not be negative");
   gicp.validate();
   acceptance.validate();
@@ -61,6 +63,10 @@ LoopClosureConfig parse_loop_closure_config(const core::ConfigNode& s) {
       s.get_in_range<double>("max_correction_drift_ratio", c.max_correction_drift_ratio, 0.0, 1.0);
   c.max_correction_deg =
       s.get_in_range<double>("max_correction_deg", c.max_correction_deg, 0.01, 180.0);
+  c.min_loop_correction_m =
+      s.get_in_range<double>("min_loop_correction_m", c.min_loop_correction_m, 0.0, 100.0);
+  c.min_loop_correction_deg =
+      s.get_in_range<double>("min_loop_correction_deg", c.min_loop_correction_deg, 0.0, 90.0);
   c.loop_information_scale =
       s.get_in_range<double>("loop_information_scale", c.loop_information_scale, 1e-9, 1e9);
   c.odometry_min_sigma_m =

@@ -62,6 +62,13 @@ struct LoopClosureConfig {
   double odometry_min_sigma_m = 0.02;
   double odometry_min_sigma_deg = 0.2;
 
+  // A loop within the session whose correction is below both of these agrees with the
+  // odometry to within what registering Gaussian maps resolves (~1-2 cm on our data), so it
+  // is counted ("consistent with the odometry") but not added: a precise odometry would
+  // otherwise be pulled by the registration's own error. Chosen: 3× that accuracy.
+  double min_loop_correction_m = 0.05;
+  double min_loop_correction_deg = 0.5;
+
   PoseGraphOptions graph;
   PoseGraphSolveConfig solve;
   // Corrections smaller than these are not sent to the map (they would only churn it).

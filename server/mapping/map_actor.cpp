@@ -1,5 +1,7 @@
 #include "mapping/map_actor.hpp"
 
+#include "mapping/insertion.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -238,6 +240,32 @@ void MapActor::apply(Correction& c) {
       std::lock_guard<std::mutex> lock(stats_mutex_);
       poses_[v.keyframe.id] = v.keyframe.T_world_camera;
     }
+}
+
+void MapActor::deduplicate_segment(std::uint32_t segment_id, double radius_m) {
+  if (!(radius_m > 0)) throw std::invalid_argument("MapActor::deduplicate_segment: radius <= 0");
+  enqueue(Deduplicate{segment_id, radius_m});
+}
+
+void MapActor::apply(Deduplicate& c) {
+  if (!segments_.count(c.segment)) return;
+  const map::Gaussians g = backend_->snapshot();
+  const std::vector<std::uint32_t> seg = backend_->segment_ids();
+  ProximityIndex others(c.radius_m);
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (seg[i] != c.segment) others.insert(g.means[i]);
+  std::vector<std::uint8_t> mask(g.size(), 0);
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (seg[i] == c.segment && others.has_neighbor(g.means[i])) {
+      mask[i] = 1;
+      ++n;
+    }
+  if (n == 0) return;
+  backend_->remove(mask);
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  stats_.pruned += n;
+  publish_map_stats();
 }
 
 void MapActor::apply(Snapshot& c) {

@@ -130,6 +130,10 @@ class MapActor {
   // Moves the segment's Gaussians rigidly by T (world ← world) and its keyframes' poses
   // (T_world_camera ← T T_world_camera, same for T_world_imu). Unknown segment: no-op.
   void apply_correction(std::uint32_t segment_id, const core::SE3& T);
+  // Removes the segment's Gaussians closer than radius_m to a Gaussian of another segment:
+  // after a segment was inserted in a wrong place (a session not yet aligned to the stored
+  // map it extends) and then moved into the right one, it duplicates what was there.
+  void deduplicate_segment(std::uint32_t segment_id, double radius_m);
   // A copy of the map as it is after every command sent before this one is applied.
   // If the actor thread died on an exception (stats().error), the future holds a
   // std::runtime_error instead of blocking.
@@ -179,11 +183,15 @@ class MapActor {
     std::uint32_t segment = 0;
     core::SE3 T;
   };
+  struct Deduplicate {
+    std::uint32_t segment = 0;
+    double radius_m = 0;
+  };
   struct Snapshot {
     std::promise<map::Gaussians> promise;
     std::shared_ptr<std::promise<SegmentedSnapshot>> segmented;  // set: that one instead
   };
-  using Command = std::variant<Insert, Correction, Snapshot>;
+  using Command = std::variant<Insert, Correction, Snapshot, Deduplicate>;
 
   // A committed keyframe and its training view (images converted once, camera kept in
   // step with the pose).
@@ -198,6 +206,7 @@ class MapActor {
   void apply(Insert& c);
   void apply(Correction& c);
   void apply(Snapshot& c);
+  void apply(Deduplicate& c);
   void update_frozen();
   // One iteration; false (nothing done) when no view can be drawn. Sets *loss. `uniform`:
   // views drawn uniformly over all keyframes instead of by window.

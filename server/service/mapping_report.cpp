@@ -150,9 +150,14 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
   {
     const loop::LoopClosureStats& l = r.loop;
     json loops = json::array();
-    for (const loop::LoopClosure& c : l.loops)
+    for (const loop::LoopClosure& c : l.loops) {
+      const core::Vec3 t = c.T_from_to.translation();
+      const Eigen::Quaterniond q = c.T_from_to.rotation().quaternion();
       loops.push_back({{"from", c.from},
                        {"to", c.to},
+                       {"from_stamp_ns", c.from_stamp},
+                       {"to_stamp_ns", c.to_stamp},
+                       {"T_from_to", {t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z()}},
                        {"to_stored_map", c.to_stored_map},
                        {"correction_m", c.correction_m},
                        {"correction_deg", c.correction_deg},
@@ -161,11 +166,13 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
                        {"source", c.source},
                        {"target", c.target},
                        {"seconds", c.seconds}});
+    }
     const double total = r.total_wall_s > 0 ? r.total_wall_s : r.live_wall_s;
     j["loop_closure"] = {{"events", l.events},
                          {"events_with_candidates", l.with_candidates},
                          {"candidates_tried", l.candidates_tried},
                          {"accepted", l.accepted},
+                         {"consistent_with_odometry", l.consistent},
                          {"rejections", l.rejections},
                          {"loops", loops},
                          {"segments_corrected", l.segments_corrected},

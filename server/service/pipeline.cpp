@@ -251,6 +251,7 @@ void Pipeline::mapper_loop() {
         std::lock_guard<std::mutex> lock(world_mutex_);
         if (pending_world_) {
           T_map_session_ = *pending_world_ * *T_map_session_;
+          world_applied_ = *pending_world_ * world_applied_;
           if (mapper_) mapper_->move_world(*pending_world_);
           pending_world_.reset();
         }
@@ -429,6 +430,10 @@ void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& s
   access.correct_segment = [this](std::uint32_t segment, const core::SE3& T) {
     actor_->apply_correction(segment, T);
   };
+  const double radius = config.mapper.insertion.radius_m;
+  access.deduplicate_segment = [this, radius](std::uint32_t segment) {
+    actor_->deduplicate_segment(segment, radius);
+  };
   access.correct_world = [this](const core::SE3& T) {
     std::lock_guard<std::mutex> lock(world_mutex_);
     pending_world_ = pending_world_ ? T * *pending_world_ : T;
@@ -488,6 +493,7 @@ void Pipeline::post_loopframe(std::uint32_t segment, const std::vector<map::Keyf
   for (const std::size_t i : idx)
     e.source.push_back(all.means[i], all.log_scales[i], all.rotations[i], all.opacity_logits[i],
                        {});
+  e.world_applied = world_applied_;
   e.loopframe_id = opening->id;
   e.stamp = opening->stamp;
   e.T_world_imu = opening->T_world_imu;

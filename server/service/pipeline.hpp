@@ -196,6 +196,7 @@ class Pipeline {
   double config_loop_voxel_m_ = 0.2;
   std::mutex world_mutex_;                  // pending_world_: loop thread → mapper thread
   std::optional<core::SE3> pending_world_;  // corrections not yet applied to new frames
+  core::SE3 world_applied_;                 // product of those applied (mapper thread)
   struct FrameRecord {
     core::TimeNs stamp = 0;
     core::SE3 T_mapped, T_odom;
