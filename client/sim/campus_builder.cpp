@@ -269,6 +269,7 @@ Scene build_campus(const CampusLayout& layout) {
   if (layout.building_setback < 0 || layout.extent_margin < 0) {
     throw std::invalid_argument("building_setback and extent_margin must be >= 0");
   }
+  if (layout.facade_street.bay_m > 0) return build_facade_street(layout);
   const RoadCenterline road(layout.road_centerline);
   Scene scene;
   scene.layout = layout;

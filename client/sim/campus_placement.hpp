@@ -84,6 +84,9 @@ void add_roadside_trees(Scene& scene, Placer& placer, Rng& rng, const Palette& p
 void scatter_open_areas(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
                         const Eigen::Vector2d& lo, const Eigen::Vector2d& hi);
 
+// The street of identical facades (facade_street.cpp), for layout.facade_street.bay_m > 0.
+Scene build_facade_street(const CampusLayout& layout);
+
 // Single objects; `pos` is the foot point, `yaw` the heading of the object's x axis.
 bool place_car(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
                const Eigen::Vector2d& pos, double yaw, double clearance);

@@ -181,6 +181,14 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
                 {"layout_seed", L.seed}};
   if (!L.corridors.empty())
     j["scene"]["corridors"] = corridors_json(L.corridors, trajectory, summary.duration_s);
+  if (const FacadeStreetSpec& f = L.facade_street; f.bay_m > 0) {
+    j["scene"]["facade_street"] = {
+        {"bay_nominal_m", f.bay_m},
+        {"bay_m", facade_bay_pitch(f, RoadCenterline(L.road_centerline).length())},
+        {"building_size_m", {f.width_m, f.depth_m, f.height_m}},
+        {"setback_m", f.setback_m},
+        {"lamp_offset_m", f.lamp_offset_m}};
+  }
   if (has_robustness_options(options)) j["robustness"] = robustness_json(preset, options, summary);
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);

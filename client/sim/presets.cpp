@@ -132,6 +132,45 @@ SimPreset corridor() {
   return p;
 }
 
+// Two laps of a rounded rectangle around a block, both straights lined on both sides with
+// the same building every 6 m (geometry and texture), the same lamp post in front of each:
+// from the road one bay looks like the next, so a loop candidate registers against the
+// neighbouring bay as well as against the true one (only the drift gate can tell them
+// apart). Starts half-way along the near straight, like `corridor`.
+SimPreset facades() {
+  SimPreset p;
+  p.name = "facades";
+  p.description =
+      "60 s drive, two laps of a ~143 m block lined with identical facades every 6 m "
+      "(aliased loops)";
+  p.duration_s = 60;
+  p.seed = 5;
+  const double straight = 42, side = 14, radius = 5, spacing = 1.5;
+  const double size_x = straight + 2 * radius, size_y = side + 2 * radius;
+  std::vector<Eigen::Vector2d> loop = rounded_rectangle_centerline(size_x, size_y, radius, spacing);
+  const double perimeter = 2 * (straight + side) + 2 * M_PI * radius;
+  const auto half_way = static_cast<std::ptrdiff_t>(
+      std::lround(0.5 * straight / perimeter * static_cast<double>(loop.size())));
+  std::rotate(loop.begin(), loop.begin() + half_way, loop.end());
+  p.trajectory.waypoints = loop;
+  p.trajectory.loops = 2.0;
+  p.trajectory.nominal_duration = p.duration_s;
+  p.trajectory.height = 1.8;  // roof-mounted rig
+  p.trajectory.bounce_amplitude = 0.01;
+  p.trajectory.pitch_amplitude_deg = 1.0;
+  p.trajectory.roll_amplitude_deg = 1.5;
+  p.layout.road_half_width = 3.0;
+  p.layout.building_setback = 2.0;
+  p.layout.extent_margin = 10.0;
+  p.layout.facade_street.bay_m = 6.0;  // = the road's 6 m dash period: markings repeat too
+  p.layout.facade_street.width_m = 5.0;
+  p.layout.facade_street.depth_m = 6.0;
+  p.layout.facade_street.height_m = 10.0;
+  p.layout.facade_street.setback_m = p.layout.building_setback;
+  p.road_sample_spacing_m = 1.0;
+  return p;
+}
+
 }  // namespace
 
 CampusLayout preset_layout(const SimPreset& preset, const Trajectory& trajectory) {
@@ -203,7 +242,7 @@ void apply_avia_rig(SimPreset& p) {
 }
 
 std::vector<std::string> preset_names() {
-  return {"small_loop", "campus_loop", "long_drive", "corridor"};
+  return {"small_loop", "campus_loop", "long_drive", "corridor", "facades"};
 }
 
 SimPreset make_preset(const std::string& name) {
@@ -216,6 +255,8 @@ SimPreset make_preset(const std::string& name) {
     p = long_drive();
   } else if (name == "corridor") {
     p = corridor();
+  } else if (name == "facades") {
+    p = facades();
   } else {
     std::string valid;
     for (const auto& n : preset_names())

@@ -38,7 +38,7 @@ struct SimPreset {
   core::SE3 T_imu_camera;
 };
 
-// In order: small_loop, campus_loop, long_drive, corridor.
+// In order: small_loop, campus_loop, long_drive, corridor, facades.
 std::vector<std::string> preset_names();
 // Throws core::InputError naming the valid presets when `name` is unknown.
 SimPreset make_preset(const std::string& name);

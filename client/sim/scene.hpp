@@ -42,6 +42,23 @@ struct CorridorSpec {
   double clear_view_m = 0.0;
 };
 
+// A street of identical buildings (the `facades` preset): instead of the random campus,
+// the same building (geometry and facade texture) every `bay_m` metres of road on both
+// sides, the same lamp post in front of each, on untextured ground and an asphalt strip
+// that is uniform along the road, so one bay looks like the next to the LiDAR and camera.
+struct FacadeStreetSpec {
+  double bay_m = 0.0;          // nominal building pitch along the road; 0 = the ordinary campus
+  double width_m = 7.0;        // building width along the road (< bay_m: a gap between)
+  double depth_m = 6.0;        // building depth away from the road
+  double height_m = 10.0;      // m
+  double setback_m = 2.0;      // from the road edge to the facades
+  double lamp_offset_m = 0.6;  // lamp posts this far outside the road edge
+};
+
+// The pitch the street uses: bay_m stretched or shrunk so that a whole number of bays fills
+// the closed road (no seam where the first bay meets the last).
+double facade_bay_pitch(const FacadeStreetSpec& spec, double road_length);
+
 struct CampusLayout {
   // Closed road centreline (x, y) in metres; the last point connects to the first.
   std::vector<Eigen::Vector2d> road_centerline;
@@ -52,6 +69,7 @@ struct CampusLayout {
   std::uint64_t seed = 1;
   // Corridors along the road (the road passes through them); objects keep off them.
   std::vector<CorridorSpec> corridors;
+  FacadeStreetSpec facade_street;  // bay_m > 0: identical facades instead of the campus
 };
 
 // The ground plane is z = 0; the road surface lies this far above it (no z-fighting).
@@ -126,7 +144,9 @@ std::vector<Eigen::Vector2d> rounded_rectangle_centerline(double size_x, double 
                                                           const Eigen::Vector2d& center = {0, 0});
 
 // Deterministic for a given layout (including its seed). Throws std::invalid_argument on a
-// centreline with fewer than 3 points or a non-positive road half-width.
+// centreline with fewer than 3 points or a non-positive road half-width. With
+// layout.facade_street.bay_m > 0 the scene is the street of identical facades instead
+// (facade_street.cpp; corridors are not supported there).
 Scene build_campus(const CampusLayout& layout);
 
 }  // namespace rmgs::sim

@@ -108,10 +108,10 @@ TEST(SlamClient, CreateSessionExtendingAMapSendsTheInitialPose) {
   EXPECT_EQ(req.mode(), v1::TRACKING_MODE_LIVO);
   EXPECT_EQ(req.extend_map_id(), "m-old");
   expect_near(sensors::from_proto(req.initial_pose(), "initial_pose"), start);
-  // Without a pose: identity.
+  // Without a pose: none is sent (the server then takes the session's frame for the map's).
   client.create_session("again", sample_rig(), TrackingMode::kAuto, "m-old");
   EXPECT_EQ(fake.last_create().mode(), v1::TRACKING_MODE_UNSPECIFIED);
-  EXPECT_DOUBLE_EQ(fake.last_create().initial_pose().rotation().w(), 1.0);
+  EXPECT_FALSE(fake.last_create().has_initial_pose());
 }
 
 TEST(SlamClient, BearerTokenArrivesInMetadata) {

@@ -66,7 +66,7 @@ TEST(Trajectory, PresetLoopsCloseAndHaveTheAdvertisedLength) {
     double min_path, max_path;
   };
   for (const Expect& e : {Expect{"small_loop", 40, 60}, Expect{"campus_loop", 250, 350},
-                          Expect{"long_drive", 1000, 1300}}) {
+                          Expect{"long_drive", 1000, 1300}, Expect{"facades", 250, 320}}) {
     const SimPreset p = make_preset(e.name);
     const Trajectory traj(p.trajectory);
     const double path = traj.loop_length() * p.trajectory.loops;
