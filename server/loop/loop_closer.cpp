@@ -9,6 +9,7 @@
 #include "loop/gaussian_gicp.hpp"
 #include "loop/registration_cloud.hpp"
 #include "loop/source_set.hpp"
+#include "map/rigid_transform.hpp"
 
 namespace rmgs::loop {
 
@@ -180,15 +181,7 @@ void LoopCloser::handle(const LoopframeEvent& posted) {
       k.T_world_imu = behind * k.T_world_imu;
       k.T_world_camera = behind * k.T_world_camera;
     }
-    const Eigen::Matrix3f R = behind.rotation().matrix().cast<float>();
-    const Eigen::Vector3f t = behind.translation().cast<float>();
-    const Eigen::Quaternionf qT = behind.rotation().quaternion().cast<float>();
-    for (std::size_t i = 0; i < e.source.size(); ++i) {
-      e.source.means[i] = R * e.source.means[i] + t;
-      const Eigen::Vector4f& r = e.source.rotations[i];
-      const Eigen::Quaternionf q = qT * Eigen::Quaternionf(r[0], r[1], r[2], r[3]);
-      e.source.rotations[i] = {q.w(), q.x(), q.y(), q.z()};
-    }
+    map::rigid_transform(e.source, behind);
     access_.correct_segment(e.segment_id, behind);
     if (access_.deduplicate_segment && stats().aligned_to_stored)
       access_.deduplicate_segment(e.segment_id);

@@ -1,5 +1,7 @@
 #include "mapping/mapper.hpp"
 
+#include "map/rigid_transform.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -195,16 +197,7 @@ void Mapper::move_world(const core::SE3& T) {
   if (open_) {
     move_points(open_->points);
     move_keyframes(open_->keyframes);
-    const Eigen::Matrix3f Rf = R.cast<float>();
-    const Eigen::Vector3f tf = T.translation().cast<float>();
-    const Eigen::Quaternionf qT = T.rotation().quaternion().cast<float>();
-    map::Gaussians& g = open_->sky;
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      g.means[i] = Rf * g.means[i] + tf;
-      const Eigen::Vector4f& r = g.rotations[i];
-      const Eigen::Quaternionf q = qT * Eigen::Quaternionf(r[0], r[1], r[2], r[3]);
-      g.rotations[i] = Eigen::Vector4f(q.w(), q.x(), q.y(), q.z());
-    }
+    map::rigid_transform(open_->sky, T);
   }
   policy_.move_world(T);
 }

@@ -10,15 +10,9 @@ bin=$1
 work=$2
 rm -rf "$work" && mkdir -p "$work"
 "$bin/rmgs-sim" --preset small_loop --duration 8 --out "$work/sim" > "$work/sim.log"
-"$bin/rmgs-server" --grpc-port 0 --data-dir "$work/data" > "$work/server.log" 2>&1 &
-pid=$!
-trap 'kill -9 $pid 2>/dev/null || true' EXIT
-for _ in $(seq 1 100); do
-  grep -q '^listening grpc=' "$work/server.log" && break
-  kill -0 $pid 2>/dev/null || { cat "$work/server.log"; echo "FAIL: server exited"; exit 1; }
-  sleep 0.1
-done
-addr=$(sed -n 's/^listening grpc=//p' "$work/server.log")
+# shellcheck source=server_lib.sh
+. "$(dirname "$0")/server_lib.sh"
+start_server "$bin" "$work"
 upload() {  # upload LOG [args]: prints "SESSION MAP"
   local log=$1
   shift
@@ -62,7 +56,5 @@ if not lc["aligned_to_stored_map"]:
 if r2["psnr_mean"] < r1["psnr_mean"] - 1.0:
     sys.exit("FAIL: merged map PSNR more than 1 dB below the single session's")
 PY
-kill -TERM $pid
-wait $pid || { echo "FAIL: server exit status"; exit 1; }
-trap - EXIT
+stop_server
 echo "OK: the second session was aligned to the stored map"

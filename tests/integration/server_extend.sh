@@ -12,16 +12,9 @@ bin=$1
 work=$2
 rm -rf "$work" && mkdir -p "$work"
 "$bin/rmgs-sim" --preset small_loop --duration 8 --out "$work/sim" > "$work/sim.log"
-"$bin/rmgs-server" --grpc-port 0 --data-dir "$work/data" > "$work/server.log" 2>&1 &
-pid=$!
-trap 'kill -9 $pid 2>/dev/null || true' EXIT
-for _ in $(seq 1 100); do
-  grep -q '^listening grpc=' "$work/server.log" && break
-  kill -0 $pid 2>/dev/null || { cat "$work/server.log"; echo "FAIL: server exited"; exit 1; }
-  sleep 0.1
-done
-addr=$(sed -n 's/^listening grpc=//p' "$work/server.log")
-[ -n "$addr" ] || { cat "$work/server.log"; echo "FAIL: no listening line"; exit 1; }
+# shellcheck source=server_lib.sh
+. "$(dirname "$0")/server_lib.sh"
+start_server "$bin" "$work"
 
 upload() {  # upload LOG [extra args]: one session of the walk; prints the map id
   local log=$1
@@ -77,9 +70,5 @@ print(f"session 2 starts {d:.3f} m from its initial pose")
 sys.exit(0 if d < 0.05 else 1)
 PY
 
-kill -TERM $pid
-rc=0
-wait $pid || rc=$?
-trap - EXIT
-[ "$rc" = 0 ] || { tail -5 "$work/server.log"; echo "FAIL: server exit status $rc"; exit 1; }
+stop_server
 echo "OK: map $map extended by $ses2: Gaussians $g1 -> $g2, keyframes $k1 -> $k2, PSNR $p1 -> $p2 dB"

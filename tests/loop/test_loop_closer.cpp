@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "loop/loop_closer.hpp"
+#include "map/rigid_transform.hpp"
 
 namespace {
 
@@ -51,14 +52,7 @@ map::Gaussians scene(float facade_shift = 0) {
 
 map::Gaussians transformed(const map::Gaussians& g, const core::SE3& T) {
   map::Gaussians out = g;
-  const Eigen::Matrix3f R = T.rotation().matrix().cast<float>();
-  const Eigen::Quaternionf qT = T.rotation().quaternion().cast<float>();
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    out.means[i] = R * g.means[i] + T.translation().cast<float>();
-    const Eigen::Vector4f& r = g.rotations[i];
-    const Eigen::Quaternionf q = qT * Eigen::Quaternionf(r[0], r[1], r[2], r[3]);
-    out.rotations[i] = {q.w(), q.x(), q.y(), q.z()};
-  }
+  map::rigid_transform(out, T);
   return out;
 }
 
