@@ -141,7 +141,7 @@ void LoopCloser::run() {
     }
     const auto t0 = Clock::now();
     try {
-      handle(e);
+      handle(std::move(e));
     } catch (const std::exception& ex) {
       spdlog::error("loop closure stopped: {}", ex.what());
       std::lock_guard<std::mutex> lock(mutex_);
@@ -171,10 +171,9 @@ void LoopCloser::issue_world(const core::SE3& T) {
   access_.correct_world(T);
 }
 
-void LoopCloser::handle(const LoopframeEvent& posted) {
+void LoopCloser::handle(LoopframeEvent e) {
   // Mapped before the latest corrections reached the mapper: bring it up to date first.
-  LoopframeEvent e = posted;
-  const core::SE3 behind = world_issued_ * posted.world_applied.inverse();
+  const core::SE3 behind = world_issued_ * e.world_applied.inverse();
   if (behind.translation().norm() > 1e-9 || behind.rotation().log().norm() > 1e-12) {
     e.T_world_imu = behind * e.T_world_imu;
     for (map::Keyframe& k : e.keyframes) {

@@ -155,7 +155,7 @@ class LoopCloser {
     PinholeIntrinsics intrinsics;
   };
   void run();
-  void handle(const LoopframeEvent& e);
+  void handle(LoopframeEvent e);
   // Tries one candidate; true when the loop was accepted and applied.
   bool try_candidate(const Node& current, const Node& candidate, const map::Gaussians& source,
                      MapAccess::Snapshot& snap);
