@@ -74,7 +74,6 @@ void LoopCloser::add_stored(const LoopframeEvent& e) {
   graph_.set_fixed(n.id);
   candidates_.add({n.id, std::uint64_t(n.index), n.stamp, n.T_world.translation(), true});
   order_.push_back(n.id);
-  node_of_segment_[n.segment] = n.id;
   nodes_[n.id] = std::move(n);
   has_stored_ = true;
 }
@@ -212,7 +211,6 @@ void LoopCloser::handle(LoopframeEvent e) {
   }
   last_session_node_ = n.id;
   order_.push_back(n.id);
-  node_of_segment_[n.segment] = n.id;
   nodes_[n.id] = n;
   candidates_.add({n.id, std::uint64_t(n.index), n.stamp, n.T_world.translation(), false});
   if (!config_.enabled) return;
@@ -375,21 +373,16 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   }
   if (cross) move_session(C);  // the session joins the stored map's frame
   const Node& now = nodes_.at(cur.id);
-  // The edge goes from the node whose segment holds most of the target: on a third lap the
-  // region around a second-lap candidate is mostly first-lap Gaussians (the second lap was
-  // de-duplicated against them), and the registration measured the current segment against
-  // those, in their node's frame, not in the candidate's.
-  const Node& owner = target_owner(snap, tgt, cand);
-  // Loop edge owner → cur: T_owner⁻¹ · (C · T_cur) (after an alignment, C is already applied).
+  // Loop edge cand → cur: T_cand⁻¹ · (C · T_cur) (after an alignment, C is already applied).
   const core::SE3 T_cur = cross ? now.T_world : moved;
-  const core::SE3 meas = owner.T_world.inverse() * T_cur;
+  const core::SE3 meas = cand.T_world.inverse() * T_cur;
   // The registration's information is for a right perturbation of C; the edge's is for one
   // of the measurement: C Exp(ξ) T_cur = C T_cur Exp(Ad(T_cur⁻¹) ξ), so Λ = Adᵀ H Ad with
   // Ad = Ad(T_cur).
   const core::Mat6 Ad = T_cur.adjoint();
   core::Mat6 info = config_.loop_information_scale * (Ad.transpose() * fine.information * Ad);
   info = 0.5 * (info + info.transpose()) + 1e-6 * core::Mat6::Identity();
-  const EdgeId edge = graph_.add_loop_edge(owner.id, cur.id, meas, info);
+  const EdgeId edge = graph_.add_loop_edge(cand.id, cur.id, meas, info);
   const PoseGraphSolution sol = graph_.solve(config_.solve);
   if (!sol.report.usable) {
     graph_.remove_edge(edge);
@@ -399,12 +392,12 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   apply_solution(sol);
 
   LoopClosure l;
-  l.from = owner.id;
+  l.from = cand.id;
   l.to = cur.id;
-  l.from_stamp = owner.stamp;
+  l.from_stamp = cand.stamp;
   l.to_stamp = cur.stamp;
   l.T_from_to = meas;
-  l.to_stored_map = owner.stored;
+  l.to_stored_map = cand.stored;
   l.correction_m = dist_m;
   l.correction_deg = dist_deg;
   l.rmse_m = fine.rmse_m;
@@ -415,31 +408,12 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   spdlog::info(
       "loop closed: loopframe {} -> {}{}: moved {:.3f} m / {:.2f} deg, rmse {:.3f} m, {} of {} "
       "inliers, {:.2f} s",
-      cur.id, owner.id, owner.stored ? " (stored map)" : "", dist_m, dist_deg, fine.rmse_m,
+      cur.id, cand.id, cand.stored ? " (stored map)" : "", dist_m, dist_deg, fine.rmse_m,
       fine.inliers, src.size(), l.seconds);
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.accepted;
   stats_.loops.push_back(l);
   return true;
-}
-
-const LoopCloser::Node& LoopCloser::target_owner(const MapAccess::Snapshot& snap,
-                                                 const std::vector<std::size_t>& target,
-                                                 const Node& candidate) const {
-  std::map<std::uint32_t, std::size_t> count;
-  for (const std::size_t i : target)
-    ++count[snap.segment_ids[i]];
-  const Node* best = &candidate;
-  std::size_t best_n = 0;
-  for (const auto& [segment, n] : count) {
-    const auto it = node_of_segment_.find(segment);
-    if (it == node_of_segment_.end() || n <= best_n) continue;
-    const Node& node = nodes_.at(it->second);
-    if (node.stored != candidate.stored) continue;  // the candidate's map only
-    best = &node;
-    best_n = n;
-  }
-  return *best;
 }
 
 void LoopCloser::apply_solution(const PoseGraphSolution& sol) {

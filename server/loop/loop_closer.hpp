@@ -160,10 +160,6 @@ class LoopCloser {
   bool try_candidate(const Node& current, const Node& candidate, const map::Gaussians& source,
                      MapAccess::Snapshot& snap);
   void apply_solution(const PoseGraphSolution& sol);
-  // The node whose segment holds most of `target` (of the candidate's map), else the
-  // candidate.
-  const Node& target_owner(const MapAccess::Snapshot& snap, const std::vector<std::size_t>& target,
-                           const Node& candidate) const;
   void move_session(const core::SE3& C);  // a cross-session alignment: every session node
   void reject(const std::string& why);
 
@@ -173,7 +169,6 @@ class LoopCloser {
   LoopCandidates candidates_;
   std::map<std::uint64_t, Node> nodes_;
   std::vector<std::uint64_t> order_;  // node ids by index
-  std::map<std::uint32_t, std::uint64_t> node_of_segment_;
   std::optional<std::uint64_t> last_session_node_;
   bool has_stored_ = false;
   std::optional<std::size_t> last_loop_index_;
