@@ -44,7 +44,11 @@ for p in "${list[@]}"; do
   for v in on off; do
     cfg=$out/$p-$v.yaml
     cp "$frontend" "$cfg"
-    [ "$v" = off ] && printf 'loop:\n  enabled: false\n' >> "$cfg"
+    if [ "$v" = off ]; then
+      printf 'loop:\n  enabled: false\n' >> "$cfg"
+    else  # in-session loops are off by default (loop_closure_config.hpp)
+      printf 'loop:\n  in_session_loops: true\n' >> "$cfg"
+    fi
     "$bin/rmgs" run "$dir/$p.bag" --dataset "$dir/dataset.yaml" --sensors "$dir/sensors.yaml" \
       --out "$out/$p-$v" --refine-iters "$refine" --config "$cfg" > "$out/$p-$v.log" 2>&1 ||
       { tail -5 "$out/$p-$v.log" >&2; echo "bench_loop.sh: $p ($v) failed" >&2; exit 1; }

@@ -226,6 +226,10 @@ void LoopCloser::handle(LoopframeEvent e) {
   q.skip_recent_count = std::size_t(config_.skip_recent);
   q.min_time_gap_s = config_.min_time_gap_s;
   std::vector<LoopCandidate> found = candidates_.query(n.id, q);
+  if (!config_.in_session_loops)  // the stored map's loopframes only
+    found.erase(std::remove_if(found.begin(), found.end(),
+                               [](const LoopCandidate& c) { return !c.stored; }),
+                found.end());
   if (unaligned) {  // the stored map's loopframes from farther out, nearest first
     q.radius_m = config_.stored_candidate_radius_m;
     std::vector<LoopCandidate> far = candidates_.query(n.id, q);

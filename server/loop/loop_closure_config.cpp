@@ -35,6 +35,7 @@ void LoopClosureConfig::check() const {
 LoopClosureConfig parse_loop_closure_config(const core::ConfigNode& s) {
   LoopClosureConfig c;
   c.enabled = s.get_or<bool>("enabled", c.enabled);
+  c.in_session_loops = s.get_or<bool>("in_session_loops", c.in_session_loops);
   c.candidate_radius_m =
       s.get_in_range<double>("candidate_radius_m", c.candidate_radius_m, 0.1, 1e4);
   c.skip_recent = s.get_in_range<int>("skip_recent", c.skip_recent, 0, 100000);

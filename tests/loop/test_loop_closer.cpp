@@ -122,6 +122,7 @@ struct FakeMap {
 
 loop::LoopClosureConfig test_config() {
   loop::LoopClosureConfig c;
+  c.in_session_loops = true;
   c.skip_recent = 3;
   c.min_time_gap_s = 20;
   return c;
@@ -217,6 +218,17 @@ TEST(LoopCloser, DisabledDoesNothing) {
   loop::LoopCloser closer(c, fake.access());
   run_revisit(closer, fake, core::SE3(core::SO3(), {0.3, 0, 0}), scene());
   EXPECT_EQ(closer.stats().events, 6u);
+  EXPECT_EQ(closer.stats().candidates_tried, 0u);
+  EXPECT_TRUE(fake.corrections.empty());
+}
+
+TEST(LoopCloser, InSessionLoopsAreOffByDefault) {
+  FakeMap fake;
+  loop::LoopClosureConfig c = test_config();
+  c.in_session_loops = loop::LoopClosureConfig{}.in_session_loops;
+  ASSERT_FALSE(c.in_session_loops);
+  loop::LoopCloser closer(c, fake.access());
+  run_revisit(closer, fake, core::SE3(core::SO3(), {0.3, 0, 0}), scene());
   EXPECT_EQ(closer.stats().candidates_tried, 0u);
   EXPECT_TRUE(fake.corrections.empty());
 }
