@@ -176,10 +176,7 @@ void LoopCloser::handle(LoopframeEvent e) {
   const core::SE3 behind = world_issued_ * e.world_applied.inverse();
   if (behind.translation().norm() > 1e-9 || behind.rotation().log().norm() > 1e-12) {
     e.T_world_imu = behind * e.T_world_imu;
-    for (map::Keyframe& k : e.keyframes) {
-      k.T_world_imu = behind * k.T_world_imu;
-      k.T_world_camera = behind * k.T_world_camera;
-    }
+    map::rigid_transform(e.keyframes, behind);
     map::rigid_transform(e.source, behind);
     access_.correct_segment(e.segment_id, behind);
     if (access_.deduplicate_segment && stats().aligned_to_stored)
@@ -271,15 +268,10 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   // Source: the current segment near its keyframes; target: what the candidate's keyframes
   // (and their neighbours') see, without the source segment.
   const map::Gaussians& src_g = given.size() == 0 ? snap.gaussians : given;
-  std::vector<std::size_t> src;
-  if (given.size() == 0) {
-    src = segment_source_set(snap.gaussians, snap.segment_ids, cur.segment, cur.keyframes,
-                             config_.target_max_distance_m);
-  } else {
-    const std::vector<std::uint32_t> same(given.size(), cur.segment);
-    src =
-        segment_source_set(given, same, cur.segment, cur.keyframes, config_.target_max_distance_m);
-  }
+  std::vector<std::size_t> src =
+      given.size() == 0 ? segment_source_set(snap.gaussians, snap.segment_ids, cur.segment,
+                                             cur.keyframes, config_.target_max_distance_m)
+                        : near_keyframes(given, cur.keyframes, config_.target_max_distance_m);
   src = thin_by_voxel(src_g, src, config_.voxel_m);
   if (src.size() < config_.min_source) {
     reject("source set too small");
@@ -306,21 +298,6 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
     return false;
   }
 
-  if (spdlog::should_log(spdlog::level::debug)) {
-    const auto centroid = [&](const std::vector<std::size_t>& idx) {
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (const std::size_t i : idx)
-        c += snap.gaussians.means[i].cast<double>();
-      return Eigen::Vector3d(c / double(std::max<std::size_t>(1, idx.size())));
-    };
-    const Eigen::Vector3d a = centroid(src), b = centroid(tgt);
-    spdlog::debug(
-        "loop {} -> {}: source centroid ({:.1f} {:.1f} {:.1f}), target ({:.1f} {:.1f} "
-        "{:.1f}), loopframes at ({:.1f} {:.1f}) and ({:.1f} {:.1f})",
-        cur.id, cand.id, a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), cur.T_world.translation().x(),
-        cur.T_world.translation().y(), cand.T_world.translation().x(),
-        cand.T_world.translation().y());
-  }
   const RegistrationCloud source = cloud_from_gaussians(src_g, src);
   const GicpTarget target(cloud_from_gaussians(snap.gaussians, tgt));
   const bool cross = cand.stored && !stats().aligned_to_stored;
@@ -430,10 +407,7 @@ void LoopCloser::apply_solution(const PoseGraphSolution& sol) {
     n.T_world = u.T_world_node;
     if (C.translation().norm() < config_.min_correction_m && C.rotation().log().norm() < min_rad)
       continue;
-    for (map::Keyframe& k : n.keyframes) {
-      k.T_world_camera = C * k.T_world_camera;
-      k.T_world_imu = C * k.T_world_imu;
-    }
+    map::rigid_transform(n.keyframes, C);
     candidates_.update_position(id, n.T_world.translation());
     access_.correct_segment(n.segment, C);
     ++moved;
@@ -453,10 +427,7 @@ void LoopCloser::move_session(const core::SE3& C) {
     if (n.stored) continue;
     n.T_world = C * n.T_world;
     graph_.set_pose(id, n.T_world);
-    for (map::Keyframe& k : n.keyframes) {
-      k.T_world_camera = C * k.T_world_camera;
-      k.T_world_imu = C * k.T_world_imu;
-    }
+    map::rigid_transform(n.keyframes, C);
     candidates_.update_position(id, n.T_world.translation());
     access_.correct_segment(n.segment, C);
     if (access_.deduplicate_segment) access_.deduplicate_segment(n.segment);

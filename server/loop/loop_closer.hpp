@@ -137,6 +137,7 @@ class LoopCloser {
   void stop();
 
   LoopClosureStats stats() const;  // consistent copy, any thread
+  const LoopClosureConfig& config() const { return config_; }
   // The current pose and the odometry pose of each session node, by segment id. Only after
   // stop() (the thread owns them while it runs): std::logic_error otherwise.
   std::map<std::uint32_t, NodePoses> session_nodes() const;

@@ -6,21 +6,20 @@
 
 namespace rmgs::loop {
 
-std::vector<std::size_t> segment_source_set(const map::Gaussians& g,
-                                            const std::vector<std::uint32_t>& segment_ids,
-                                            std::uint32_t segment,
-                                            const std::vector<map::Keyframe>& keyframes,
-                                            double max_distance_m) {
-  if (segment_ids.size() != g.size())
-    throw std::invalid_argument("segment_source_set: " + std::to_string(segment_ids.size()) +
-                                " segment ids for " + std::to_string(g.size()) + " Gaussians");
+namespace {
+
+// The indices i of g with keep(i) whose mean is near a keyframe (see the header).
+template <typename Keep>
+std::vector<std::size_t> near_keyframes_if(const map::Gaussians& g,
+                                           const std::vector<map::Keyframe>& keyframes,
+                                           double max_distance_m, Keep keep) {
   std::vector<Eigen::Vector3f> eyes;
   for (const map::Keyframe& k : keyframes)
     eyes.push_back(k.T_world_camera.translation().cast<float>());
   const float r2 = float(max_distance_m * max_distance_m);
   std::vector<std::size_t> out;
   for (std::size_t i = 0; i < g.size(); ++i) {
-    if (segment_ids[i] != segment) continue;
+    if (!keep(i)) continue;
     bool near = eyes.empty();
     for (const Eigen::Vector3f& e : eyes)
       if ((g.means[i] - e).squaredNorm() <= r2) {
@@ -30,6 +29,26 @@ std::vector<std::size_t> segment_source_set(const map::Gaussians& g,
     if (near) out.push_back(i);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<std::size_t> segment_source_set(const map::Gaussians& g,
+                                            const std::vector<std::uint32_t>& segment_ids,
+                                            std::uint32_t segment,
+                                            const std::vector<map::Keyframe>& keyframes,
+                                            double max_distance_m) {
+  if (segment_ids.size() != g.size())
+    throw std::invalid_argument("segment_source_set: " + std::to_string(segment_ids.size()) +
+                                " segment ids for " + std::to_string(g.size()) + " Gaussians");
+  return near_keyframes_if(g, keyframes, max_distance_m,
+                           [&](std::size_t i) { return segment_ids[i] == segment; });
+}
+
+std::vector<std::size_t> near_keyframes(const map::Gaussians& g,
+                                        const std::vector<map::Keyframe>& keyframes,
+                                        double max_distance_m) {
+  return near_keyframes_if(g, keyframes, max_distance_m, [](std::size_t) { return true; });
 }
 
 std::vector<std::size_t> thin_by_voxel(const map::Gaussians& g,

@@ -23,6 +23,12 @@ std::vector<std::size_t> segment_source_set(const map::Gaussians& g,
                                             const std::vector<map::Keyframe>& keyframes,
                                             double max_distance_m);
 
+// Indices of all of `g` within max_distance_m of some keyframe's camera centre (no
+// keyframes: all): a source given apart from the map (the segment as initialized).
+std::vector<std::size_t> near_keyframes(const map::Gaussians& g,
+                                        const std::vector<map::Keyframe>& keyframes,
+                                        double max_distance_m);
+
 // The first index (in the given order) of each cubic voxel of edge voxel_m (> 0) that the
 // means of g[indices] fall in: deterministic, order kept.
 std::vector<std::size_t> thin_by_voxel(const map::Gaussians& g,

@@ -1,5 +1,6 @@
 #include "mapping/map_actor.hpp"
 
+#include "map/rigid_transform.hpp"
 #include "mapping/insertion.hpp"
 
 #include <algorithm>
@@ -234,8 +235,7 @@ void MapActor::apply(Correction& c) {
   for (std::vector<View>* list : {&views_, &held_out_})
     for (View& v : *list) {
       if (v.keyframe.segment_id != c.segment) continue;
-      v.keyframe.T_world_camera = c.T * v.keyframe.T_world_camera;
-      v.keyframe.T_world_imu = c.T * v.keyframe.T_world_imu;
+      map::rigid_transform(v.keyframe, c.T);
       v.view.camera.T_camera_world = v.keyframe.T_world_camera.inverse();
       std::lock_guard<std::mutex> lock(stats_mutex_);
       poses_[v.keyframe.id] = v.keyframe.T_world_camera;

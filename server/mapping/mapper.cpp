@@ -186,17 +186,11 @@ void Mapper::move_world(const core::SE3& T) {
       p.cov = R * p.cov * R.transpose();
     }
   };
-  const auto move_keyframes = [&](std::vector<map::Keyframe>& kfs) {
-    for (map::Keyframe& k : kfs) {
-      k.T_world_imu = T * k.T_world_imu;
-      k.T_world_camera = T * k.T_world_camera;
-    }
-  };
   move_points(before_first_);
-  move_keyframes(held_out_before_first_);
+  map::rigid_transform(held_out_before_first_, T);
   if (open_) {
     move_points(open_->points);
-    move_keyframes(open_->keyframes);
+    map::rigid_transform(open_->keyframes, T);
     map::rigid_transform(open_->sky, T);
   }
   policy_.move_world(T);

@@ -268,7 +268,6 @@ void Pipeline::mapper_loop() {
       mapping::MapperFrame m = to_mapper_frame(std::move(*f));
       move_to_world(*T_map_session_, &m);
       const storage::StampedPose pose{m.stamp, m.T_world_imu};
-      trajectory_.push_back(pose);
       rec.T_mapped = m.T_world_imu;
       frame_index_[frame_id] = frames_seen_.size();
       frames_seen_.push_back(rec);
@@ -366,8 +365,10 @@ PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
     loop_->stop();
     res.loop = loop_->stats();
   }
-  res.trajectory = loop_ ? corrected_trajectory() : trajectory_;
-  res.trajectory_as_mapped = std::move(trajectory_);
+  res.trajectory_as_mapped.reserve(frames_seen_.size());
+  for (const FrameRecord& r : frames_seen_)
+    res.trajectory_as_mapped.push_back({r.stamp, r.T_mapped});
+  res.trajectory = loop_ ? corrected_trajectory() : res.trajectory_as_mapped;
   if (!actor_) {  // tracking only
     std::lock_guard<std::mutex> lock(status_mutex_);
     status_.state = PipelineState::kFinished;
@@ -439,7 +440,6 @@ void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& s
     pending_world_ = pending_world_ ? T * *pending_world_ : T;
   };
   loop_ = std::make_unique<loop::LoopCloser>(config.loop, std::move(access));
-  config_loop_voxel_m_ = config.loop.voxel_m;
   for (const SeedSegment& sg : seed.segments) {
     loop::LoopframeEvent e;
     e.segment_id = sg.id;
@@ -488,7 +488,7 @@ void Pipeline::post_loopframe(std::uint32_t segment, const std::vector<map::Keyf
   std::vector<std::size_t> idx(all.size());
   for (std::size_t i = 0; i < idx.size(); ++i)
     idx[i] = i;
-  idx = loop::thin_by_voxel(all, idx, config_loop_voxel_m_);
+  idx = loop::thin_by_voxel(all, idx, loop_->config().voxel_m);
   e.source = map::Gaussians(0);
   for (const std::size_t i : idx)
     e.source.push_back(all.means[i], all.log_scales[i], all.rotations[i], all.opacity_logits[i],

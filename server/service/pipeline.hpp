@@ -193,7 +193,6 @@ class Pipeline {
   std::optional<core::SE3> T_map_first_imu_;
   std::optional<core::SE3> T_map_session_;
   std::unique_ptr<loop::LoopCloser> loop_;
-  double config_loop_voxel_m_ = 0.2;
   std::mutex world_mutex_;                  // pending_world_: loop thread → mapper thread
   std::optional<core::SE3> pending_world_;  // corrections not yet applied to new frames
   core::SE3 world_applied_;                 // product of those applied (mapper thread)
@@ -218,8 +217,7 @@ class Pipeline {
   PipelineStatus status_;
   core::TimeNs first_stamp_ = 0, last_stamp_ = 0;
   bool have_stamp_ = false;
-  storage::TumTrajectory trajectory_;  // mapper thread
-  std::vector<GrowthSample> growth_;   // mapper thread
+  std::vector<GrowthSample> growth_;  // mapper thread
 };
 
 }  // namespace rmgs::service

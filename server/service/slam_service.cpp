@@ -178,9 +178,10 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
       return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
                           "map " + map_id + " has SH degree " + std::to_string(info.sh_degree) +
                               ", this server maps with degree " + std::to_string(degree));
+    std::optional<core::SE3> T_map_first_imu;
     try {
       if (req->has_initial_pose())
-        seed.T_map_first_imu = sensors::from_proto(req->initial_pose(), "initial_pose");
+        T_map_first_imu = sensors::from_proto(req->initial_pose(), "initial_pose");
     } catch (const std::exception& e) {
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what());
     }
@@ -192,9 +193,8 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
       for (const std::string& p : stored.problems)
         spdlog::warn("map {}: left out of the extension: {}", map_id, p);
       stored_segments = stored.segments;
-      const std::optional<core::SE3> T0 = seed.T_map_first_imu;
       seed = map_seed_from_store(std::move(stored));
-      seed.T_map_first_imu = T0;
+      seed.T_map_first_imu = T_map_first_imu;
       spdlog::info("map {} loaded to extend: {} segments, {} Gaussians, {} keyframes ({:.1f} s)",
                    map_id, seed.segments.size(), seed.gaussians(), seed.keyframes(),
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
