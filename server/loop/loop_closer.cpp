@@ -277,7 +277,13 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
     reject("source set too small");
     return false;
   }
+  // The target is the candidate's neighbourhood in the graph only: those segments are tied
+  // to the candidate by a few metres of odometry, so the registration measures the pose
+  // relative to it. Other visits of the same place (a later lap, the current one's last
+  // segments) carry other drift; in the target they would pull the registration towards
+  // an average of the visits.
   std::vector<map::Keyframe> views;
+  SegmentFilter segments;
   PinholeIntrinsics in = cand.intrinsics;
   const std::size_t lo = cand.index >= std::size_t(config_.target_segments_around)
                              ? cand.index - std::size_t(config_.target_segments_around)
@@ -287,11 +293,12 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
     const Node& m = nodes_.at(order_[i]);
     if (m.stored != cand.stored || m.id == cur.id) continue;  // the same map's neighbours only
     views.insert(views.end(), m.keyframes.begin(), m.keyframes.end());
+    segments.only.push_back(m.segment);
   }
   TargetSetConfig tc;
   tc.d_max_m = config_.target_max_distance_m;
   std::vector<std::size_t> tgt =
-      target_set(snap.gaussians, snap.segment_ids, views, in, {cur.segment}, tc);
+      target_set(snap.gaussians, snap.segment_ids, views, in, segments, tc);
   tgt = thin_by_voxel(snap.gaussians, tgt, config_.voxel_m);
   if (tgt.size() < config_.min_target) {
     reject("target set too small");

@@ -67,8 +67,7 @@ void TargetSetConfig::validate() const {
 std::vector<std::size_t> target_set(const map::Gaussians& gaussians,
                                     const std::vector<std::uint32_t>& segment_ids,
                                     const std::vector<FrustumView>& views,
-                                    const std::vector<std::uint32_t>& excluded_segments,
-                                    const TargetSetConfig& config) {
+                                    const SegmentFilter& segments, const TargetSetConfig& config) {
   config.validate();
   const std::size_t n = gaussians.size();
   if (segment_ids.size() != n)
@@ -81,14 +80,16 @@ std::vector<std::size_t> target_set(const map::Gaussians& gaussians,
     prepared.push_back(prepare(views[i], i, config));
   if (n == 0 || prepared.empty()) return {};
 
-  std::vector<std::uint32_t> excluded = excluded_segments;
+  std::vector<std::uint32_t> excluded = segments.excluded, only = segments.only;
   std::sort(excluded.begin(), excluded.end());
+  std::sort(only.begin(), only.end());
   const double d2_max = config.d_max_m * config.d_max_m;
 
   std::vector<std::uint8_t> keep(n, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       if (std::binary_search(excluded.begin(), excluded.end(), segment_ids[i])) continue;
+      if (!only.empty() && !std::binary_search(only.begin(), only.end(), segment_ids[i])) continue;
       const core::Vec3 mean = gaussians.means[i].cast<double>();
       if (!mean.allFinite()) continue;
       for (const PreparedView& v : prepared) {
@@ -114,13 +115,12 @@ std::vector<std::size_t> target_set(const map::Gaussians& gaussians,
                                     const std::vector<std::uint32_t>& segment_ids,
                                     const std::vector<map::Keyframe>& keyframes,
                                     const PinholeIntrinsics& intrinsics,
-                                    const std::vector<std::uint32_t>& excluded_segments,
-                                    const TargetSetConfig& config) {
+                                    const SegmentFilter& segments, const TargetSetConfig& config) {
   std::vector<FrustumView> views;
   views.reserve(keyframes.size());
   for (const map::Keyframe& k : keyframes)
     views.push_back(frustum_view(k, intrinsics));
-  return target_set(gaussians, segment_ids, views, excluded_segments, config);
+  return target_set(gaussians, segment_ids, views, segments, config);
 }
 
 std::vector<std::size_t> select_keyframes_around(const std::vector<map::Keyframe>& keyframes,

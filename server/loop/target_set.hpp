@@ -46,8 +46,15 @@ struct TargetSetConfig {
   void validate() const;
 };
 
+// Which segments' Gaussians may be in a target set: those in `only` (empty: every segment),
+// less those in `excluded`.
+struct SegmentFilter {
+  std::vector<std::uint32_t> only;
+  std::vector<std::uint32_t> excluded;
+};
+
 // Indices (ascending) of the Gaussians of `gaussians` inside at least one view (see the top
-// of this file) whose segment_ids[i] is not in `excluded_segments`. segment_ids has one
+// of this file) whose segment_ids[i] passes `segments`. segment_ids has one
 // entry per Gaussian (as MapActor::segment_ids_now() returns it). Parallel (TBB) over the
 // Gaussians. Throws std::invalid_argument naming what: segment_ids.size() !=
 // gaussians.size(), a view with a non-positive size, non-positive or non-finite focal
@@ -56,7 +63,7 @@ struct TargetSetConfig {
 std::vector<std::size_t> target_set(const map::Gaussians& gaussians,
                                     const std::vector<std::uint32_t>& segment_ids,
                                     const std::vector<FrustumView>& views,
-                                    const std::vector<std::uint32_t>& excluded_segments,
+                                    const SegmentFilter& segments,
                                     const TargetSetConfig& config = {});
 
 // The same with the views of `keyframes` (only poses and sizes are read), all with the same
@@ -65,7 +72,7 @@ std::vector<std::size_t> target_set(const map::Gaussians& gaussians,
                                     const std::vector<std::uint32_t>& segment_ids,
                                     const std::vector<map::Keyframe>& keyframes,
                                     const PinholeIntrinsics& intrinsics,
-                                    const std::vector<std::uint32_t>& excluded_segments,
+                                    const SegmentFilter& segments,
                                     const TargetSetConfig& config = {});
 
 // The keyframes K_j around loopframe `loopframe_id`: the positions in `keyframes` of the

@@ -171,6 +171,26 @@ TEST(LoopCloser, ADriftedRevisitIsClosed) {
             0.5 * D.translation().norm());
 }
 
+// The segment just before the revisit (4, far from the candidate in the graph) saw the place
+// too, with the revisit's drift, and is in the candidate's frusta: the target is the
+// candidate's graph neighbourhood only, so the loop measures the revisit against the first
+// visit, not against the drifted copy (which would make the loop look like no drift at all).
+TEST(LoopCloser, ADriftedCopyOutsideTheCandidatesNeighbourhoodIsNotTheTarget) {
+  FakeMap fake;
+  loop::LoopCloser closer(test_config(), fake.access());
+  const core::SE3 D(core::SO3(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, core::Vec3::UnitZ()))),
+                    core::Vec3(0.3, -0.2, 0.0));
+  fake.segments[4] = transformed(scene(), D);
+  run_revisit(closer, fake, D, scene());
+  const loop::LoopClosureStats s = closer.stats();
+  ASSERT_EQ(s.accepted, 1u) << "rejections: " << s.rejections.size();
+  // The revisit is at the first visit's place: T_from_to is the identity.
+  const core::SE3& m = s.loops.at(0).T_from_to;
+  EXPECT_LT(m.translation().norm(), 0.03);
+  EXPECT_LT(m.rotation().log().norm(), 0.2 * M_PI / 180);
+  closer.stop();
+}
+
 TEST(LoopCloser, ARepeatedFacadeOneBayOverIsRejected) {
   FakeMap fake;
   loop::LoopCloser closer(test_config(), fake.access());

@@ -13,6 +13,7 @@ using rmgs::core::SO3;
 using rmgs::core::Vec3;
 using rmgs::loop::FrustumView;
 using rmgs::loop::PinholeIntrinsics;
+using rmgs::loop::SegmentFilter;
 using rmgs::loop::target_set;
 using rmgs::loop::TargetSetConfig;
 using rmgs::map::Gaussians;
@@ -72,31 +73,50 @@ TEST(TargetSet, FrustumDistanceAndExclusion) {
   const std::vector<Keyframe> kf = views_a_b();
   TargetSetConfig c;
   c.d_max_m = 20.0;
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {2}, c), (std::vector<std::size_t>{0, 6, 8}));
-  EXPECT_EQ(target_set(s.g, s.segment, {kf[0]}, kK, {2}, c), (std::vector<std::size_t>{0, 6}));
-  EXPECT_EQ(target_set(s.g, s.segment, {kf[1]}, kK, {2}, c), (std::vector<std::size_t>{8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 6, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, {kf[0]}, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 6}));
+  EXPECT_EQ(target_set(s.g, s.segment, {kf[1]}, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{8}));
   // No exclusion: the other segment's copy is in; excluding segment 1 leaves 5 and 8.
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {}, c), (std::vector<std::size_t>{0, 5, 6, 8}));
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {1, 2}, c), (std::vector<std::size_t>{8}));
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {4, 1}, c), (std::vector<std::size_t>{5, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {}}, c),
+            (std::vector<std::size_t>{0, 5, 6, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {1, 2}}, c),
+            (std::vector<std::size_t>{8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {4, 1}}, c),
+            (std::vector<std::size_t>{5, 8}));
+  // Only some segments: segment 3 alone; 1 and 3 less 1.
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{3}, {}}, c),
+            (std::vector<std::size_t>{8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{1, 3}, {1}}, c),
+            (std::vector<std::size_t>{8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{1, 3}, {}}, c),
+            (std::vector<std::size_t>{0, 6, 8}));
   // d_max: 31 m takes Gaussian 4 in; 4.9 m leaves only what is within 4.9 m of a camera.
   c.d_max_m = 31.0;
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {2}, c), (std::vector<std::size_t>{0, 4, 6, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 4, 6, 8}));
   c.d_max_m = 5.5;
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {2}, c), (std::vector<std::size_t>{0, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 8}));
   // The near plane: at 0.05 m Gaussian 2 (z = 0.1) is in.
   c = TargetSetConfig{};
   c.near_m = 0.05;
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {2}, c), (std::vector<std::size_t>{0, 2, 6, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 2, 6, 8}));
   // A margin widens the image: 2 px takes Gaussian 7 (u = 641) in, 1001 px Gaussian 3 (u = 1320)
   // too; a negative one shrinks it past Gaussian 6 (u = 1).
   c = TargetSetConfig{};
   c.margin_px = 2.0;
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {2}, c), (std::vector<std::size_t>{0, 6, 7, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 6, 7, 8}));
   c.margin_px = 1001.0;
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {2}, c), (std::vector<std::size_t>{0, 3, 6, 7, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 3, 6, 7, 8}));
   c.margin_px = -2.0;
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {2}, c), (std::vector<std::size_t>{0, 8}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {2}}, c),
+            (std::vector<std::size_t>{0, 8}));
 }
 
 TEST(TargetSet, DistanceIsFromTheSameView) {
@@ -108,9 +128,10 @@ TEST(TargetSet, DistanceIsFromTheSameView) {
                                     keyframe(1, SE3(SO3::exp(Vec3(0, M_PI, 0)), Vec3(0, 0, 55)))};
   TargetSetConfig c;
   c.d_max_m = 10.0;
-  EXPECT_TRUE(target_set(s.g, s.segment, {kf[0]}, kK, {}, c).empty());
+  EXPECT_TRUE(target_set(s.g, s.segment, {kf[0]}, kK, SegmentFilter{{}, {}}, c).empty());
   // B looks back along -z from z = 55, so it sees the Gaussian at 5 m.
-  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, {}, c), (std::vector<std::size_t>{0}));
+  EXPECT_EQ(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {}}, c),
+            (std::vector<std::size_t>{0}));
 }
 
 TEST(TargetSet, EmptyInputs) {
@@ -118,7 +139,7 @@ TEST(TargetSet, EmptyInputs) {
   EXPECT_TRUE(target_set(s.g, s.segment, std::vector<Keyframe>{}, kK, {}).empty());
   EXPECT_TRUE(target_set(Gaussians(), {}, views_a_b(), kK, {}).empty());
   // Everything excluded.
-  EXPECT_TRUE(target_set(s.g, s.segment, views_a_b(), kK, {1, 2, 3}).empty());
+  EXPECT_TRUE(target_set(s.g, s.segment, views_a_b(), kK, SegmentFilter{{}, {1, 2, 3}}).empty());
 }
 
 TEST(TargetSet, RejectsBadInput) {
@@ -140,13 +161,13 @@ TEST(TargetSet, RejectsBadInput) {
   }
   TargetSetConfig c;
   c.d_max_m = 0.0;
-  EXPECT_THROW(target_set(s.g, s.segment, kf, kK, {}, c), std::invalid_argument);
+  EXPECT_THROW(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {}}, c), std::invalid_argument);
   c = TargetSetConfig{};
   c.near_m = -1.0;
-  EXPECT_THROW(target_set(s.g, s.segment, kf, kK, {}, c), std::invalid_argument);
+  EXPECT_THROW(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {}}, c), std::invalid_argument);
   c = TargetSetConfig{};
   c.margin_px = INFINITY;
-  EXPECT_THROW(target_set(s.g, s.segment, kf, kK, {}, c), std::invalid_argument);
+  EXPECT_THROW(target_set(s.g, s.segment, kf, kK, SegmentFilter{{}, {}}, c), std::invalid_argument);
 }
 
 // Many Gaussians (the parallel path) against a direct serial evaluation.
@@ -182,7 +203,7 @@ TEST(TargetSet, MatchesSerialReferenceOnLargeMap) {
     }
   }
   ASSERT_GT(expected.size(), 1000u);
-  EXPECT_EQ(target_set(s.g, s.segment, views, excluded, c), expected);
+  EXPECT_EQ(target_set(s.g, s.segment, views, SegmentFilter{{}, excluded}, c), expected);
 }
 
 TEST(SelectKeyframesAround, NearestFirstWithCountAndRadius) {
