@@ -46,7 +46,7 @@ for p in "${list[@]}"; do
     cp "$frontend" "$cfg"
     if [ "$v" = off ]; then
       printf 'loop:\n  enabled: false\n' >> "$cfg"
-    else  # in-session loops are off by default (loop_closure_config.hpp)
+    else  # explicit, whatever the default (loop_closure_config.hpp)
       printf 'loop:\n  in_session_loops: true\n' >> "$cfg"
     fi
     "$bin/rmgs" run "$dir/$p.bag" --dataset "$dir/dataset.yaml" --sensors "$dir/sensors.yaml" \

@@ -76,7 +76,7 @@ server_addr=
 # start_server NAME [ARGS...]: rmgs-server on a free loopback port, data in OUT/NAME.
 start_server() {
   local name=$1; shift
-  "$bin/rmgs-server" --grpc-port 0 --data-dir "$out/$name" --log-level warn "$@" \
+  "$bin/rmgs-server" --grpc-port 0 --http-port 0 --data-dir "$out/$name" --log-level warn "$@" \
     > "$out/$name.server.log" 2>&1 &
   server_pid=$!
   for _ in $(seq 1 100); do

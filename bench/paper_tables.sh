@@ -20,7 +20,7 @@
 #          [--bin DIR] [--out DIR] [--fresh]
 set -euo pipefail
 presets=small_loop,campus_loop,long_drive,corridor,facades
-ablation=campus_loop,long_drive
+ablation=small_loop,campus_loop
 rate=1
 refine=0
 config=
@@ -68,7 +68,7 @@ run() {
     return 0  # this configuration ran already with this build
   fi
   if [ -n "$config" ]; then cp "$config" "$cfg"; else : > "$cfg"; fi
-  if [ "$loop" = on ]; then  # in-session loops are off by default (loop_closure_config.hpp)
+  if [ "$loop" = on ]; then  # explicit, whatever the default (loop_closure_config.hpp)
     printf 'loop:\n  in_session_loops: true\n' >> "$cfg"
   else
     printf 'loop:\n  enabled: false\n' >> "$cfg"

@@ -3,7 +3,8 @@
 server:
   host: 127.0.0.1          # bind address; loopback unless configured otherwise
   grpc_port: 50051         # 0: any free port (printed as `listening grpc=HOST:PORT`)
-  http_port: 8080          # the browser viewer's port (not served yet)
+  http_port: 8080          # the browser viewer (HTTP + WebSocket); 0: any free port,
+                           # printed as `listening http=HOST:PORT`; -1: no viewer
   data_dir: data/server    # maps and session outputs
   max_sessions: 4          # concurrent sessions; beyond: RESOURCE_EXHAUSTED
   max_message_mib: 64      # largest gRPC message accepted
@@ -16,3 +17,9 @@ server:
   checkpoint_every_segments: 5  # map-store checkpoint period while a session runs
   idle_finish_s: 600       # finish a session whose client left this long ago (no open
                            # stream); until then it can be resumed; 0: never
+viewer:
+  tile_size_m: 8           # edge of a tile cube (m): 65535 position steps, 0.12 mm
+  publish_period_s: 0.5    # how often a watched map is snapshotted and re-tiled
+  send_buffer_bytes: 4194304  # per client: unacknowledged socket bytes before it waits
+  sh1: true                # tiles carry SH degree 1 when the map has it
+  web_root: ""             # the built web app; empty: installed share/rmgs/web, else web/dist

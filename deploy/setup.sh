@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs every Debian package RMGS needs to build, test and run. Idempotent: when all
-# packages are present it only checks and returns in about a second.
+# Installs every Debian package RMGS needs to build, test and run, then the web viewer's npm
+# packages (web/, `npm ci` from the committed lockfile). Idempotent: when everything is
+# present it only checks and returns in about a second.
 set -euo pipefail
 
 PACKAGES=(
@@ -23,6 +24,8 @@ PACKAGES=(
   python3-rosbag python3-sensor-msgs
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the browser viewer's end-to-end test (headless, SwiftShader WebGL2)
+  chromium
   # the libFuzzer target of the sensor decoder (tests/fuzz; skipped without them)
   clang libclang-rt-14-dev
 )
@@ -34,15 +37,31 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 
+# node and npm for web/: Debian's packages only when there is no node at all, so that a
+# newer node from elsewhere (NodeSource, which bundles npm) is left alone.
+command -v node >/dev/null || missing+=(nodejs)
+command -v npm >/dev/null || missing+=(npm)
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} Debian packages are installed"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  echo "setup: installing ${#missing[@]} packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  echo "setup: done"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-echo "setup: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-echo "setup: done"
+# The viewer's npm packages, again when package-lock.json is newer than the install
+# (npm writes node_modules/.package-lock.json). Vite 8 needs node >= 20.19.
+web="$(dirname "$0")/../web"
+if ! node -e 'const [a,b]=process.versions.node.split(".").map(Number); process.exit(a>20||(a===20&&b>=19)?0:1)'; then
+  echo "setup: WARNING: node $(node --version) is older than 20.19; web/ is not installed and its tests skip"
+elif [ ! -f "$web/node_modules/.package-lock.json" ] || [ "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]; then
+  echo "setup: npm ci in web/"
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+else
+  echo "setup: web/node_modules is up to date"
+fi

@@ -38,9 +38,10 @@ rmgs_test_folder(sim LIBS rmgs_sim rmgs_bag rmgs_map)
 rmgs_test_folder(map LIBS rmgs_map)
 rmgs_test_folder(render LIBS rmgs_render)
 rmgs_test_folder(mapping LIBS rmgs_mapping)
-rmgs_test_folder(storage LIBS rmgs_storage rmgs_render)
+rmgs_test_folder(storage LIBS rmgs_storage rmgs_render nlohmann_json::nlohmann_json)  # json: the viewer fixture
 rmgs_test_folder(eval LIBS rmgs_eval)
 rmgs_test_folder(loop LIBS rmgs_loop rmgs_storage)  # storage: PLY readers for the real pair
+rmgs_test_folder(viewer LIBS rmgs_viewer)  # a fake Catalog; loopback HTTP + WebSocket
 rmgs_test_folder(service LIBS rmgs_service rmgs_render_backends opencv_core opencv_imgcodecs)
 rmgs_test_folder(client LIBS rmgs_client rmgs_bag)  # against an in-process fake server
 if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
@@ -141,7 +142,49 @@ if(TARGET rmgs-sim AND TARGET rmgs)
   set_tests_properties(integration.loop_false_facades PROPERTIES TIMEOUT 600)
 endif()
 
+# The viewer's WebSocket client for the live test (decodes with the C++ decoders).
+if(TARGET rmgs_viewer)
+  add_executable(rmgs-viewer-probe viewer/probe/rmgs_viewer_probe.cpp)
+  target_compile_options(rmgs-viewer-probe PRIVATE ${RMGS_WARNINGS})
+  target_link_libraries(rmgs-viewer-probe PRIVATE rmgs_viewer)
+endif()
+
+# The viewer end to end: a live upload watched over the WebSocket, then the stored map.
+if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-sim AND TARGET rmgs-viewer-probe)
+  add_test(NAME integration.viewer_live
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/viewer_live.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_viewer_live)
+  set_tests_properties(integration.viewer_live PROPERTIES TIMEOUT 600)
+endif()
+
 # Fuzzing the proto -> sensors decoder: corpus replay always, a short libFuzzer run with clang.
 if(TARGET rmgs_sensors)
   add_subdirectory(fuzz)
+endif()
+
+# The browser viewer (web/, issue 8). web.decoder: the TypeScript tests, the JS decoder
+# among them on the tile frames that storage.TileFixture.* writes (web/test/FIXTURE.md);
+# ctest runs that C++ test first (a fixture). e2e.viewer: the built page in headless
+# Chromium against rmgs-server with a live simulated session, then the stored map; alone,
+# because software WebGL is slow on a loaded machine. Both skip (77) without
+# web/node_modules or Chromium.
+find_program(RMGS_NODE node)
+if(RMGS_NODE)
+  add_test(NAME web.decoder
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/web_decoder.sh ${PROJECT_SOURCE_DIR}/web
+      ${PROJECT_BINARY_DIR}/tests/viewer_fixture)
+  set_tests_properties(web.decoder PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+    FIXTURES_REQUIRED rmgs_viewer_fixture)
+  # The C++ test is discovered at build time (gtest_discover_tests), so its properties are
+  # set from a file ctest includes after the discovered tests.
+  set(_rmgs_fixture_props ${CMAKE_CURRENT_BINARY_DIR}/viewer_fixture_setup.cmake)
+  file(WRITE ${_rmgs_fixture_props}
+    "set_tests_properties(storage.TileFixture.WritesFramesAndExpectedValuesForTheJsDecoder PROPERTIES FIXTURES_SETUP rmgs_viewer_fixture)\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_rmgs_fixture_props})
+endif()
+if(RMGS_NODE AND TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-sim)
+  add_test(NAME e2e.viewer
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/e2e/viewer_e2e.sh ${PROJECT_BINARY_DIR}/bin
+      ${PROJECT_BINARY_DIR}/tests/e2e_viewer ${PROJECT_SOURCE_DIR}/web)
+  set_tests_properties(e2e.viewer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE)
 endif()

@@ -11,4 +11,5 @@ target_link_libraries(rmgs_map_command PUBLIC rmgs_service rmgs_render_backends)
 rmgs_executable(rmgs-map SOURCES rmgs_map.cpp LIBS rmgs_map_command)
 rmgs_executable(rmgs SOURCES rmgs.cpp LIBS rmgs_map_command)
 rmgs_executable(rmgs-server SOURCES rmgs_server.cpp
-  LIBS rmgs_service rmgs_render_backends gRPC::grpc++_reflection)
+  LIBS rmgs_service rmgs_viewer rmgs_render_backends gRPC::grpc++_reflection)
+target_compile_definitions(rmgs-server PRIVATE RMGS_VERSION="${PROJECT_VERSION}")

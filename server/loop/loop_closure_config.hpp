@@ -11,13 +11,12 @@ namespace rmgs::loop {
 
 struct LoopClosureConfig {
   bool enabled = true;
-  // Loops within a session are searched, registered and applied only with this on. Off by
-  // default: on long_drive with a drifting front-end (bench/bench_loop.sh) the applied loops
-  // raised the ATE from 0.35 m to 1.0 m (their measured relative poses are ~1° off, which
-  // tens of metres of lever arm turn into metres), while on campus_loop they lowered it from
-  // 7.3 to 4.6 cm. Loops against a stored map (a session extending it) always run: they
-  // align the session, which is what a wrong initial pose needs.
-  bool in_session_loops = false;
+  // Loops within a session are searched, registered and applied with this on (off: only
+  // loops against a stored map, which align a session extending it, always run). On
+  // long_drive with a drifting front-end (bench/bench_loop.sh) the applied loops lower the
+  // ATE from 0.35 m to 0.13 m, on campus_loop from 7.3 to 4.2 cm; with a precise odometry
+  // they are found consistent with it and not applied.
+  bool in_session_loops = true;
   // Candidates: historical loopframes within this distance of the current one (corrected
   // positions), skipping the `skip_recent` latest loopframes and those less than
   // `min_time_gap_s` older: those are the odometry's own neighbourhood, not a revisit.

@@ -167,6 +167,11 @@ std::optional<core::SE3> MapActor::keyframe_pose(std::uint64_t keyframe_id) cons
   return it->second;
 }
 
+std::map<std::uint64_t, core::SE3> MapActor::keyframe_poses() const {
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  return poses_;
+}
+
 void MapActor::run() {
   try {
     while (!stop_requested_) {

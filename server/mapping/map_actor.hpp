@@ -152,6 +152,9 @@ class MapActor {
   std::map<std::uint64_t, std::uint64_t> trained_view_counts() const;
   // Current T_world_camera of an inserted keyframe (training or held-out), any thread.
   std::optional<core::SE3> keyframe_pose(std::uint64_t keyframe_id) const;
+  // Current T_world_camera of every inserted keyframe, by keyframe id, any thread (the
+  // viewer's trajectory: corrections applied).
+  std::map<std::uint64_t, core::SE3> keyframe_poses() const;
 
   // Synchronous, on the caller's thread, only while the thread is not running (else
   // std::logic_error): applies queued commands, then runs iterations within `budget`

@@ -101,6 +101,7 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
   // ends, no image), tracks only.
   const bool maps =
       rig.has_camera && !(poses.empty() && config.frontend.mode == frontend::FrontendMode::kLio);
+  if (rig.has_camera) camera_ = mapper_camera(rig);
   source_ = std::make_unique<FrameSource>(config.frontend, rig, std::move(poses));
   if (!maps && !seed.empty())
     throw core::ConfigError(
@@ -320,6 +321,33 @@ PipelineStatus Pipeline::status() const {
     if (!l.error.empty()) s.errors.push_back("loop closure: " + l.error);
   }
   return s;
+}
+
+std::optional<map::Gaussians> Pipeline::map_snapshot(std::chrono::milliseconds wait) {
+  if (!actor_) return std::nullopt;
+  std::lock_guard<std::mutex> lock(viewer_mutex_);
+  if (!viewer_request_.valid()) {
+    // After finish() began, a new request could wait for the whole refinement.
+    if (finished_) return std::nullopt;
+    viewer_request_ = actor_->request_snapshot();
+  }
+  if (viewer_request_.wait_for(wait) != std::future_status::ready) return std::nullopt;
+  return viewer_request_.get();  // leaves the future invalid: the next call asks anew
+}
+
+std::vector<core::SE3> Pipeline::keyframe_camera_poses() const {
+  std::vector<core::SE3> out;
+  if (!actor_) return out;
+  for (const auto& [id, T] : actor_->keyframe_poses())
+    out.push_back(T);
+  return out;
+}
+
+std::optional<core::SE3> Pipeline::current_camera_pose() const {
+  if (!camera_) return std::nullopt;
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  if (!status_.latest_pose) return std::nullopt;
+  return status_.latest_pose->T_world_body * camera_->T_imu_camera;
 }
 
 PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,

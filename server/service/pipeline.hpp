@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -160,6 +161,21 @@ class Pipeline {
 
   // Consistent copy, any thread.
   PipelineStatus status() const;
+
+  // For the viewer, any thread. The map as the optimizer holds it (world frame), or
+  // nullopt when the session does not map, finish() has begun (the optimizer then belongs
+  // to the refinement), or the optimizer did not answer within `wait`. At most one request
+  // is outstanding: a call that times out leaves it pending and the next call waits for
+  // the same one, so slow calls never queue copies of the map. Throws std::runtime_error
+  // when the optimizer died.
+  std::optional<map::Gaussians> map_snapshot(std::chrono::milliseconds wait);
+  // Current T_world_camera of every keyframe the optimizer has (loop corrections
+  // applied), in keyframe id order; empty without a map.
+  std::vector<core::SE3> keyframe_camera_poses() const;
+  // T_world_camera of the latest frame; nullopt before it or without a camera.
+  std::optional<core::SE3> current_camera_pose() const;
+  // The rig's camera (size, intrinsics, T_imu_camera); nullopt without a camera.
+  const std::optional<mapping::MapperCamera>& camera() const { return camera_; }
   // Map growth, sampled about every `period_s` of wall time by the mapper thread.
   void set_growth_period(double period_s) { growth_period_s_ = period_s; }
 
@@ -182,6 +198,9 @@ class Pipeline {
   void fail(const std::string& stage, const std::string& what);
   double wall_s() const;
 
+  std::optional<mapping::MapperCamera> camera_;
+  std::mutex viewer_mutex_;                     // viewer_request_
+  std::future<map::Gaussians> viewer_request_;  // the outstanding map_snapshot() request
   std::unique_ptr<FrameSource> source_;
   SegmentObserver observer_;
   std::unique_ptr<mapping::FfmRunner> ffm_;

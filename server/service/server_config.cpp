@@ -13,7 +13,7 @@ ServerConfig parse_server_config(const core::ConfigNode& root) {
     c.host = s->get_or<std::string>("host", c.host);
     if (c.host.empty()) s->fail("host", "must not be empty");
     c.grpc_port = s->get_in_range<int>("grpc_port", c.grpc_port, 0, 65535);
-    c.http_port = s->get_in_range<int>("http_port", c.http_port, 0, 65535);
+    c.http_port = s->get_in_range<int>("http_port", c.http_port, -1, 65535);
     c.data_dir = s->get_or<std::string>("data_dir", c.data_dir);
     if (c.data_dir.empty()) s->fail("data_dir", "must not be empty");
     c.max_sessions = s->get_in_range<int>("max_sessions", c.max_sessions, 1, 1000);
@@ -32,6 +32,7 @@ ServerConfig parse_server_config(const core::ConfigNode& root) {
     c.pipeline.ingest_capacity = std::size_t(
         s->get_in_range<int>("ingest_capacity", int(c.pipeline.ingest_capacity), 1, 1000000));
   }
+  if (auto v = root.optional_child("viewer")) c.viewer = viewer::parse_viewer_config(*v);
   read_pipeline_sections(root, c.pipeline);
   root.check_no_unknown_keys();
   return c;

@@ -6,7 +6,8 @@
 //   server:
 //     host: 127.0.0.1             bind address of both ports (loopback unless configured)
 //     grpc_port: 50051            0: any free port (printed once listening)
-//     http_port: 8080             the viewer's port (issue 8); reserved until it exists
+//     http_port: 8080             the browser viewer's HTTP/WebSocket port; 0: any free
+//                                 port (printed once listening); -1: no viewer
 //     data_dir: data/server       maps and session outputs live here
 //     max_sessions: 4             concurrent sessions; beyond: RESOURCE_EXHAUSTED
 //     max_message_mib: 64         largest gRPC message accepted
@@ -17,6 +18,8 @@
 //     checkpoint_every_segments: 5  map-store checkpoint period while a session runs
 //     idle_finish_s: 600          a session with no open stream for this long is finished
 //                                 (its client is gone); 0: never
+//   viewer: ...                   viewer/viewer_config.hpp (tile_size_m, publish_period_s,
+//                                 send_buffer_bytes, sh1, web_root)
 //   frontend: ...                 config/frontend.yaml's section
 //   mapping: ...                  config/mapping.yaml's section (with actor:, ffm:)
 //   render: ...                   config/mapping.yaml's render section
@@ -28,13 +31,14 @@
 
 #include "core/config_node.hpp"
 #include "service/pipeline.hpp"
+#include "viewer/viewer_config.hpp"
 
 namespace rmgs::service {
 
 struct ServerConfig {
   std::string host = "127.0.0.1";  // loopback: a server is exposed only when asked to
   int grpc_port = 50051;           // gRPC's customary port
-  int http_port = 8080;
+  int http_port = 8080;            // the viewer's customary port; -1: no viewer
   std::string data_dir = "data/server";
   int max_sessions = 4;      // chosen: each session trains a map; 4 fit one GPU / a workstation
   int max_message_mib = 64;  // a raw 1280×1024 RGB image is 3.75 MiB, a 24k-point scan 0.6 MiB
@@ -46,6 +50,7 @@ struct ServerConfig {
   // Chosen: 10 minutes without a stream; a client that reconnects within it resumes.
   double idle_finish_s = 600;
   PipelineConfig pipeline;
+  viewer::ViewerConfig viewer;
 };
 
 // Reads the file (see the schema above); throws core::ConfigError naming the key and file.

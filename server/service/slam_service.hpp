@@ -72,6 +72,8 @@ class SlamService final : public v1::Slam::Service {
 
   const ServerConfig& config() const { return config_; }
   SessionRegistry& sessions() { return sessions_; }
+  // The map store (thread-safe), e.g. for the viewer's catalog; lives as long as the service.
+  storage::MapStore& store() { return *store_; }
 
  private:
   grpc::Status admit(const grpc::ServerContext* ctx) const;  // auth + shutdown

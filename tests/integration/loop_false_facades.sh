@@ -15,7 +15,7 @@ start=$(date +%s)
 "$bin/rmgs-sim" --preset facades --out "$work" > "$work/sim.log" 2>&1 ||
   { tail -20 "$work/sim.log"; echo "FAIL: rmgs-sim --preset facades"; exit 1; }
 generated=$(date +%s)
-# In-session loops are off by default; this test is about them.
+# Explicit, whatever the default (loop_closure_config.hpp): this test is about them.
 printf 'loop:\n  in_session_loops: true\n' > "$work/loop.yaml"
 "$bin/rmgs" run "$work/facades.bag" --dataset "$work/dataset.yaml" \
   --sensors "$work/sensors.yaml" --out "$work/run" --refine-iters 10 --config "$work/loop.yaml" \

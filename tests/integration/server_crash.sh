@@ -8,7 +8,7 @@ work=$2
 rm -rf "$work" && mkdir -p "$work"
 "$bin/rmgs-sim" --preset small_loop --duration 14 --out "$work/sim" > "$work/sim.log"
 start_server() {  # start_server LOG: sets pid and addr
-  "$bin/rmgs-server" --grpc-port 0 --data-dir "$work/data" > "$1" 2>&1 &
+  "$bin/rmgs-server" --grpc-port 0 --http-port 0 --data-dir "$work/data" > "$1" 2>&1 &
   pid=$!
   for _ in $(seq 1 100); do
     grep -q '^listening grpc=' "$1" && break

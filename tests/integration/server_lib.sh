@@ -1,11 +1,12 @@
 # Sourced by the server integration tests: start_server BIN WORK [rmgs-server args] starts
 # rmgs-server on a free loopback port with WORK/data as its data dir, waits for its
-# `listening grpc=` line and sets $pid and $addr; an EXIT trap kills it if the test fails.
+# `listening grpc=` line and sets $pid, $addr and $http_addr (the viewer, also on a free
+# port); an EXIT trap kills it if the test fails.
 # stop_server: SIGTERM, and the exit status must be 0.
 start_server() {
   local bin=$1 work=$2
   shift 2
-  "$bin/rmgs-server" --grpc-port 0 --data-dir "$work/data" "$@" > "$work/server.log" 2>&1 &
+  "$bin/rmgs-server" --grpc-port 0 --http-port 0 --data-dir "$work/data" "$@" > "$work/server.log" 2>&1 &
   pid=$!
   trap 'kill -9 $pid 2>/dev/null || true' EXIT
   for _ in $(seq 1 100); do
@@ -14,6 +15,7 @@ start_server() {
     sleep 0.1
   done
   addr=$(sed -n 's/^listening grpc=//p' "$work/server.log")
+  http_addr=$(sed -n 's/^listening http=//p' "$work/server.log")
   [ -n "$addr" ] || { cat "$work/server.log"; echo "FAIL: no listening line"; exit 1; }
 }
 

@@ -48,7 +48,7 @@ EOF
 bag="$work/sim/small_loop.bag"
 bag_kib=$(( $(stat -c %s "$bag") / 1024 ))
 
-server_args=(--grpc-port 0 --data-dir "$work/data")
+server_args=(--grpc-port 0 --http-port 0 --data-dir "$work/data")
 [ -n "${OVERLOAD_SERVER_CONFIG:-}" ] && server_args+=(--config "$OVERLOAD_SERVER_CONFIG")
 "$bin/rmgs-server" "${server_args[@]}" > "$work/server.log" 2>&1 &
 pid=$!

@@ -10,7 +10,7 @@ work=$2
 rm -rf "$work" && mkdir -p "$work"
 "$bin/rmgs-sim" --preset small_loop --duration 8 --out "$work/sim" > "$work/sim.log"
 echo "integration-token" > "$work/token"
-"$bin/rmgs-server" --grpc-port 0 --data-dir "$work/data" --token-file "$work/token" \
+"$bin/rmgs-server" --grpc-port 0 --http-port 0 --data-dir "$work/data" --token-file "$work/token" \
   > "$work/server.log" 2>&1 &
 pid=$!
 trap 'kill -9 $pid 2>/dev/null || true' EXIT

@@ -242,11 +242,11 @@ TEST(LoopCloser, DisabledDoesNothing) {
   EXPECT_TRUE(fake.corrections.empty());
 }
 
-TEST(LoopCloser, InSessionLoopsAreOffByDefault) {
+TEST(LoopCloser, InSessionLoopsOffLeaveARevisitAlone) {
   FakeMap fake;
   loop::LoopClosureConfig c = test_config();
-  c.in_session_loops = loop::LoopClosureConfig{}.in_session_loops;
-  ASSERT_FALSE(c.in_session_loops);
+  ASSERT_TRUE(loop::LoopClosureConfig{}.in_session_loops);  // on by default
+  c.in_session_loops = false;
   loop::LoopCloser closer(c, fake.access());
   run_revisit(closer, fake, core::SE3(core::SO3(), {0.3, 0, 0}), scene());
   EXPECT_EQ(closer.stats().candidates_tried, 0u);
