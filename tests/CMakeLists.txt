@@ -138,7 +138,8 @@ endif()
 if(TARGET rmgs-sim AND TARGET rmgs)
   add_test(NAME integration.loop_false_facades
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/loop_false_facades.sh
-      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_loop_false_facades)
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_loop_false_facades
+      ${PROJECT_SOURCE_DIR}/config/bench/degraded_frontend.yaml)
   set_tests_properties(integration.loop_false_facades PROPERTIES TIMEOUT 600)
 endif()
 

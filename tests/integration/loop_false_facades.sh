@@ -6,24 +6,28 @@
 # `from`'s) must agree with the ground truth (groundtruth.tum interpolated at the two
 # stamps) within 0.5 m and 2 degrees; a loop outside that is WRONG and fails the test.
 # Prints the candidates tried, accepted and rejected by reason, and every accepted loop.
-# usage: loop_false_facades.sh BIN_DIR WORK_DIR
+# With FRONTEND_YAML (the drifting front-end of bench/bench_loop.sh) the odometry drifts
+# decimetres, so loops are applied, not merely found consistent: at least one must be.
+# usage: loop_false_facades.sh BIN_DIR WORK_DIR [FRONTEND_YAML]
 set -euo pipefail
 bin=$1
 work=$2
+frontend=${3:-}
 rm -rf "$work" && mkdir -p "$work"
 start=$(date +%s)
 "$bin/rmgs-sim" --preset facades --out "$work" > "$work/sim.log" 2>&1 ||
   { tail -20 "$work/sim.log"; echo "FAIL: rmgs-sim --preset facades"; exit 1; }
 generated=$(date +%s)
 # Explicit, whatever the default (loop_closure_config.hpp): this test is about them.
-printf 'loop:\n  in_session_loops: true\n' > "$work/loop.yaml"
+if [ -n "$frontend" ]; then cp "$frontend" "$work/loop.yaml"; else : > "$work/loop.yaml"; fi
+printf 'loop:\n  in_session_loops: true\n' >> "$work/loop.yaml"
 "$bin/rmgs" run "$work/facades.bag" --dataset "$work/dataset.yaml" \
   --sensors "$work/sensors.yaml" --out "$work/run" --refine-iters 10 --config "$work/loop.yaml" \
   --log-level warn > "$work/run.log" 2>&1 || { tail -20 "$work/run.log"; echo "FAIL: rmgs run"; exit 1; }
 done_s=$(date +%s)
 echo "generation $((generated - start)) s, rmgs run $((done_s - generated)) s"
 [ -s "$work/run/report.json" ] || { echo "FAIL: $work/run/report.json missing"; exit 1; }
-python3 - "$work/run/report.json" "$work/groundtruth.tum" <<'PY'
+python3 - "$work/run/report.json" "$work/groundtruth.tum" "${frontend:+1}" <<'PY'
 import bisect
 import json
 import math
@@ -77,7 +81,7 @@ def slerp(a, b, s):
                  for x, y in zip(a, b))
 
 
-report_path, gt_path = sys.argv[1], sys.argv[2]
+report_path, gt_path, need_applied = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
 stamps, poses = [], []  # T_world_imu: (t, q)
 for line in open(gt_path):
     f = line.split()
@@ -138,6 +142,8 @@ for loop in lc["loops"]:
         wrong.append(loop)
 if len(lc["loops"]) != lc["accepted"]:
     fail("accepted=%d but %d loops listed" % (lc["accepted"], len(lc["loops"])))
+if need_applied and lc["accepted"] < 1:
+    fail("no loop was applied: with the drifting front-end the test does not exercise the gates")
 if wrong:
     fail("%d of %d accepted loops are wrong (> %.1f m or > %.0f deg from the ground truth)" %
          (len(wrong), len(lc["loops"]), MAX_M, MAX_DEG))
