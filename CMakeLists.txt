@@ -88,6 +88,8 @@ endfunction()
 install(DIRECTORY config/ DESTINATION share/rmgs/config)
 install(FILES README.md DESTINATION share/doc/rmgs)
 install(FILES deploy/rmgs-server.service DESTINATION share/rmgs/deploy)
+# The built viewer (deploy/build.sh runs `npm run build`), where rmgs-server looks first.
+install(DIRECTORY web/dist/ DESTINATION share/rmgs/web OPTIONAL)
 
 add_subdirectory(proto)
 add_subdirectory(server)

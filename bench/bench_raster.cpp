@@ -13,6 +13,7 @@
 
 #include "core/allocator_tuning.hpp"
 #include "core/command_line.hpp"
+#include "machine_name.hpp"
 #include "render/backend.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
@@ -38,17 +39,6 @@ void usage() {
       "             camera looks at its bounding box and counts larger than the file repeat it\n"
       "  --counts   Gaussian counts (default 100000,300000,1000000)\n"
       "  --repeat   timed runs per cell, median reported (default 5)\n");
-}
-
-std::string machine() {
-  std::ifstream f("/proc/cpuinfo");
-  std::string line, model = "unknown CPU";
-  while (std::getline(f, line))
-    if (line.rfind("model name", 0) == 0) {
-      model = line.substr(line.find(':') + 2);
-      break;
-    }
-  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " threads";
 }
 
 template <class F>
@@ -188,7 +178,8 @@ int main(int argc, char** argv) {
                                          campus->preset.camera.intrinsics,
                                          campus->preset.T_imu_camera, p);
     };
-    std::printf("Rasterizer benchmark: %s backend on %s\n", o.backend.c_str(), machine().c_str());
+    std::printf("Rasterizer benchmark: %s backend on %s\n", o.backend.c_str(),
+                rmgs::bench::machine_name().c_str());
     std::printf("Gaussians: %s; median of %d runs\n\n", source.c_str(), o.repeat);
     std::printf("| Gaussians | image | visible | forward ms | forward+backward ms |\n");
     std::printf("|---|---|---|---|---|\n");

@@ -19,6 +19,7 @@
 #include "loop/pcl_gicp.hpp"
 #include "loop/registration_cloud.hpp"
 #include "loop/registration_io.hpp"
+#include "machine_name.hpp"
 
 #ifndef RMGS_BENCH_SHARED_DATA
 #define RMGS_BENCH_SHARED_DATA "../shared/data"
@@ -103,17 +104,6 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-std::string machine() {
-  std::ifstream f("/proc/cpuinfo");
-  std::string line, model = "unknown CPU";
-  while (std::getline(f, line))
-    if (line.rfind("model name", 0) == 0) {
-      model = line.substr(line.find(':') + 2);
-      break;
-    }
-  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " threads";
-}
-
 struct Row {
   const char* method;
   loop::GicpResult result;
@@ -148,7 +138,7 @@ int main(int argc, char** argv) {
     config.max_correspondence_m = o.max_corr;
 
     std::printf("## Registration: ours (gaussian_gicp) vs PCL GICP\n\n");
-    std::printf("machine: %s\n", machine().c_str());
+    std::printf("machine: %s\n", rmgs::bench::machine_name().c_str());
     std::printf("input: %s, %s (%zu / %zu points); reference %s\n", o.source.c_str(),
                 o.target.c_str(), src_raw.size(), tgt_raw.size(), o.reference.c_str());
     std::printf(

@@ -22,6 +22,7 @@
 
 #include "core/command_line.hpp"
 #include "eval/image_metrics.hpp"
+#include "machine_name.hpp"
 #include "render/backend.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
@@ -36,17 +37,6 @@ namespace {
 
 using namespace rmgs;
 namespace fs = std::filesystem;
-
-std::string machine() {
-  std::ifstream f("/proc/cpuinfo");
-  std::string line, model = "unknown CPU";
-  while (std::getline(f, line))
-    if (line.rfind("model name", 0) == 0) {
-      model = line.substr(line.find(':') + 2);
-      break;
-    }
-  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " threads";
-}
 
 // The Gaussians at SH degree `d` (<= their own): higher coefficients dropped.
 map::Gaussians truncated(const map::Gaussians& g, int d) {
@@ -229,7 +219,7 @@ int main(int argc, char** argv) {
     if (campus_count > 0) sources.push_back(campus(campus_count));
 
     std::printf("Viewer tiles (%.0f m, zstd level %d) on %s\n\n", tile, storage::kDefaultZstdLevel,
-                machine().c_str());
+                rmgs::bench::machine_name().c_str());
     std::printf(
         "| map | Gaussians | tiles | wire B/G, file order | wire B/G | wire+SH1 B/G | encode ms | "
         "PLY SH3 B/G | PLY SH0 B/G | .splat B/G |\n|---|---|---|---|---|---|---|---|---|---|\n");

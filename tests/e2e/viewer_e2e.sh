@@ -52,7 +52,10 @@ browser() {  # browser NAME URL [viewer_browser.mjs options]: runs one page, kee
 }
 
 # Live: `/` opens the default target, the live session, once it exists (the page waits).
-browser live "$url/?token=e2e-token" --min-tiles 1 --min-gaussians 500 --timeout-s 120 --fps-s 3
+# The picture is judged 30 s after the first tiles, when the 30 s stream is over: in
+# software GL (~1 frame/s) Spark draws nothing while a live map rebuilds its chunks every
+# publish tick; tiles, acks and the latency are checked live.
+browser live "$url/?token=e2e-token" --min-tiles 1 --min-gaussians 500 --timeout-s 120 --fps-s 3 --settle-s 30
 live_line=$(tail -1 "$work/live.log")
 
 wait $upload || { tail -20 "$work/upload.log"; echo "FAIL: upload"; exit 1; }

@@ -9,6 +9,8 @@ interface Chunk {
   origin: [number, number, number];
   tiles: Map<string, PackedTile>;
   mesh: SplatMesh | null;
+  /** The rebuilt mesh while Spark initializes it; `mesh` stays on screen until then. */
+  next: SplatMesh | null;
   dirty: boolean;
   pendingAcks: Ack[];
 }
@@ -29,7 +31,7 @@ export class SplatChunks {
   apply(tile: PackedTile): void {
     let c = this.chunks.get(tile.chunk);
     if (!c) {
-      c = { origin: tile.origin, tiles: new Map(), mesh: null, dirty: false, pendingAcks: [] };
+      c = { origin: tile.origin, tiles: new Map(), mesh: null, next: null, dirty: false, pendingAcks: [] };
       this.chunks.set(tile.chunk, c);
     }
     const id = tileKeyString(tile);
@@ -112,7 +114,6 @@ export class SplatChunks {
 
   private build(key: string, c: Chunk): void {
     c.dirty = false;
-    this.dropMesh(c);
     let total = 0;
     let withSh1 = false;
     for (const t of c.tiles.values()) {
@@ -120,6 +121,7 @@ export class SplatChunks {
       if (t.sh1) withSh1 = true;
     }
     if (total === 0) {
+      this.dropMesh(c);
       this.chunks.delete(key);
       return;
     }
@@ -135,14 +137,33 @@ export class SplatChunks {
     const splats = new PackedSplats({ packedArray: packed, numSplats: total, extra: sh1 ? { sh1 } : {}, splatEncoding: SPARK_ENCODING });
     const mesh = new SplatMesh({ packedSplats: splats });
     mesh.position.set(...c.origin);
+    // A live map changes every chunk every publish tick: dropping the shown mesh before its
+    // replacement is ready would leave the chunk blank whenever rebuilds outpace Spark
+    // (software GL), so the old one stays until the new one is initialized.
+    if (c.next) this.disposeMesh(c.next);
+    c.next = mesh;
     this.parent.add(mesh);
-    c.mesh = mesh;
+    mesh.visible = false;
+    const swap = () => {
+      if (c.next !== mesh) return;  // replaced again (or dropped) meanwhile
+      c.next = null;
+      mesh.visible = true;
+      if (c.mesh) this.disposeMesh(c.mesh);
+      c.mesh = mesh;
+    };
+    if (mesh.isInitialized) swap();
+    else void mesh.initialized.then(swap, swap);
   }
 
   private dropMesh(c: Chunk): void {
-    if (!c.mesh) return;
-    this.parent.remove(c.mesh);
-    c.mesh.dispose();
+    if (c.next) this.disposeMesh(c.next);
+    if (c.mesh) this.disposeMesh(c.mesh);
+    c.next = null;
     c.mesh = null;
+  }
+
+  private disposeMesh(mesh: SplatMesh): void {
+    this.parent.remove(mesh);
+    mesh.dispose();
   }
 }
