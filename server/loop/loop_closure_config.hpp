@@ -69,9 +69,11 @@ struct LoopClosureConfig {
   double odometry_min_sigma_deg = 0.2;
 
   // A loop within the session whose correction is below both of these agrees with the
-  // odometry to within what registering Gaussian maps resolves (~1-2 cm on our data), so it
-  // is counted ("consistent with the odometry") but not added: a precise odometry would
-  // otherwise be pulled by the registration's own error. Chosen: 3× that accuracy.
+  // odometry to within what registering Gaussian maps resolves, so it is counted
+  // ("consistent with the odometry") but not added: a precise odometry would otherwise be
+  // pulled by the registration's own error. Chosen: 3× the 1-2 cm of the real LiDAR pair;
+  // between segments of our simulated maps the registration is off by 5-10 cm (median 7 cm
+  // on long_drive), so a loop just above this can still be registration error.
   double min_loop_correction_m = 0.05;
   double min_loop_correction_deg = 0.5;
 
