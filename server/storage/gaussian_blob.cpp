@@ -1,4 +1,5 @@
 #include "storage/gaussian_blob.hpp"
+#include "storage/byte_io.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -21,17 +22,6 @@ constexpr std::uint64_t kMaxCount = std::uint64_t(1) << 32;
 
 static_assert(sizeof(map::Gaussians::Vec3) == 3 * sizeof(float));
 static_assert(sizeof(map::Gaussians::Vec4) == 4 * sizeof(float));
-
-template <class T>
-void put(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof(T));
-}
-template <class T>
-T get(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  return v;
-}
 
 void check_finite(const map::Gaussians& g) {
   const auto bad = [](const float* p, std::size_t n) {
@@ -77,11 +67,11 @@ std::vector<std::uint8_t> encode_gaussian_blob(const map::Gaussians& g, int zstd
   const std::vector<std::uint8_t> z = compress_floats(raw.data(), raw.size(), zstd_level);
   std::vector<std::uint8_t> blob(kGaussianBlobHeaderBytes + z.size());
   std::memcpy(blob.data(), kMagic, 4);
-  put<std::uint16_t>(blob.data() + 4, kGaussianBlobVersion);
+  put_bytes<std::uint16_t>(blob.data() + 4, kGaussianBlobVersion);
   blob[6] = static_cast<std::uint8_t>(g.sh_degree);
   blob[7] = kFlagShuffled;
-  put<std::uint64_t>(blob.data() + 8, n);
-  put<std::uint64_t>(blob.data() + 16, z.size());
+  put_bytes<std::uint64_t>(blob.data() + 8, n);
+  put_bytes<std::uint64_t>(blob.data() + 16, z.size());
   std::memcpy(blob.data() + kGaussianBlobHeaderBytes, z.data(), z.size());
   return blob;
 }
@@ -92,7 +82,7 @@ GaussianBlobInfo inspect_gaussian_blob(const std::uint8_t* data, std::size_t byt
                            " bytes is shorter than its 24-byte header");
   if (std::memcmp(data, kMagic, 4) != 0) throw core::InputError("not a Gaussian blob (bad magic)");
   GaussianBlobInfo info;
-  info.version = get<std::uint16_t>(data + 4);
+  info.version = get_bytes<std::uint16_t>(data + 4);
   if (info.version != 1)
     throw core::InputError("Gaussian blob format version " + std::to_string(info.version) +
                            ", this build reads version 1");
@@ -102,10 +92,10 @@ GaussianBlobInfo inspect_gaussian_blob(const std::uint8_t* data, std::size_t byt
                            " outside 0..3");
   if (data[7] != kFlagShuffled)
     throw core::InputError("Gaussian blob has unknown flags " + std::to_string(data[7]));
-  info.count = get<std::uint64_t>(data + 8);
+  info.count = get_bytes<std::uint64_t>(data + 8);
   if (info.count > kMaxCount)
     throw core::InputError("Gaussian blob count " + std::to_string(info.count) + " is implausible");
-  info.compressed_bytes = get<std::uint64_t>(data + 16);
+  info.compressed_bytes = get_bytes<std::uint64_t>(data + 16);
   if (info.compressed_bytes != bytes - kGaussianBlobHeaderBytes)
     throw core::InputError("Gaussian blob header records " + std::to_string(info.compressed_bytes) +
                            " compressed bytes, the blob holds " +

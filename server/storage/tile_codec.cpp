@@ -1,4 +1,5 @@
 #include "storage/tile_codec.hpp"
+#include "storage/byte_io.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,17 +18,6 @@ namespace rmgs::storage {
 namespace {
 
 constexpr double kSqrt2 = 1.4142135623730951;
-
-template <class T>
-void put(std::uint8_t* at, T v) {
-  std::memcpy(at, &v, sizeof(T));
-}
-template <class T>
-T get(const std::uint8_t* at) {
-  T v;
-  std::memcpy(&v, at, sizeof(T));
-  return v;
-}
 
 std::string gaussian_name(std::size_t i) {
   return "Gaussian " + std::to_string(i);
@@ -213,11 +203,11 @@ QuantizedTile quantize_tile(const TileKey& key, float tile_size_m, const map::Ga
     const std::size_t i = index(src);
     const std::size_t j = o;  // output slot
     for (int a = 0; a < 3; ++a) {
-      put<std::uint16_t>(pos + (j * 3 + a) * 2, qpos[src * 3 + a]);
+      put_bytes<std::uint16_t>(pos + (j * 3 + a) * 2, qpos[src * 3 + a]);
       const double u = range > 0 ? (double(g.log_scales[i][a]) - lmin) / range : 0.0;
       scl[j * 3 + a] = unit_to_u8(u);
     }
-    put<std::uint32_t>(rot + j * 4, pack_rotation(g.rotations[i], i));
+    put_bytes<std::uint32_t>(rot + j * 4, pack_rotation(g.rotations[i], i));
     const float* sh = g.sh_of(i);
     for (int c = 0; c < 3; ++c)
       col[j * 4 + c] = unit_to_u8(map::kShC0 * sh[c] + 0.5);
@@ -240,16 +230,16 @@ std::vector<std::uint8_t> tile_frame(const QuantizedTile& tile, std::uint32_t ve
   std::uint8_t* p = out.data();
   p[0] = kTileOpcode;
   p[1] = h.has_sh1 ? kTileFlagSh1 : 0;
-  put<std::uint16_t>(p + 2, 0);
-  put<std::int32_t>(p + 4, h.key.x);
-  put<std::int32_t>(p + 8, h.key.y);
-  put<std::int32_t>(p + 12, h.key.z);
-  put<std::uint32_t>(p + 16, version);
-  put<std::uint32_t>(p + 20, h.count);
-  put<float>(p + 24, h.tile_size_m);
-  put<float>(p + 28, h.log_scale_min);
-  put<float>(p + 32, h.log_scale_max);
-  put<float>(p + 36, h.sh1_scale);
+  put_bytes<std::uint16_t>(p + 2, 0);
+  put_bytes<std::int32_t>(p + 4, h.key.x);
+  put_bytes<std::int32_t>(p + 8, h.key.y);
+  put_bytes<std::int32_t>(p + 12, h.key.z);
+  put_bytes<std::uint32_t>(p + 16, version);
+  put_bytes<std::uint32_t>(p + 20, h.count);
+  put_bytes<float>(p + 24, h.tile_size_m);
+  put_bytes<float>(p + 28, h.log_scale_min);
+  put_bytes<float>(p + 32, h.log_scale_max);
+  put_bytes<float>(p + 36, h.sh1_scale);
   std::memcpy(p + kTileHeaderBytes, z.data(), z.size());
   return out;
 }
@@ -273,17 +263,18 @@ TileHeader parse_tile_header(const std::uint8_t* data, std::size_t bytes) {
     throw core::InputError("tile frame: opcode " + std::to_string(data[0]) + ", expected 1");
   if (data[1] & ~kTileFlagSh1)
     throw core::InputError("tile frame: unknown flag bits " + std::to_string(data[1]));
-  if (get<std::uint16_t>(data + 2) != 0)
+  if (get_bytes<std::uint16_t>(data + 2) != 0)
     throw core::InputError("tile frame: reserved bytes 2-3 are not zero");
   TileHeader h;
   h.has_sh1 = data[1] & kTileFlagSh1;
-  h.key = {get<std::int32_t>(data + 4), get<std::int32_t>(data + 8), get<std::int32_t>(data + 12)};
-  h.version = get<std::uint32_t>(data + 16);
-  h.count = get<std::uint32_t>(data + 20);
-  h.tile_size_m = get<float>(data + 24);
-  h.log_scale_min = get<float>(data + 28);
-  h.log_scale_max = get<float>(data + 32);
-  h.sh1_scale = get<float>(data + 36);
+  h.key = {get_bytes<std::int32_t>(data + 4), get_bytes<std::int32_t>(data + 8),
+           get_bytes<std::int32_t>(data + 12)};
+  h.version = get_bytes<std::uint32_t>(data + 16);
+  h.count = get_bytes<std::uint32_t>(data + 20);
+  h.tile_size_m = get_bytes<float>(data + 24);
+  h.log_scale_min = get_bytes<float>(data + 28);
+  h.log_scale_max = get_bytes<float>(data + 32);
+  h.sh1_scale = get_bytes<float>(data + 36);
   if (!(std::isfinite(h.tile_size_m) && h.tile_size_m > 0))
     throw core::InputError("tile frame: tile size " + std::to_string(h.tile_size_m) +
                            " is not positive and finite");
@@ -329,11 +320,11 @@ DecodedTile decode_tile(const std::uint8_t* data, std::size_t bytes) {
   if (h.has_sh1) t.sh1.resize(n * 9);
   for (std::size_t j = 0; j < n; ++j) {
     for (int a = 0; a < 3; ++a) {
-      const double q = get<std::uint16_t>(pos + (j * 3 + a) * 2);
+      const double q = get_bytes<std::uint16_t>(pos + (j * 3 + a) * 2);
       t.means[j][a] = float((double(k[a]) + q / 65535.0) * s);
       t.log_scales[j][a] = float(h.log_scale_min + double(scl[j * 3 + a]) / 255.0 * range);
     }
-    t.rotations[j] = unpack_rotation(get<std::uint32_t>(rot + j * 4));
+    t.rotations[j] = unpack_rotation(get_bytes<std::uint32_t>(rot + j * 4));
     for (int c = 0; c < 4; ++c)
       t.rgba[j][c] = col[j * 4 + c];
     if (h.has_sh1)
