@@ -10,17 +10,8 @@ work=$2
 rm -rf "$work" && mkdir -p "$work"
 "$bin/rmgs-sim" --preset small_loop --duration 8 --out "$work/sim" > "$work/sim.log"
 echo "integration-token" > "$work/token"
-"$bin/rmgs-server" --grpc-port 0 --http-port 0 --data-dir "$work/data" --token-file "$work/token" \
-  > "$work/server.log" 2>&1 &
-pid=$!
-trap 'kill -9 $pid 2>/dev/null || true' EXIT
-for _ in $(seq 1 100); do
-  grep -q '^listening grpc=' "$work/server.log" && break
-  kill -0 $pid 2>/dev/null || { cat "$work/server.log"; echo "FAIL: server exited"; exit 1; }
-  sleep 0.1
-done
-addr=$(sed -n 's/^listening grpc=//p' "$work/server.log")
-[ -n "$addr" ] || { cat "$work/server.log"; echo "FAIL: no listening line"; exit 1; }
+source "$(dirname "$0")/server_lib.sh"
+start_server "$bin" "$work" --token-file "$work/token"
 echo "server at $addr"
 
 "$bin/rmgs-upload" "$work/sim/small_loop.bag" --server "$addr" --dataset "$work/sim/dataset.yaml" \
@@ -48,9 +39,5 @@ if "$bin/rmgs-maps" --server "$addr" list > "$work/noauth.log" 2>&1; then
 fi
 grep -q UNAUTHENTICATED "$work/noauth.log" || { cat "$work/noauth.log"; echo "FAIL: not UNAUTHENTICATED"; exit 1; }
 
-kill -TERM $pid
-rc=0
-wait $pid || rc=$?
-trap - EXIT
-[ "$rc" = 0 ] || { tail -5 "$work/server.log"; echo "FAIL: server exit status $rc after SIGTERM"; exit 1; }
+stop_server
 echo "OK: upload, list, export, auth and graceful shutdown"
