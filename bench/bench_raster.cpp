@@ -14,6 +14,7 @@
 #include "core/allocator_tuning.hpp"
 #include "core/command_line.hpp"
 #include "machine_name.hpp"
+#include "map_bounds.hpp"
 #include "render/backend.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
@@ -87,13 +88,9 @@ render::Camera make_camera(int w, int h, const core::SE3& T_camera_world) {
 
 // A camera 1.5 bounding-box radii from the centre of `g`, looking at it.
 core::SE3 look_at_bounds(const map::Gaussians& g) {
-  Eigen::Vector3f lo = g.means.front(), hi = lo;
-  for (const auto& m : g.means) {
-    lo = lo.cwiseMin(m);
-    hi = hi.cwiseMax(m);
-  }
-  const Eigen::Vector3d c = (0.5f * (lo + hi)).cast<double>();
-  const double r = 0.5 * (hi - lo).norm();
+  const bench::MapBounds b = bench::map_bounds(g);
+  const Eigen::Vector3d& c = b.centre;
+  const double r = b.radius;
   return render::look_at(c + Eigen::Vector3d(0.3, -1.0, 0.4).normalized() * 1.5 * r, c);
 }
 

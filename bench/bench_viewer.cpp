@@ -23,6 +23,7 @@
 #include "core/command_line.hpp"
 #include "eval/image_metrics.hpp"
 #include "machine_name.hpp"
+#include "map_bounds.hpp"
 #include "render/backend.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
@@ -128,13 +129,9 @@ render::Camera camera(int w, int h, double f, const core::SE3& T_camera_world) {
 
 // Four views around the bounding box of `g`, 1.5 radii from its centre.
 std::vector<render::Camera> orbit_views(const map::Gaussians& g) {
-  Eigen::Vector3f lo = g.means.front(), hi = lo;
-  for (const auto& m : g.means) {
-    lo = lo.cwiseMin(m);
-    hi = hi.cwiseMax(m);
-  }
-  const Eigen::Vector3d c = (0.5f * (lo + hi)).cast<double>();
-  const double r = 0.5 * (hi - lo).norm();
+  const bench::MapBounds b = bench::map_bounds(g);
+  const Eigen::Vector3d& c = b.centre;
+  const double r = b.radius;
   std::vector<render::Camera> out;
   for (int k = 0; k < 4; ++k) {
     const double a = k * M_PI / 2 + 0.3;

@@ -9,6 +9,13 @@ start_server() {
   "$bin/rmgs-server" --grpc-port 0 --http-port 0 --data-dir "$work/data" "$@" > "$work/server.log" 2>&1 &
   pid=$!
   trap 'kill -9 $pid 2>/dev/null || true' EXIT
+  wait_listening "$work"
+}
+
+# wait_listening WORK: waits (10 s at most) for the server $pid to print its listening
+# lines into WORK/server.log and sets $addr and $http_addr; fails if it exits first.
+wait_listening() {
+  local work=$1
   for _ in $(seq 1 100); do
     grep -q '^listening grpc=' "$work/server.log" && break
     kill -0 $pid 2>/dev/null || { cat "$work/server.log"; echo "FAIL: server exited"; exit 1; }

@@ -60,13 +60,8 @@ cleanup() {
   kill -9 $pid 2>/dev/null || true
 }
 trap cleanup EXIT
-for _ in $(seq 1 100); do
-  grep -q '^listening grpc=' "$work/server.log" && break
-  kill -0 $pid 2>/dev/null || { cat "$work/server.log"; echo "FAIL: server exited"; exit 1; }
-  sleep 0.1
-done
-addr=$(sed -n 's/^listening grpc=//p' "$work/server.log")
-[ -n "$addr" ] || { cat "$work/server.log"; echo "FAIL: no listening line"; exit 1; }
+source "$(dirname "$0")/server_lib.sh"
+wait_listening "$work"
 rss_kib() { awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true; }
 sleep 0.5
 idle_kib=$(rss_kib)
