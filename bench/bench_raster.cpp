@@ -196,7 +196,9 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < img.rgb.size(); ++i)
           grads.rgb[i] = (img.rgb[i] > 0.5f ? 1.f : -1.f) / float(img.rgb.size());
         grads.depth.assign(img.depth.size(), 1e-6f);
-        const double fb = median_ms(o.repeat, [&] { backend->render_gradients(cam, grads); });
+        // One gradient buffer for all runs, as a training loop keeps it.
+        render::GaussianGrads out;
+        const double fb = median_ms(o.repeat, [&] { backend->render_gradients(cam, grads, out); });
         std::printf("| %zu | %dx%d | %zu | %.1f | %.1f |\n", n, w, h, visible, fwd, fb);
         std::fflush(stdout);
         if (n == 300000 && w == 640) key = fb;

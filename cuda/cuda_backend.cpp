@@ -51,8 +51,9 @@ void zero_from(DeviceGaussians& g, std::size_t first) {
   zero_tail(g.sh, k3 * first);
 }
 
+// Overwrites `out` (its storage is reused when it already has this shape).
 void download(const DeviceGaussians& d, map::Gaussians& out) {
-  out = map::Gaussians(d.sh_degree);
+  if (out.sh_degree != d.sh_degree) out = map::Gaussians(d.sh_degree);
   out.resize(d.n);
   d.means.download(floats(out.means), 3 * d.n);
   d.log_scales.download(floats(out.log_scales), 3 * d.n);
@@ -237,9 +238,8 @@ render::RenderImages CudaBackend::render(const render::Camera& camera) {
   return download_images();
 }
 
-render::GaussianGrads CudaBackend::render_gradients(const render::Camera& camera,
-                                                    const render::ImageGrads& dL,
-                                                    render::RenderImages* images) {
+void CudaBackend::render_gradients(const render::Camera& camera, const render::ImageGrads& dL,
+                                   render::GaussianGrads& out, render::RenderImages* images) {
   const ViewParams view = make_view(camera);
   const std::size_t npix = std::size_t(camera.width) * camera.height, n = size();
   check_grad_size(dL.rgb.size(), 3 * npix, "rgb");
@@ -259,12 +259,10 @@ render::GaussianGrads CudaBackend::render_gradients(const render::Camera& camera
            dL.depth.empty() ? nullptr : dl_depth_.data(),
            dL.alpha.empty() ? nullptr : dl_alpha_.data(), means2d_grads_.data());
   timer.stop("render_gradients", n, view.width, view.height);
-  render::GaussianGrads out;
   download(grads_, out.params);
   out.means2d.resize(n);
   means2d_grads_.download(floats(out.means2d), 2 * n);
   if (images) *images = download_images();
-  return out;
 }
 
 render::TrainStepStats CudaBackend::train_step(

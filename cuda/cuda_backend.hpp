@@ -31,9 +31,8 @@ class CudaBackend final : public render::Backend {
   void transform_segment(std::uint32_t segment, const core::SE3& T) override;
   void set_segment_frozen(std::uint32_t segment, bool frozen) override;
   render::RenderImages render(const render::Camera& camera) override;
-  render::GaussianGrads render_gradients(const render::Camera& camera,
-                                         const render::ImageGrads& dL_dimages,
-                                         render::RenderImages* images) override;
+  void render_gradients(const render::Camera& camera, const render::ImageGrads& dL_dimages,
+                        render::GaussianGrads& out, render::RenderImages* images) override;
   render::TrainStepStats train_step(const std::vector<const render::TrainingView*>& views) override;
   map::Gaussians snapshot() const override;
   std::vector<std::uint32_t> segment_ids() const override;

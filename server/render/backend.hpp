@@ -58,10 +58,11 @@ class Backend {
 
   virtual RenderImages render(const Camera& camera) = 0;
   // Forward, then backward of a caller-given dL/d(images): the gradients with respect to
-  // the current Gaussians (all of them, frozen or not). For parity tests between backends
-  // and for benchmarks; `images`, when given, receives the forward result.
-  virtual GaussianGrads render_gradients(const Camera& camera, const ImageGrads& dL_dimages,
-                                         RenderImages* images = nullptr) = 0;
+  // the current Gaussians (all of them, frozen or not), into `out` (overwritten; a caller
+  // that passes the same `out` again lets its storage be reused). For parity tests between
+  // backends and for benchmarks; `images`, when given, receives the forward result.
+  virtual void render_gradients(const Camera& camera, const ImageGrads& dL_dimages,
+                                GaussianGrads& out, RenderImages* images = nullptr) = 0;
   // Forward, masked loss, backward for every view, then one sparse Adam step on the
   // Gaussians visible in any view and not frozen. Throws std::invalid_argument on a view
   // whose image sizes do not match its camera.

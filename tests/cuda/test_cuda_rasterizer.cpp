@@ -10,6 +10,13 @@
 namespace rmgs::cuda::test {
 namespace {
 
+render::GaussianGrads grads_of(render::Backend& b, const render::Camera& cam,
+                               const render::ImageGrads& dL, render::RenderImages* images) {
+  render::GaussianGrads out;
+  b.render_gradients(cam, dL, out, images);
+  return out;
+}
+
 struct Case {
   int width, height, n, sh_degree;
   unsigned seed;
@@ -94,8 +101,8 @@ TEST(CudaRasterizer, GradientsMatchCpu) {
     for (auto& v : dL.alpha)
       v = 0.5f * U(rng);
     render::RenderImages ia, ib;
-    const render::GaussianGrads a = gpu->render_gradients(cam, dL, &ia);
-    const render::GaussianGrads b = cpu->render_gradients(cam, dL, &ib);
+    const render::GaussianGrads a = grads_of(*gpu, cam, dL, &ia);
+    const render::GaussianGrads b = grads_of(*cpu, cam, dL, &ib);
     const std::string what = std::to_string(c.width) + "x" + std::to_string(c.height);
     expect_images_match(ia, ib, what + " (forward of render_gradients)");
     EXPECT_EQ(a.params.sh_degree, b.params.sh_degree);
@@ -110,8 +117,8 @@ TEST(CudaRasterizer, GradientsMatchCpu) {
     // Only one image's gradient given (the others empty): the same agreement.
     render::ImageGrads only_rgb;
     only_rgb.rgb = dL.rgb;
-    const render::GaussianGrads c1 = gpu->render_gradients(cam, only_rgb, nullptr);
-    const render::GaussianGrads c2 = cpu->render_gradients(cam, only_rgb, nullptr);
+    const render::GaussianGrads c1 = grads_of(*gpu, cam, only_rgb, nullptr);
+    const render::GaussianGrads c2 = grads_of(*cpu, cam, only_rgb, nullptr);
     EXPECT_LT(rel_err(c1.params.means, c2.params.means), 1e-3) << what << " rgb-only means";
     EXPECT_LT(rel_err(c1.params.sh, c2.params.sh), 1e-3) << what << " rgb-only sh";
   }
@@ -135,14 +142,14 @@ TEST(CudaRasterizer, DeterministicModeIsBitReproducibleAndMatchesCpu) {
     v = U(rng);
   for (auto& v : dL.alpha)
     v = U(rng);
-  const render::GaussianGrads a = gpu->render_gradients(cam, dL, nullptr);
-  const render::GaussianGrads b = gpu->render_gradients(cam, dL, nullptr);
+  const render::GaussianGrads a = grads_of(*gpu, cam, dL, nullptr);
+  const render::GaussianGrads b = grads_of(*gpu, cam, dL, nullptr);
   EXPECT_EQ(a.params.means, b.params.means);
   EXPECT_EQ(a.params.rotations, b.params.rotations);
   EXPECT_EQ(a.params.opacity_logits, b.params.opacity_logits);
   EXPECT_EQ(a.params.sh, b.params.sh);
   EXPECT_EQ(a.means2d, b.means2d);
-  const render::GaussianGrads c = cpu->render_gradients(cam, dL, nullptr);
+  const render::GaussianGrads c = grads_of(*cpu, cam, dL, nullptr);
   EXPECT_LT(rel_err(a.params.means, c.params.means), 1e-3);
   EXPECT_LT(rel_err(a.params.log_scales, c.params.log_scales), 1e-3);
   EXPECT_LT(rel_err(a.params.rotations, c.params.rotations), 1e-3);
@@ -158,7 +165,7 @@ TEST(CudaRasterizer, RejectsMismatchedImageGradients) {
   gpu->add(scene(cam, 10, 1, 7), 0);
   render::ImageGrads dL;
   dL.rgb.resize(5);
-  EXPECT_THROW(gpu->render_gradients(cam, dL, nullptr), std::invalid_argument);
+  EXPECT_THROW(grads_of(*gpu, cam, dL, nullptr), std::invalid_argument);
 }
 
 TEST(CudaRasterizer, ZeroGaussiansRenderTheBackground) {
@@ -181,7 +188,7 @@ TEST(CudaRasterizer, ZeroGaussiansRenderTheBackground) {
     EXPECT_TRUE(img.visible.empty());
     render::ImageGrads dL;
     dL.rgb.assign(3 * w * h, 1.f);
-    const render::GaussianGrads g = gpu->render_gradients(cam, dL, nullptr);
+    const render::GaussianGrads g = grads_of(*gpu, cam, dL, nullptr);
     EXPECT_EQ(g.params.size(), 0u);
     EXPECT_TRUE(g.means2d.empty());
   }

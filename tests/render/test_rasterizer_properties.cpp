@@ -10,6 +10,7 @@
 #include <ctime>
 
 #include "render/cpu/rasterizer.hpp"
+#include "render/cpu/simd_level.hpp"
 #include "test_rasterizer_scenes.hpp"
 
 namespace rmgs::render {
@@ -104,6 +105,80 @@ TEST(RasterizerProperties, DeterministicAcrossRunsAndThreadCounts) {
     const RunResult c = run_float(g, cam, opt, dL);
     expect_bit_identical(a, c);
   }
+}
+
+// max |a - b| over max(|b|, tiny): the relative error of a whole gradient array.
+template <class VF, class VD>
+double rel_err(const VF& a, const VD& b) {
+  double num = 0, den = 1e-12;
+  const auto* fa = reinterpret_cast<const float*>(a.data());
+  const auto* db = reinterpret_cast<const double*>(b.data());
+  const std::size_t n = a.size() * sizeof(typename VF::value_type) / sizeof(float);
+  for (std::size_t i = 0; i < n; ++i) {
+    num = std::max(num, std::abs(double(fa[i]) - db[i]));
+    den = std::max(den, std::abs(db[i]));
+  }
+  return num / den;
+}
+
+// Every float kernel this CPU can run (portable, AVX2, AVX-512) against the double path:
+// images, contributor counts and every gradient array, on a dense scene with odd sizes.
+TEST(RasterizerProperties, EveryInstructionSetMatchesDouble) {
+  const Camera cam = test::make_camera(101, 75);
+  test::SceneParams sp;
+  sp.n = 900;
+  sp.scale_min = 0.03;
+  sp.scale_max = 0.3;
+  sp.opacity_max = 0.995;
+  const auto gd = test::random_scene(cam, sp, 12);
+  const map::Gaussians gf = gd.cast<float>();
+  cpu::RasterOptions opt;
+  opt.background = {0.2, 0.1, 0.3};
+  const ImageGradsT<double> dLd = random_image_grads<double>(cam.width, cam.height, 9);
+  ImageGrads dLf;
+  dLf.rgb.assign(dLd.rgb.begin(), dLd.rgb.end());
+  dLf.depth.assign(dLd.depth.begin(), dLd.depth.end());
+  dLf.alpha.assign(dLd.alpha.begin(), dLd.alpha.end());
+  cpu::ForwardState<double> std_;
+  const auto ref = cpu::forward(gd, cam, opt, &std_);
+  GaussianGradsT<double> gref;
+  cpu::backward(gd, cam, opt, std_, dLd, gref);
+
+  const cpu::SimdLevel before = cpu::simd_level();
+  for (const cpu::SimdLevel level : cpu::supported_simd_levels()) {
+    SCOPED_TRACE(cpu::simd_level_name(level));
+    cpu::set_simd_level(level);
+    const RunResult r = run_float(gf, cam, opt, dLf);
+    double img = 0;
+    for (std::size_t i = 0; i < ref.rgb.size(); ++i)
+      img = std::max(img, std::abs(ref.rgb[i] - r.img.rgb[i]));
+    for (std::size_t i = 0; i < ref.alpha.size(); ++i) {
+      img = std::max(img, std::abs(ref.alpha[i] - r.img.alpha[i]));
+      img = std::max(img, std::abs(ref.depth[i] - r.img.depth[i]) / std::max(1.0, ref.depth[i]));
+    }
+    EXPECT_LT(img, 1e-4);
+    std::size_t differ = 0;
+    for (std::size_t p = 0; p < ref.contributors.size(); ++p)
+      differ += ref.contributors[p] != r.img.contributors[p];
+    EXPECT_LE(differ, ref.contributors.size() / 100);
+    EXPECT_LT(rel_err(r.grads.params.means, gref.params.means), 1e-3);
+    EXPECT_LT(rel_err(r.grads.params.log_scales, gref.params.log_scales), 1e-3);
+    EXPECT_LT(rel_err(r.grads.params.rotations, gref.params.rotations), 1e-3);
+    EXPECT_LT(rel_err(r.grads.params.opacity_logits, gref.params.opacity_logits), 1e-3);
+    EXPECT_LT(rel_err(r.grads.params.sh, gref.params.sh), 1e-3);
+    EXPECT_LT(rel_err(r.grads.means2d, gref.means2d), 1e-3);
+    // The same buffers reused (as a training loop does) give the same result.
+    cpu::ForwardState<float> st;
+    cpu::BackwardScratch<float> scratch;
+    GaussianGrads again = r.grads;
+    for (int k = 0; k < 2; ++k) {
+      cpu::forward(gf, cam, opt, &st);
+      cpu::backward(gf, cam, opt, st, dLf, again, &scratch);
+    }
+    EXPECT_TRUE(bit_equal(again.params.sh, r.grads.params.sh));
+    EXPECT_TRUE(bit_equal(again.params.means, r.grads.params.means));
+  }
+  cpu::set_simd_level(before);
 }
 
 TEST(RasterizerProperties, VisibleAndRadius) {

@@ -83,14 +83,11 @@ RenderImages CpuBackend::render(const Camera& camera) {
   return forward(params_, camera, raster_);
 }
 
-GaussianGrads CpuBackend::render_gradients(const Camera& camera, const ImageGrads& dL_dimages,
-                                           RenderImages* images) {
-  ForwardState<float> state;
-  RenderImages img = forward(params_, camera, raster_, &state);
-  GaussianGrads grads;
-  backward(params_, camera, raster_, state, dL_dimages, grads);
+void CpuBackend::render_gradients(const Camera& camera, const ImageGrads& dL_dimages,
+                                  GaussianGrads& out, RenderImages* images) {
+  RenderImages img = forward(params_, camera, raster_, &state_);
+  backward(params_, camera, raster_, state_, dL_dimages, out, &backward_scratch_);
   if (images) *images = std::move(img);
-  return grads;
 }
 
 TrainStepStats CpuBackend::train_step(const std::vector<const TrainingView*>& views) {
@@ -107,8 +104,7 @@ TrainStepStats CpuBackend::train_step(const std::vector<const TrainingView*>& vi
   for (const TrainingView* v : views) {
     const Camera& cam = v->camera;
     const int w = cam.width, h = cam.height;
-    ForwardState<float> state;
-    const RenderImages img = forward(params_, cam, raster_, &state);
+    const RenderImages img = forward(params_, cam, raster_, &state_);
     // M_int = Erode(M_geo ∩ view mask): supervise only where the map already has support.
     std::vector<std::uint8_t> support(img.alpha.size());
     for (std::size_t p = 0; p < support.size(); ++p)
@@ -127,8 +123,8 @@ TrainStepStats CpuBackend::train_step(const std::vector<const TrainingView*>& vi
                       depth ? ImageView(v->depth, w, h, 1) : ImageView(), MaskView(mask, w, h),
                       tc.weights, dL.rgb.data(), depth ? dL.depth.data() : nullptr, view_weight);
     stats.loss += terms.total * view_weight;
-    GaussianGrads g;
-    backward(params_, cam, raster_, state, dL, g);
+    GaussianGrads& g = view_grads_;
+    backward(params_, cam, raster_, state_, dL, g, &backward_scratch_);
     add_into(total.means, g.params.means);
     add_into(total.log_scales, g.params.log_scales);
     add_into(total.rotations, g.params.rotations);

@@ -20,8 +20,8 @@ class CpuBackend final : public Backend {
   void transform_segment(std::uint32_t segment, const core::SE3& T) override;
   void set_segment_frozen(std::uint32_t segment, bool frozen) override;
   RenderImages render(const Camera& camera) override;
-  GaussianGrads render_gradients(const Camera& camera, const ImageGrads& dL_dimages,
-                                 RenderImages* images) override;
+  void render_gradients(const Camera& camera, const ImageGrads& dL_dimages, GaussianGrads& out,
+                        RenderImages* images) override;
   TrainStepStats train_step(const std::vector<const TrainingView*>& views) override;
   map::Gaussians snapshot() const override { return params_; }
   std::vector<std::uint32_t> segment_ids() const override { return segment_; }
@@ -35,6 +35,10 @@ class CpuBackend final : public Backend {
   std::vector<std::uint32_t> segment_;  // per Gaussian
   std::vector<std::uint8_t> frozen_;    // per Gaussian, from frozen_segments_
   std::set<std::uint32_t> frozen_segments_;
+  // Per-render buffers kept between calls: their memory is recycled instead of faulted in.
+  ForwardState<float> state_;
+  BackwardScratch<float> backward_scratch_;
+  GaussianGrads view_grads_;  // train_step: one view's gradients
 };
 
 }  // namespace rmgs::render::cpu

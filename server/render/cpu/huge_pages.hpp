@@ -45,21 +45,4 @@ void reserve_huge(V& v, std::size_t n) {
   v.swap(fresh);
 }
 
-struct FreeDeleter {
-  void operator()(void* p) const { std::free(p); }
-};
-
-// An uninitialized array of n trivially constructible T.
-template <class T>
-std::unique_ptr<T[], FreeDeleter> alloc_uninit(std::size_t n) {
-  std::size_t bytes = std::max<std::size_t>(n, 1) * sizeof(T);
-  const bool huge = bytes >= 2 * kHugePage;
-  const std::size_t align = huge ? kHugePage : 64;
-  bytes = (bytes + align - 1) / align * align;  // aligned_alloc: a multiple of the alignment
-  void* p = std::aligned_alloc(align, bytes);
-  if (!p) throw std::bad_alloc();
-  if (huge) advise_huge(p, bytes);
-  return std::unique_ptr<T[], FreeDeleter>(static_cast<T*>(p));
-}
-
 }  // namespace rmgs::render::cpu::detail

@@ -188,15 +188,18 @@ template <class T>
 void project_backward(const map::GaussiansT<T>& g, const Camera& cam, const ProjectedT<T>& proj,
                       const ScreenGradsT<T>& sg, GaussianGradsT<T>& out) {
   const std::size_t n = g.size();
-  out.params = map::GaussiansT<T>(g.sh_degree);
-  detail::reserve_huge(out.params.means, n);
-  detail::reserve_huge(out.params.log_scales, n);
-  detail::reserve_huge(out.params.rotations, n);
-  detail::reserve_huge(out.params.opacity_logits, n);
-  detail::reserve_huge(out.params.sh, n * std::size_t(g.sh_coeffs()) * 3);
-  out.params.resize(n);
-  std::fill(out.params.rotations.begin(), out.params.rotations.end(),
-            Eigen::Matrix<T, 4, 1>::Zero());
+  // Every element is written below (culled Gaussians get zeros), so storage of the right
+  // shape is reused as it is: no zero fill, and no fresh pages for the SH gradients (for
+  // 300k Gaussians of degree 3 they are 57 MB, beyond what the allocator recycles).
+  if (out.params.sh_degree != g.sh_degree || out.params.size() != n) {
+    out.params = map::GaussiansT<T>(g.sh_degree);
+    detail::reserve_huge(out.params.means, n);
+    detail::reserve_huge(out.params.log_scales, n);
+    detail::reserve_huge(out.params.rotations, n);
+    detail::reserve_huge(out.params.opacity_logits, n);
+    detail::reserve_huge(out.params.sh, n * std::size_t(g.sh_coeffs()) * 3);
+    out.params.resize(n);
+  }
   detail::reserve_huge(out.means2d, n);
   out.means2d = sg.means2d;
   const ViewT<T> V(cam);
@@ -204,7 +207,14 @@ void project_backward(const map::GaussiansT<T>& g, const Camera& cam, const Proj
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
     T Y[16], dY[48];
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      if (proj.radii[i] <= 0) continue;
+      if (proj.radii[i] <= 0) {
+        out.params.means[i].setZero();
+        out.params.log_scales[i].setZero();
+        out.params.rotations[i].setZero();
+        out.params.opacity_logits[i] = T(0);
+        std::fill_n(out.params.sh_of(i), 3 * K, T(0));
+        continue;
+      }
       const Vec3<T> p = V.R * g.means[i] + V.t;
       const Ewa<T> e = ewa(g, i, V, p);
       const T x = p.x(), y = p.y(), z = p.z(), iz = T(1) / z, iz2 = iz * iz;

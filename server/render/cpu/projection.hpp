@@ -67,8 +67,9 @@ struct ScreenGradsT {
 template <class T>
 void project(const map::GaussiansT<T>& g, const Camera& cam, ProjectedT<T>& out);
 
-// Chains screen-space gradients back to the parameters, into out.params (overwritten);
-// out.means2d receives sg.means2d.
+// Chains screen-space gradients back to the parameters, into out.params (overwritten;
+// its storage is reused when it already has g's size and SH degree); out.means2d
+// receives sg.means2d.
 template <class T>
 void project_backward(const map::GaussiansT<T>& g, const Camera& cam, const ProjectedT<T>& proj,
                       const ScreenGradsT<T>& sg, GaussianGradsT<T>& out);

@@ -45,6 +45,14 @@ struct ForwardState {
   std::vector<std::uint32_t> n_taken;    // per pixel: list entries up to the last one used
 };
 
+// Buffers of the backward pass, kept by a caller that renders repeatedly so that each pass
+// reuses the last one's memory instead of faulting in fresh pages (tens of MB per pass).
+template <class T>
+struct BackwardScratch {
+  ScreenGradsT<T> screen;     // per Gaussian
+  std::vector<T> slot_grads;  // per list entry, the screen-space gradient terms
+};
+
 // Renders `g` into `cam`. When `state` is non-null it is filled for backward().
 // Throws std::invalid_argument on an invalid camera or inconsistent Gaussians.
 template <class T>
@@ -60,15 +68,18 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
 
 // Gradients of a loss with respect to the images (empty vectors: zero) back to the
 // Gaussian parameters (pre-activation) and to the projected 2D means (pixels).
-// `out` is overwritten (resized to g.size(), same SH degree). Culled Gaussians get zeros.
+// `out` is overwritten (resized to g.size(), same SH degree; storage of that shape is
+// reused). Culled Gaussians get zeros. `scratch` (optional) is reused across calls.
 template <class T>
 void backward(const map::GaussiansT<T>& g, const Camera& cam, const RasterOptions& opt,
               const ForwardState<T>& state, const ImageGradsT<T>& dL_dimages,
-              GaussianGradsT<T>& out);
+              GaussianGradsT<T>& out, BackwardScratch<T>* scratch = nullptr);
 
 // The compositing stage's backward alone: image gradients to screen-space gradients.
+// `slot_grads` (optional) is the per-entry buffer to reuse.
 template <class T>
 void rasterize_backward(const Camera& cam, const RasterOptions& opt, const ForwardState<T>& state,
-                        const ImageGradsT<T>& dL_dimages, ScreenGradsT<T>& out);
+                        const ImageGradsT<T>& dL_dimages, ScreenGradsT<T>& out,
+                        std::vector<T>* slot_grads = nullptr);
 
 }  // namespace rmgs::render::cpu

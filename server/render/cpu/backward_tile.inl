@@ -1,0 +1,122 @@
+// Internal to backward.cpp: the float tile kernel of the backward pass, for the instruction
+// set of the namespace that includes it (simd.hpp says how; simd_ops.inl supplies F, I,
+// kLanes and the helpers). No include guard: included once per instruction set.
+#include "render/cpu/simd_ops.inl"
+
+// The screen-space gradients of every entry of tile `tile`'s list, into c.slot_grads
+// (kNumGrads per slot), splat-major from back to front.
+void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
+  using R = Rules<float>;
+  const TileBins& bins = *c.bins;
+  const ForwardState<float>& st = *c.st;
+  const ImageGradsT<float>& dL = *c.dL;
+  detail::gather_tile(*c.splats, bins, tile, sc.splats);
+  const int m = static_cast<int>(sc.splats.size());
+  if (m == 0) return;
+  const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
+  std::fill(sc.taken, sc.taken + kPix, 0);
+  std::fill(sc.tr, sc.tr + kPix, 0.f);
+  std::fill(sc.ar, sc.ar + kPix, 0.f);
+  std::fill(sc.ag, sc.ag + kPix, 0.f);
+  std::fill(sc.ab, sc.ab + kPix, 0.f);
+  std::fill(sc.ad, sc.ad + kPix, 0.f);
+  std::fill(sc.gr, sc.gr + kPix, 0.f);
+  std::fill(sc.gg, sc.gg + kPix, 0.f);
+  std::fill(sc.gb, sc.gb + kPix, 0.f);
+  std::fill(sc.gd, sc.gd + kPix, 0.f);
+  std::fill(sc.tgT, sc.tgT + kPix, 0.f);
+  std::int32_t max_taken = 0;
+  std::int32_t row_taken[kTileSize] = {};
+  for (int py = pr.y0; py < pr.y1; ++py)
+    for (int px = pr.x0; px < pr.x1; ++px) {
+      const int q = (py - pr.y0) * kTileSize + (px - pr.x0);
+      const std::size_t p = std::size_t(py) * c.W + px;
+      const std::int32_t t = static_cast<std::int32_t>(st.n_taken[p]);
+      sc.taken[q] = t;
+      max_taken = std::max(max_taken, t);
+      row_taken[py - pr.y0] = std::max(row_taken[py - pr.y0], t);
+      sc.tr[q] = st.final_T[p];
+      sc.gr[q] = c.has_rgb ? dL.rgb[3 * p] : 0.f;
+      sc.gg[q] = c.has_rgb ? dL.rgb[3 * p + 1] : 0.f;
+      sc.gb[q] = c.has_rgb ? dL.rgb[3 * p + 2] : 0.f;
+      sc.gd[q] = c.has_depth ? dL.depth[p] : 0.f;
+      sc.tgT[q] = sc.tr[q] * (sc.gr[q] * c.bg[0] + sc.gg[q] * c.bg[1] + sc.gb[q] * c.bg[2] -
+                              (c.has_alpha ? dL.alpha[p] : 0.f));
+    }
+  const std::uint32_t base = bins.tile_offsets[tile];
+  for (int j = m - 1; j >= 0; --j) {
+    float* dst = c.slot_grads + std::size_t(bins.slots[base + j]) * kNumGrads;
+    if (j >= 4) {  // the slots are scattered: start the next ones' cache misses early
+      const float* ahead = c.slot_grads + std::size_t(bins.slots[base + j - 4]) * kNumGrads;
+      __builtin_prefetch(ahead, 1);
+      __builtin_prefetch(ahead + kNumGrads - 1, 1);
+    }
+    const Splat<float>& s = sc.splats[j];
+    const detail::PixelRange box =
+        j < max_taken ? detail::clip_box(pr, s) : detail::PixelRange{0, 0, 0, 0};
+    if (box.x1 <= box.x0 || box.y1 <= box.y0) {
+      std::fill(dst, dst + kNumGrads, 0.f);
+      continue;
+    }
+    F acc[kNumGrads];
+    for (int k = 0; k < kNumGrads; ++k)
+      acc[k] = F{};
+    const int bx0 = box.x0 - pr.x0, bx1 = box.x1 - pr.x0;
+    const int c0 = bx0 / kLanes, c1 = (bx1 - 1) / kLanes;
+    const I jv = splat<I>(j);
+    const F mx = splat<F>(s.mx), ca = splat<F>(s.ca), cb = splat<F>(s.cb), cc = splat<F>(s.cc);
+    const F op = splat<F>(s.opacity), sr = splat<F>(s.r), sg = splat<F>(s.g), sb = splat<F>(s.b),
+            sz = splat<F>(s.z);
+    for (int py = box.y0; py < box.y1; ++py) {
+      if (j >= row_taken[py - pr.y0]) continue;  // behind every pixel's last Gaussian
+      const float dys = s.my - float(py);
+      const F dy = splat<F>(dys);
+      const float ccdd = s.cc * dys * dys;
+      const int row = (py - pr.y0) * kTileSize;
+      for (int ch = c0; ch <= c1; ++ch) {
+        const int o = row + kLanes * ch;
+        const I col = iotai() + kLanes * ch;
+        const I inbox = (col >= bx0) & (col < bx1) & (load<I>(sc.taken + o) > jv);
+        if (!any(inbox)) continue;
+        const F dx = mx - (splat<F>(float(pr.x0 + kLanes * ch)) + iota());
+        const F power = power_row(ca, cb, dx, dy, ccdd);
+        const F G = exp_v(power);
+        const F oG = op * G;
+        const F alpha = sel(oG < R::kMaxAlpha, oG, splat<F>(R::kMaxAlpha));
+        const I ok = inbox & (power <= 0.f) & (alpha >= R::kMinAlpha);
+        if (!any(ok)) continue;
+        const F tr = load<F>(sc.tr + o), ar = load<F>(sc.ar + o), ag = load<F>(sc.ag + o),
+                ab = load<F>(sc.ab + o), ad = load<F>(sc.ad + o);
+        const F gr = load<F>(sc.gr + o), gg = load<F>(sc.gg + o), gb = load<F>(sc.gb + o),
+                gd = load<F>(sc.gd + o), tgT = load<F>(sc.tgT + o);
+        const F one_minus = 1.f - alpha;
+        const F inv_one_minus = 1.f / one_minus;  // one division for both uses
+        const F tr_i = tr * inv_one_minus;        // transmittance in front of splat j
+        const F w = alpha * tr_i;
+        acc[kR] += and_zero(ok, w * gr);
+        acc[kG] += and_zero(ok, w * gg);
+        acc[kB] += and_zero(ok, w * gb);
+        acc[kZ] += and_zero(ok, w * gd);
+        const F dalpha =
+            tr_i * ((sr - ar) * gr + (sg - ag) * gg + (sb - ab) * gb + (sz - ad) * gd) -
+            tgT * inv_one_minus;
+        store(sc.ar + o, sel(ok, alpha * sr + one_minus * ar, ar));
+        store(sc.ag + o, sel(ok, alpha * sg + one_minus * ag, ag));
+        store(sc.ab + o, sel(ok, alpha * sb + one_minus * ab, ab));
+        store(sc.ad + o, sel(ok, alpha * sz + one_minus * ad, ad));
+        store(sc.tr + o, sel(ok, tr_i, tr));
+        // Where alpha is clamped it is flat in o and G.
+        const F da = and_zero(ok & (oG < R::kMaxAlpha), dalpha);
+        acc[kOpacity] += G * da;
+        const F dpow = oG * da;
+        acc[kMx] += -(dpow * (ca * dx + cb * dy));
+        acc[kMy] += -(dpow * (cc * dy + cb * dx));
+        acc[kCa] += -(0.5f * dpow * dx * dx);
+        acc[kCb] += -(dpow * dx * dy);
+        acc[kCc] += -(0.5f * dpow * dy * dy);
+      }
+    }
+    for (int k = 0; k < kNumGrads; ++k)
+      dst[k] = hsum(acc[k]);
+  }
+}
