@@ -83,7 +83,8 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         const F G = exp_v(power);
         const F oG = op * G;
         const F alpha = sel(oG < R::kMaxAlpha, oG, splat<F>(R::kMaxAlpha));
-        const I ok = inbox & (power <= 0.f) & (alpha >= R::kMinAlpha);
+        // (power <= 0 folded into alpha: GCC 12 lowers a three-way mask AND lane by lane.)
+        const I ok = inbox & (sel(power <= 0.f, alpha, F{}) >= R::kMinAlpha);
         if (!any(ok)) continue;
         const F tr = load<F>(sc.tr + o), ar = load<F>(sc.ar + o), ag = load<F>(sc.ag + o),
                 ab = load<F>(sc.ab + o), ad = load<F>(sc.ad + o);

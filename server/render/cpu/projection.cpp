@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "render/cpu/huge_pages.hpp"
+#include "render/cpu/simd.hpp"
 #include "render/cpu/spherical_harmonics.hpp"
 #include "render/cpu/tile_binning.hpp"
 
@@ -122,6 +124,48 @@ Ewa<T> ewa(const map::GaussiansT<T>& g, std::size_t i, const ViewT<T>& V, const 
 
 }  // namespace
 
+#ifdef RMGS_RASTER_X86
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+namespace avx2 {
+using F = detail::simd::f8;
+using I = detail::simd::i8;
+constexpr int kLanes = 8;
+#include "render/cpu/projection_lanes.inl"
+}  // namespace avx2
+#pragma GCC pop_options
+
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512dq,avx512bw,avx512vl,avx2,fma")
+namespace avx512 {
+using F = detail::simd::f16;
+using I = detail::simd::i16;
+constexpr int kLanes = 16;
+#include "render/cpu/projection_lanes.inl"
+}  // namespace avx512
+#pragma GCC pop_options
+
+// project() for float Gaussians with a vector kernel; false when the level is portable.
+bool project_vectorized(const map::Gaussians& g, const Camera& cam, ProjectedT<float>& out) {
+  const SimdLevel level = simd_level();
+  if (level == SimdLevel::kPortable || g.size() == 0) return false;
+  const ViewT<float> V(cam);
+  const int tiles_x = (cam.width + kTileSize - 1) / kTileSize;
+  const int tiles_y = (cam.height + kTileSize - 1) / kTileSize;
+  const std::size_t lanes = level == SimdLevel::kAvx512 ? 16 : 8;
+  const std::size_t blocks = (g.size() + lanes - 1) / lanes;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 64), [&](const auto& range) {
+    for (std::size_t b = range.begin(); b != range.end(); ++b) {
+      if (level == SimdLevel::kAvx512)
+        avx512::project_lanes(g, V, tiles_x, tiles_y, b * lanes, out);
+      else
+        avx2::project_lanes(g, V, tiles_x, tiles_y, b * lanes, out);
+    }
+  });
+  return true;
+}
+#endif
+
 template <class T>
 std::array<T, 3> alpha_extent(T a, T b, T c, T opacity) {
   const T tau = std::log(T(255) * opacity);
@@ -138,6 +182,10 @@ template <class T>
 void project(const map::GaussiansT<T>& g, const Camera& cam, ProjectedT<T>& out) {
   const std::size_t n = g.size();
   out.resize(n);
+#ifdef RMGS_RASTER_X86
+  if constexpr (std::is_same_v<T, float>)
+    if (project_vectorized(g, cam, out)) return;
+#endif
   const ViewT<T> V(cam);
   const int tiles_x = (cam.width + kTileSize - 1) / kTileSize;
   const int tiles_y = (cam.height + kTileSize - 1) / kTileSize;

@@ -97,3 +97,59 @@ RMGS_SIMD_INLINE F exp_v(F x) {
 RMGS_SIMD_INLINE F power_row(F ca, F cb, F dx, F dy, float ccdd) {
   return -0.5f * (ca * dx * dx + ccdd) - cb * dx * dy;
 }
+
+template <class V>
+RMGS_SIMD_INLINE V sqrt_v(V x) {
+  if constexpr (sizeof(V) == 64)
+    // The masked forms: the plain ones read an "undefined" vector GCC 12 warns about.
+    return reinterpret_cast<V>(
+        _mm512_mask_sqrt_ps(reinterpret_cast<__m512>(x), 0xffff, reinterpret_cast<__m512>(x)));
+  else
+    return reinterpret_cast<V>(_mm256_sqrt_ps(reinterpret_cast<__m256>(x)));
+}
+template <class V>
+RMGS_SIMD_INLINE V ceil_v(V x) {
+  if constexpr (sizeof(V) == 64)
+    return reinterpret_cast<V>(
+        _mm512_mask_roundscale_ps(reinterpret_cast<__m512>(x), 0xffff, reinterpret_cast<__m512>(x),
+                                  _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC));
+  else
+    return reinterpret_cast<V>(_mm256_ceil_ps(reinterpret_cast<__m256>(x)));
+}
+template <class V>
+RMGS_SIMD_INLINE V min_v(V a, V b) {
+  return sel(a < b, a, b);
+}
+template <class V>
+RMGS_SIMD_INLINE V max_v(V a, V b) {
+  return sel(a > b, a, b);
+}
+
+// Natural log for x > 0 (normal floats), relative error ~1e-7: x = m 2^e with m in
+// [sqrt(1/2), sqrt(2)), then the Cephes polynomial in m - 1. Other x: unspecified.
+RMGS_SIMD_INLINE F log_v(F x) {
+  I b;
+  std::memcpy(&b, &x, sizeof b);
+  I e = ((b >> 23) & 0xff) - 126;
+  b = (b & 0x007fffff) | 0x3f000000;  // mantissa in [0.5, 1)
+  F m;
+  std::memcpy(&m, &b, sizeof m);
+  const I small = m < 0.70710678f;
+  e = sel(small, e - 1, e);
+  m = sel(small, m + m, m) - 1.f;
+  const F fe = __builtin_convertvector(e, F);
+  const F z = m * m;
+  F p = splat<F>(7.0376836292e-2f);
+  p = p * m - 1.1514610310e-1f;
+  p = p * m + 1.1676998740e-1f;
+  p = p * m - 1.2420140846e-1f;
+  p = p * m + 1.4249322787e-1f;
+  p = p * m - 1.6668057665e-1f;
+  p = p * m + 2.0000714765e-1f;
+  p = p * m - 2.4999993993e-1f;
+  p = p * m + 3.3333331174e-1f;
+  F y = p * m * z;
+  y += fe * -2.12194440e-4f;
+  y -= 0.5f * z;
+  return m + y + fe * 0.693359375f;
+}
