@@ -67,6 +67,8 @@ namespace avx2 {
 using F = detail::simd::f8;
 using I = detail::simd::i8;
 constexpr int kLanes = 8;
+#include "render/cpu/simd_ops.inl"
+// The kernels, after the helpers they use.
 #include "render/cpu/backward_tile.inl"
 }  // namespace avx2
 #pragma GCC pop_options
@@ -77,6 +79,8 @@ namespace avx512 {
 using F = detail::simd::f16;
 using I = detail::simd::i16;
 constexpr int kLanes = 16;
+#include "render/cpu/simd_ops.inl"
+// The kernels, after the helpers they use.
 #include "render/cpu/backward_tile.inl"
 }  // namespace avx512
 #pragma GCC pop_options

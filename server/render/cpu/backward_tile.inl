@@ -1,7 +1,7 @@
 // Internal to backward.cpp: the float tile kernel of the backward pass, for the instruction
-// set of the namespace that includes it (simd.hpp says how; simd_ops.inl supplies F, I,
-// kLanes and the helpers). No include guard: included once per instruction set.
-#include "render/cpu/simd_ops.inl"
+// set of the namespace that includes it (simd.hpp says how; the including namespace
+// declares F, I and kLanes and includes simd_ops.inl first). No include guard: included once per
+// instruction set.
 
 // The screen-space gradients of every entry of tile `tile`'s list, into c.slot_grads
 // (kNumGrads per slot), splat-major from back to front.

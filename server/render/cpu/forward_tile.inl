@@ -1,7 +1,7 @@
 // Internal to forward.cpp: the float tile kernel of the forward pass, for the instruction
-// set of the namespace that includes it (simd.hpp says how; simd_ops.inl supplies F, I,
-// kLanes and the helpers). No include guard: included once per instruction set.
-#include "render/cpu/simd_ops.inl"
+// set of the namespace that includes it (simd.hpp says how; the including namespace
+// declares F, I and kLanes and includes simd_ops.inl first). No include guard: included once per
+// instruction set.
 
 // Composites tile `tile` pixel-major (see FwdScratchF) into c.img and c.st, and marks the
 // list entries some pixel took in c.used.

@@ -131,6 +131,9 @@ namespace avx2 {
 using F = detail::simd::f8;
 using I = detail::simd::i8;
 constexpr int kLanes = 8;
+#include "render/cpu/simd_ops.inl"
+// The kernels, after the helpers they use.
+#include "render/cpu/projection_backward_lanes.inl"
 #include "render/cpu/projection_lanes.inl"
 }  // namespace avx2
 #pragma GCC pop_options
@@ -141,6 +144,9 @@ namespace avx512 {
 using F = detail::simd::f16;
 using I = detail::simd::i16;
 constexpr int kLanes = 16;
+#include "render/cpu/simd_ops.inl"
+// The kernels, after the helpers they use.
+#include "render/cpu/projection_backward_lanes.inl"
 #include "render/cpu/projection_lanes.inl"
 }  // namespace avx512
 #pragma GCC pop_options
@@ -160,6 +166,26 @@ bool project_vectorized(const map::Gaussians& g, const Camera& cam, ProjectedT<f
         avx512::project_lanes(g, V, tiles_x, tiles_y, b * lanes, out);
       else
         avx2::project_lanes(g, V, tiles_x, tiles_y, b * lanes, out);
+    }
+  });
+  return true;
+}
+
+// project_backward() for float Gaussians with a vector kernel; false when portable.
+bool project_backward_vectorized(const map::Gaussians& g, const Camera& cam,
+                                 const ProjectedT<float>& proj, const ScreenGradsT<float>& sg,
+                                 GaussianGrads& out) {
+  const SimdLevel level = simd_level();
+  if (level == SimdLevel::kPortable || g.size() == 0) return false;
+  const ViewT<float> V(cam);
+  const std::size_t lanes = level == SimdLevel::kAvx512 ? 16 : 8;
+  const std::size_t blocks = (g.size() + lanes - 1) / lanes;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 64), [&](const auto& range) {
+    for (std::size_t b = range.begin(); b != range.end(); ++b) {
+      if (level == SimdLevel::kAvx512)
+        avx512::project_backward_lanes(g, V, proj, sg, b * lanes, out);
+      else
+        avx2::project_backward_lanes(g, V, proj, sg, b * lanes, out);
     }
   });
   return true;
@@ -250,6 +276,10 @@ void project_backward(const map::GaussiansT<T>& g, const Camera& cam, const Proj
   }
   detail::reserve_huge(out.means2d, n);
   out.means2d = sg.means2d;
+#ifdef RMGS_RASTER_X86
+  if constexpr (std::is_same_v<T, float>)
+    if (project_backward_vectorized(g, cam, proj, sg, out)) return;
+#endif
   const ViewT<T> V(cam);
   const int K = g.sh_coeffs();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {

@@ -1,8 +1,7 @@
 // Internal to projection.cpp: the float projection of kLanes Gaussians at a time, for the
-// instruction set of the namespace that includes it (simd.hpp says how; simd_ops.inl
-// supplies F, I, kLanes and the helpers). The same math as project<float>'s scalar loop,
-// lane-wise, so results agree to rounding. No include guard: included once per set.
-#include "render/cpu/simd_ops.inl"
+// instruction set of the namespace that includes it (simd.hpp says how; the including namespace
+// declares F, I and kLanes and includes simd_ops.inl first). The same math as project<float>'s
+// scalar loop, lane-wise, so results agree to rounding. No include guard: included once per set.
 
 // Projects Gaussians [i0, min(i0 + kLanes, n)) into `out` (already sized, culled entries
 // zero), as project() does one by one.

@@ -39,6 +39,8 @@ typedef float f16 __attribute__((vector_size(64)));
 typedef std::int32_t i16 __attribute__((vector_size(64)));
 
 #define RMGS_SIMD_INLINE inline __attribute__((always_inline))
+// For lambdas inside the kernels: vector arguments must not cross a real call.
+#define RMGS_SIMD_LAMBDA __attribute__((always_inline))
 
 // Runs kernel(tile, scratch) for every tile in parallel, each thread with its own Scratch.
 template <class Scratch, class Kernel>
