@@ -80,7 +80,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         if (!any(inbox)) continue;
         const F dx = mx - (splat<F>(float(pr.x0 + kLanes * ch)) + iota());
         const F power = power_row(ca, cb, dx, dy, ccdd);
-        const F G = exp_v(power);
+        const F G = exp_nonpositive(power);
         const F oG = op * G;
         const F alpha = sel(oG < R::kMaxAlpha, oG, splat<F>(R::kMaxAlpha));
         // (power <= 0 folded into alpha: GCC 12 lowers a three-way mask AND lane by lane.)
@@ -117,7 +117,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         acc[kCc] += -(0.5f * dpow * dy * dy);
       }
     }
-    for (int k = 0; k < kNumGrads; ++k)
-      dst[k] = hsum(acc[k]);
+    static_assert(kNumGrads == 10, "hsum10 reduces ten sums");
+    hsum10(acc, dst);
   }
 }

@@ -59,7 +59,7 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
       const F power =
           power_row(splat<F>(s.ca), splat<F>(s.cb), dx, splat<F>(dys), s.cc * dys * dys);
       const I in_range = ~((power > 0.f) | (power < s.min_power));
-      const F oG = s.opacity * exp_v(power);
+      const F oG = s.opacity * exp_nonpositive(power);
       const F alpha = sel(oG < R::kMaxAlpha, oG, splat<F>(R::kMaxAlpha));
       // No branch on cand: a skip would mispredict often and stall on the exp chain;
       // without it, successive splats' arithmetic overlaps.

@@ -58,24 +58,18 @@ RMGS_SIMD_INLINE bool any(M m) {
   }
 }
 
-// Lane sum in a fixed (pairwise) order; 16 lanes fold their halves first.
 template <class V>
-RMGS_SIMD_INLINE float hsum(V v) {
-  detail::simd::f8 s;
-  if constexpr (sizeof(V) == 64) {
-    detail::simd::f8 hi;
-    std::memcpy(&s, &v, sizeof s);
-    std::memcpy(&hi, reinterpret_cast<const char*>(&v) + sizeof s, sizeof hi);
-    s += hi;
-  } else {
-    s = v;
-  }
-  return ((s[0] + s[4]) + (s[2] + s[6])) + ((s[1] + s[5]) + (s[3] + s[7]));
+RMGS_SIMD_INLINE V min_v(V a, V b) {
+  return sel(a < b, a, b);
+}
+template <class V>
+RMGS_SIMD_INLINE V max_v(V a, V b) {
+  return sel(a > b, a, b);
 }
 
-// Lane-wise detail::exp_fast(float): the same polynomial (evaluated with FMAs here).
-RMGS_SIMD_INLINE F exp_v(F x) {
-  x = sel(x < -87.f, splat<F>(-87.f), sel(x > 88.f, splat<F>(88.f), x));
+// 2^round(x / ln 2) times the degree-6 Taylor polynomial of the remainder: detail::exp_fast
+// (evaluated with FMAs here) for x in [-87, 88].
+RMGS_SIMD_INLINE F exp_core(F x) {
   const F n = (x * 1.44269504f + 12582912.f) - 12582912.f;
   const F r = (x - n * 0.693359375f) + n * 2.12194440e-4f;
   F p = splat<F>(1.f / 720.f);
@@ -89,6 +83,15 @@ RMGS_SIMD_INLINE F exp_v(F x) {
   F scale;
   std::memcpy(&scale, &pow2, sizeof scale);
   return p * scale;
+}
+// Lane-wise detail::exp_fast(float), clamped to [-87, 88] like it.
+RMGS_SIMD_INLINE F exp_v(F x) {
+  return exp_core(min_v(max_v(x, splat<F>(-87.f)), splat<F>(88.f)));
+}
+// The same for the pixel kernels' falloff exponents, which are used only where <= 0: one
+// clamp instead of two (lanes above 88 give garbage that the kernels mask out).
+RMGS_SIMD_INLINE F exp_nonpositive(F x) {
+  return exp_core(max_v(x, splat<F>(-87.f)));
 }
 
 // The falloff exponent of composite.hpp's power_at for the pixels dx of one row dy
@@ -115,14 +118,6 @@ RMGS_SIMD_INLINE V ceil_v(V x) {
                                   _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC));
   else
     return reinterpret_cast<V>(_mm256_ceil_ps(reinterpret_cast<__m256>(x)));
-}
-template <class V>
-RMGS_SIMD_INLINE V min_v(V a, V b) {
-  return sel(a < b, a, b);
-}
-template <class V>
-RMGS_SIMD_INLINE V max_v(V a, V b) {
-  return sel(a > b, a, b);
 }
 
 // Natural log for x > 0 (normal floats), relative error ~1e-7: x = m 2^e with m in
@@ -152,4 +147,46 @@ RMGS_SIMD_INLINE F log_v(F x) {
   y += fe * -2.12194440e-4f;
   y -= 0.5f * z;
   return m + y + fe * 0.693359375f;
+}
+
+// dst[k] = the lane sum of acc[k], k < 10, by a shuffle tree over all ten at once (about a
+// fifth of the instructions of ten separate sums); a fixed order on every call.
+template <class V>
+RMGS_SIMD_INLINE void hsum10(const V (&acc)[10], float* dst) {
+  const V zero{};
+  const auto fold = [](V a, V b, I lo, I hi) RMGS_SIMD_LAMBDA {
+    return __builtin_shuffle(a, b, lo) + __builtin_shuffle(a, b, hi);
+  };
+  alignas(64) float out[32];
+  if constexpr (sizeof(V) == 64) {
+    // 16 partials per sum → 8 → 4 → 2 → 1; each step packs two vectors into one.
+    const I lo1 = {0, 1, 2, 3, 4, 5, 6, 7, 16, 17, 18, 19, 20, 21, 22, 23};
+    const I hi1 = {8, 9, 10, 11, 12, 13, 14, 15, 24, 25, 26, 27, 28, 29, 30, 31};
+    const I lo2 = {0, 1, 2, 3, 8, 9, 10, 11, 16, 17, 18, 19, 24, 25, 26, 27};
+    const I hi2 = {4, 5, 6, 7, 12, 13, 14, 15, 20, 21, 22, 23, 28, 29, 30, 31};
+    const I lo3 = {0, 1, 4, 5, 8, 9, 12, 13, 16, 17, 20, 21, 24, 25, 28, 29};
+    const I hi3 = {2, 3, 6, 7, 10, 11, 14, 15, 18, 19, 22, 23, 26, 27, 30, 31};
+    const I lo4 = {0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30};
+    const I hi4 = {1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31};
+    V t[5];
+    for (int p = 0; p < 5; ++p)
+      t[p] = fold(acc[2 * p], acc[2 * p + 1], lo1, hi1);
+    const V u0 = fold(t[0], t[1], lo2, hi2), u1 = fold(t[2], t[3], lo2, hi2),
+            u2 = fold(t[4], zero, lo2, hi2);
+    const V v0 = fold(u0, u1, lo3, hi3), v1 = fold(u2, zero, lo3, hi3);
+    store(out, fold(v0, v1, lo4, hi4));
+  } else {
+    // 8 partials per sum → 4 → 2 → 1: sums 0-7 in one vector, 8-9 in a second.
+    const I lo1 = {0, 1, 2, 3, 8, 9, 10, 11}, hi1 = {4, 5, 6, 7, 12, 13, 14, 15};
+    const I lo2 = {0, 1, 4, 5, 8, 9, 12, 13}, hi2 = {2, 3, 6, 7, 10, 11, 14, 15};
+    const I lo3 = {0, 2, 4, 6, 8, 10, 12, 14}, hi3 = {1, 3, 5, 7, 9, 11, 13, 15};
+    V t[5];
+    for (int p = 0; p < 5; ++p)
+      t[p] = fold(acc[2 * p], acc[2 * p + 1], lo1, hi1);
+    const V u0 = fold(t[0], t[1], lo2, hi2), u1 = fold(t[2], t[3], lo2, hi2),
+            u2 = fold(t[4], zero, lo2, hi2);
+    store(out, fold(u0, u1, lo3, hi3));
+    store(out + 8, fold(u2, zero, lo3, hi3));
+  }
+  std::memcpy(dst, out, 10 * sizeof(float));
 }

@@ -84,11 +84,15 @@ void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins)
   // after the entries of all earlier chunks, so the result equals a serial fill in depth
   // order whatever the chunking or thread count.
   constexpr std::size_t kChunk = 4096;
+  constexpr std::size_t kAhead = 16;  // entries of prefetch distance
   const std::size_t chunks = (nv + kChunk - 1) / kChunk;
   std::vector<std::uint32_t> counts(chunks * num_tiles, 0);  // [chunk][tile]
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::uint32_t* cnt = counts.data() + c * num_tiles;
-    for (std::size_t k = c * kChunk; k < std::min(nv, (c + 1) * kChunk); ++k) {
+    const std::size_t end = std::min(nv, (c + 1) * kChunk);
+    for (std::size_t k = c * kChunk; k < end; ++k) {
+      // The depth order visits rects at random: start the misses early.
+      if (k + kAhead < end) __builtin_prefetch(&rects[order[k + kAhead]]);
       const TileRect& r = rects[order[k]];
       for (int ty = r.y0; ty < r.y1; ++ty)
         for (int tx = r.x0; tx < r.x1; ++tx)
@@ -118,7 +122,12 @@ void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins)
   bins.slots.resize(m);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::uint32_t* cursor = counts.data() + c * num_tiles;
-    for (std::size_t k = c * kChunk; k < std::min(nv, (c + 1) * kChunk); ++k) {
+    const std::size_t end = std::min(nv, (c + 1) * kChunk);
+    for (std::size_t k = c * kChunk; k < end; ++k) {
+      if (k + kAhead < end) {
+        __builtin_prefetch(&rects[order[k + kAhead]]);
+        __builtin_prefetch(&bins.gaussian_offsets[order[k + kAhead]]);
+      }
       const std::uint32_t i = order[k];
       const TileRect& r = rects[i];
       std::uint32_t slot = bins.gaussian_offsets[i];
