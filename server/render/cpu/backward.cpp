@@ -144,8 +144,7 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(0, bins.num_tiles(), [&](int tile) {
       Scratch& sc = scratch.local();
-      detail::gather_tile(st.splats, bins, tile, sc.splats);
-      const int m = static_cast<int>(sc.splats.size());
+      const int m = detail::gather_tile(st.splats, bins, tile, sc.splats);
       if (m == 0) return;
       const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, W, H);
       std::fill(sc.taken, sc.taken + kPix, T(0));

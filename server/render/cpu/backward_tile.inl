@@ -10,8 +10,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
   const TileBins& bins = *c.bins;
   const ForwardState<float>& st = *c.st;
   const ImageGradsT<float>& dL = *c.dL;
-  detail::gather_tile(*c.splats, bins, tile, sc.splats);
-  const int m = static_cast<int>(sc.splats.size());
+  const int m = detail::gather_tile(*c.splats, bins, tile, sc.splats);
   if (m == 0) return;
   const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
   std::fill(sc.taken, sc.taken + kPix, 0);

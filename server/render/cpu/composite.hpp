@@ -14,18 +14,21 @@
 
 namespace rmgs::render::cpu::detail {
 
-// Copies the packed splats of tile `tile`'s list, in list order, into `out`, so the pixel
-// loops stream through memory.
+// Copies the packed splats of tile `tile`'s list, in list order, to the front of `out`, so
+// the pixel loops stream through memory, and returns their number. `out` only grows: a
+// resize to each tile's length would zero-fill the growth again and again.
 template <class T>
-void gather_tile(const std::vector<Splat<T>>& packed, const TileBins& bins, int tile,
-                 std::vector<Splat<T>>& out) {
+int gather_tile(const std::vector<Splat<T>>& packed, const TileBins& bins, int tile,
+                std::vector<Splat<T>>& out) {
   const std::uint32_t b = bins.tile_offsets[tile], e = bins.tile_offsets[tile + 1];
-  out.resize(e - b);
-  constexpr std::uint32_t kAhead = 8;  // entries: their Gaussians are scattered in memory
+  if (out.size() < e - b) out.resize(std::max<std::size_t>(e - b, 2 * out.size()));
+  Splat<T>* dst = out.data();
+  constexpr std::uint32_t kAhead = 32;  // entries: their Gaussians are scattered in memory
   for (std::uint32_t k = b; k < e; ++k) {
     if (k + kAhead < e) __builtin_prefetch(&packed[bins.ids[k + kAhead]]);
-    out[k - b] = packed[bins.ids[k]];
+    dst[k - b] = packed[bins.ids[k]];
   }
+  return static_cast<int>(e - b);
 }
 
 // The 3DGS compositing constants.

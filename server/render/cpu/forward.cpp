@@ -128,9 +128,8 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::parallel_for(0, bins.num_tiles(), [&](int tile) {
       Scratch& sc = scratch.local();
-      detail::gather_tile(st.splats, bins, tile, sc.splats);
+      const int m = detail::gather_tile(st.splats, bins, tile, sc.splats);
       const std::uint32_t base = bins.tile_offsets[tile];
-      const int m = static_cast<int>(sc.splats.size());
       const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, W, H);
       int active = (pr.x1 - pr.x0) * (pr.y1 - pr.y0);
       std::fill(sc.tr, sc.tr + kPix, T(1));

@@ -10,16 +10,17 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
   constexpr int kPerRow = kTileSize / kLanes;
   constexpr int kBlocks = kTileSize * kPerRow;
   const TileBins& bins = *c.bins;
-  detail::gather_tile(*c.splats, bins, tile, sc.splats);
+  const int m = detail::gather_tile(*c.splats, bins, tile, sc.splats);
   const std::uint32_t base = bins.tile_offsets[tile];
-  const int m = static_cast<int>(sc.splats.size());
   const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
   const int tile_w = pr.x1 - pr.x0;
 
   // Bin the tile's splats to the blocks their clip boxes reach, keeping list order.
-  sc.lists.resize(std::size_t(kBlocks) * m);
-  sc.box_x.resize(2 * std::size_t(m));
-  sc.hit.assign(m, 0);
+  // Grown only (a resize down and up again would zero-fill the difference each tile).
+  if (sc.lists.size() < std::size_t(kBlocks) * m) sc.lists.resize(std::size_t(kBlocks) * m * 2);
+  if (sc.box_x.size() < 2 * std::size_t(m)) sc.box_x.resize(4 * std::size_t(m));
+  if (sc.hit.size() < std::size_t(m)) sc.hit.resize(2 * std::size_t(m));
+  std::fill_n(sc.hit.begin(), m, std::uint8_t{0});
   int count[kBlocks] = {};
   for (int j = 0; j < m; ++j) {
     const detail::PixelRange box = detail::clip_box(pr, sc.splats[j]);
