@@ -54,9 +54,13 @@ struct BwdTileF {
   float* slot_grads;
 };
 
+// Per pixel: transmittance behind the current splat; rec_g, the composite behind it
+// (normalized by that transmittance: the 3DGS accum_rec of colour and depth) dotted with
+// the pixel's colour and depth gradient, which is all dL/dα needs of it (one value
+// instead of four); and the incoming gradients.
 struct BwdScratchF {
   std::vector<Splat<float>> splats;
-  float tr[kPix], ar[kPix], ag[kPix], ab[kPix], ad[kPix];
+  float tr[kPix], rec_g[kPix];
   float gr[kPix], gg[kPix], gb[kPix], gd[kPix], tgT[kPix];
   std::int32_t taken[kPix];
 };

@@ -15,10 +15,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
   const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
   std::fill(sc.taken, sc.taken + kPix, 0);
   std::fill(sc.tr, sc.tr + kPix, 0.f);
-  std::fill(sc.ar, sc.ar + kPix, 0.f);
-  std::fill(sc.ag, sc.ag + kPix, 0.f);
-  std::fill(sc.ab, sc.ab + kPix, 0.f);
-  std::fill(sc.ad, sc.ad + kPix, 0.f);
+  std::fill(sc.rec_g, sc.rec_g + kPix, 0.f);
   std::fill(sc.gr, sc.gr + kPix, 0.f);
   std::fill(sc.gg, sc.gg + kPix, 0.f);
   std::fill(sc.gb, sc.gb + kPix, 0.f);
@@ -85,8 +82,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         // (power <= 0 folded into alpha: GCC 12 lowers a three-way mask AND lane by lane.)
         const I ok = inbox & (sel(power <= 0.f, alpha, F{}) >= R::kMinAlpha);
         if (!any(ok)) continue;
-        const F tr = load<F>(sc.tr + o), ar = load<F>(sc.ar + o), ag = load<F>(sc.ag + o),
-                ab = load<F>(sc.ab + o), ad = load<F>(sc.ad + o);
+        const F tr = load<F>(sc.tr + o), rec_g = load<F>(sc.rec_g + o);
         const F gr = load<F>(sc.gr + o), gg = load<F>(sc.gg + o), gb = load<F>(sc.gb + o),
                 gd = load<F>(sc.gd + o), tgT = load<F>(sc.tgT + o);
         const F one_minus = 1.f - alpha;
@@ -97,13 +93,11 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         acc[kG] += and_zero(ok, w * gg);
         acc[kB] += and_zero(ok, w * gb);
         acc[kZ] += and_zero(ok, w * gd);
-        const F dalpha =
-            tr_i * ((sr - ar) * gr + (sg - ag) * gg + (sb - ab) * gb + (sz - ad) * gd) -
-            tgT * inv_one_minus;
-        store(sc.ar + o, sel(ok, alpha * sr + one_minus * ar, ar));
-        store(sc.ag + o, sel(ok, alpha * sg + one_minus * ag, ag));
-        store(sc.ab + o, sel(ok, alpha * sb + one_minus * ab, ab));
-        store(sc.ad + o, sel(ok, alpha * sz + one_minus * ad, ad));
+        // The splat's colour and depth against this pixel's gradient; the composite behind
+        // it enters only through rec_g (see BwdScratchF).
+        const F own_g = sr * gr + sg * gg + sb * gb + sz * gd;
+        const F dalpha = tr_i * (own_g - rec_g) - tgT * inv_one_minus;
+        store(sc.rec_g + o, sel(ok, alpha * own_g + one_minus * rec_g, rec_g));
         store(sc.tr + o, sel(ok, tr_i, tr));
         // Where alpha is clamped it is flat in o and G.
         const F da = and_zero(ok & (oG < R::kMaxAlpha), dalpha);
