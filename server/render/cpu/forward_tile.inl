@@ -59,21 +59,22 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
       const F dx = splat<F>(s.mx) - px;
       const F power =
           power_row(splat<F>(s.ca), splat<F>(s.cb), dx, splat<F>(dys), s.cc * dys * dys);
-      const I in_range = ~((power > 0.f) | (power < s.min_power));
+      // (No min_power test: it only spares the scalar loop an exp(), and below it alpha
+      // < 1/255 anyway.)
       const F oG = s.opacity * exp_nonpositive(power);
       const F alpha = sel(oG < R::kMaxAlpha, oG, splat<F>(R::kMaxAlpha));
       // No branch on cand: a skip would mispredict often and stall on the exp chain;
       // without it, successive splats' arithmetic overlaps.
-      const I cand = live & in_range & ~(alpha < R::kMinAlpha);
+      const I cand = live & ~(power > 0.f) & ~(alpha < R::kMinAlpha);
       const F next = tr * (1.f - alpha);
       const I low = next < R::kMinTransmittance;
       const I take = cand & ~low;
       done |= cand & low;
-      const F w = alpha * tr;
-      cr = sel(take, cr + s.r * w, cr);
-      cg = sel(take, cg + s.g * w, cg);
-      cb = sel(take, cb + s.b * w, cb);
-      cd = sel(take, cd + s.z * w, cd);
+      const F w = and_zero(take, alpha * tr);  // adding 0 elsewhere: no selects
+      cr += s.r * w;
+      cg += s.g * w;
+      cb += s.b * w;
+      cd += s.z * w;
       tr = sel(take, next, tr);
       taken = sel(take, splat<I>(j + 1), taken);
       contributors -= take;  // lanes are -1 where set
