@@ -54,19 +54,21 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
       std::fill(dst, dst + kNumGrads, 0.f);
       continue;
     }
+    // The sums, in the slots of the gradients they become (kSx = kMx, ...).
+    enum : int { kSx = kMx, kSy = kMy, kSxx = kCa, kSxy = kCb, kSyy = kCc };
     F acc[kNumGrads];
     for (int k = 0; k < kNumGrads; ++k)
       acc[k] = F{};
     const int bx0 = box.x0 - pr.x0, bx1 = box.x1 - pr.x0;
     const int c0 = bx0 / kLanes, c1 = (bx1 - 1) / kLanes;
     const I jv = splat<I>(j);
-    const F mx = splat<F>(s.mx), ca = splat<F>(s.ca), cb = splat<F>(s.cb), cc = splat<F>(s.cc);
+    const F mx = splat<F>(s.mx), ca = splat<F>(s.ca), cb = splat<F>(s.cb);
     const F op = splat<F>(s.opacity), sr = splat<F>(s.r), sg = splat<F>(s.g), sb = splat<F>(s.b),
             sz = splat<F>(s.z);
     for (int py = box.y0; py < box.y1; ++py) {
       if (j >= row_taken[py - pr.y0]) continue;  // behind every pixel's last Gaussian
       const float dys = s.my - float(py);
-      const F dy = splat<F>(dys);
+      const F dy = splat<F>(dys), dy2 = splat<F>(dys * dys);
       const float ccdd = s.cc * dys * dys;
       const int row = (py - pr.y0) * kTileSize;
       for (int ch = c0; ch <= c1; ++ch) {
@@ -88,11 +90,11 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         const F one_minus = 1.f - alpha;
         const F inv_one_minus = 1.f / one_minus;  // one division for both uses
         const F tr_i = tr * inv_one_minus;        // transmittance in front of splat j
-        const F w = alpha * tr_i;
-        acc[kR] += and_zero(ok, w * gr);
-        acc[kG] += and_zero(ok, w * gg);
-        acc[kB] += and_zero(ok, w * gb);
-        acc[kZ] += and_zero(ok, w * gd);
+        const F w = and_zero(ok, alpha * tr_i);
+        acc[kR] += w * gr;
+        acc[kG] += w * gg;
+        acc[kB] += w * gb;
+        acc[kZ] += w * gd;
         // The splat's colour and depth against this pixel's gradient; the composite behind
         // it enters only through rec_g (see BwdScratchF).
         const F own_g = sr * gr + sg * gg + sb * gb + sz * gd;
@@ -102,15 +104,27 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         // Where alpha is clamped it is flat in o and G.
         const F da = and_zero(ok & (oG < R::kMaxAlpha), dalpha);
         acc[kOpacity] += G * da;
+        // dL/dpower times the five monomials of the mean and conic gradients; the splat's
+        // constants (ca, cb, cc, -1/2) are applied once to the sums, after the loop.
         const F dpow = oG * da;
-        acc[kMx] += -(dpow * (ca * dx + cb * dy));
-        acc[kMy] += -(dpow * (cc * dy + cb * dx));
-        acc[kCa] += -(0.5f * dpow * dx * dx);
-        acc[kCb] += -(dpow * dx * dy);
-        acc[kCc] += -(0.5f * dpow * dy * dy);
+        const F h = dpow * dx;
+        acc[kSx] += h;
+        acc[kSy] += dpow * dy;
+        acc[kSxx] += h * dx;
+        acc[kSxy] += h * dy;
+        acc[kSyy] += dpow * dy2;
       }
     }
     static_assert(kNumGrads == 10, "hsum10 reduces ten sums");
-    hsum10(acc, dst);
+    float sum[kNumGrads];
+    hsum10(acc, sum);
+    // power = -(ca dx² + cc dy²)/2 - cb dx dy with dx = mx - px, dy = my - py.
+    dst[kMx] = -(s.ca * sum[kSx] + s.cb * sum[kSy]);
+    dst[kMy] = -(s.cc * sum[kSy] + s.cb * sum[kSx]);
+    dst[kCa] = -0.5f * sum[kSxx];
+    dst[kCb] = -sum[kSxy];
+    dst[kCc] = -0.5f * sum[kSyy];
+    for (int k : {kOpacity, kR, kG, kB, kZ})
+      dst[k] = sum[k];
   }
 }
