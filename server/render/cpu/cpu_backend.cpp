@@ -80,14 +80,13 @@ void CpuBackend::set_segment_frozen(std::uint32_t segment, bool frozen) {
 }
 
 RenderImages CpuBackend::render(const Camera& camera) {
-  return forward(params_, camera, raster_);
+  return forward(params_, camera, raster_, &state_);  // the state's buffers are reused
 }
 
 void CpuBackend::render_gradients(const Camera& camera, const ImageGrads& dL_dimages,
                                   GaussianGrads& out, RenderImages* images) {
-  RenderImages img = forward(params_, camera, raster_, &state_);
+  forward_into(params_, camera, raster_, &state_, images ? *images : images_);
   backward(params_, camera, raster_, state_, dL_dimages, out, &backward_scratch_);
-  if (images) *images = std::move(img);
 }
 
 TrainStepStats CpuBackend::train_step(const std::vector<const TrainingView*>& views) {
@@ -104,7 +103,8 @@ TrainStepStats CpuBackend::train_step(const std::vector<const TrainingView*>& vi
   for (const TrainingView* v : views) {
     const Camera& cam = v->camera;
     const int w = cam.width, h = cam.height;
-    const RenderImages img = forward(params_, cam, raster_, &state_);
+    forward_into(params_, cam, raster_, &state_, images_);
+    const RenderImages& img = images_;
     // M_int = Erode(M_geo ∩ view mask): supervise only where the map already has support.
     std::vector<std::uint8_t> support(img.alpha.size());
     for (std::size_t p = 0; p < support.size(); ++p)

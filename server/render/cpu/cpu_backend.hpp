@@ -39,6 +39,7 @@ class CpuBackend final : public Backend {
   ForwardState<float> state_;
   BackwardScratch<float> backward_scratch_;
   GaussianGrads view_grads_;  // train_step: one view's gradients
+  RenderImages images_;       // train_step, and render_gradients without `images`
 };
 
 }  // namespace rmgs::render::cpu

@@ -68,8 +68,9 @@ constexpr int kLanes = 16;
 }  // namespace
 
 template <class T>
-RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& cam,
-                                     const RasterOptions& opt, ForwardState<T>* state) {
+void rasterize_projected_into(const ProjectedT<T>& proj, const Camera& cam,
+                              const RasterOptions& opt, ForwardState<T>* state,
+                              RenderImagesT<T>& img) {
   cam.check();
   const int W = cam.width, H = cam.height;
   const std::size_t n = proj.size(), npix = std::size_t(W) * H;
@@ -78,7 +79,7 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
   st.width = W;
   st.height = H;
   if (state && &state->proj != &proj) st.proj = proj;
-  bin_tiles(proj, W, H, st.bins);
+  bin_tiles(proj, W, H, st.bins, &st.bin_scratch);
   detail::pack_splats(proj, st.splats);
   const TileBins& bins = st.bins;
   detail::reserve_huge(st.final_T, npix);
@@ -86,7 +87,6 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
   st.final_T.assign(npix, T(1));
   st.n_taken.assign(npix, 0);
 
-  RenderImagesT<T> img;
   img.width = W;
   img.height = H;
   detail::reserve_huge(img.rgb, 3 * npix);
@@ -97,7 +97,7 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
   img.depth.assign(npix, T(0));
   img.alpha.assign(npix, T(0));
   img.contributors.assign(npix, 0);
-  std::vector<std::uint8_t> used;  // by slot
+  std::vector<std::uint8_t>& used = st.used;  // by slot
   detail::reserve_huge(used, bins.num_entries());
   used.assign(bins.num_entries(), 0);
   const T bg[3] = {T(opt.background[0]), T(opt.background[1]), T(opt.background[2])};
@@ -199,21 +199,37 @@ RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& ca
         break;
       }
   });
+}
+
+template <class T>
+RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& cam,
+                                     const RasterOptions& opt, ForwardState<T>* state) {
+  RenderImagesT<T> img;
+  rasterize_projected_into(proj, cam, opt, state, img);
   return img;
+}
+
+template <class T>
+void forward_into(const map::GaussiansT<T>& g, const Camera& cam, const RasterOptions& opt,
+                  ForwardState<T>* state, RenderImagesT<T>& out) {
+  cam.check();
+  g.check_consistent();
+  if (state) {  // project straight into the state: no copy
+    project(g, cam, state->proj);
+    rasterize_projected_into(state->proj, cam, opt, state, out);
+    return;
+  }
+  ProjectedT<T> proj;
+  project(g, cam, proj);
+  rasterize_projected_into(proj, cam, opt, state, out);
 }
 
 template <class T>
 RenderImagesT<T> forward(const map::GaussiansT<T>& g, const Camera& cam, const RasterOptions& opt,
                          ForwardState<T>* state) {
-  cam.check();
-  g.check_consistent();
-  if (state) {  // project straight into the state: no copy
-    project(g, cam, state->proj);
-    return rasterize_projected(state->proj, cam, opt, state);
-  }
-  ProjectedT<T> proj;
-  project(g, cam, proj);
-  return rasterize_projected(proj, cam, opt, state);
+  RenderImagesT<T> img;
+  forward_into(g, cam, opt, state, img);
+  return img;
 }
 
 template RenderImagesT<float> rasterize_projected<float>(const ProjectedT<float>&, const Camera&,
@@ -222,6 +238,18 @@ template RenderImagesT<float> rasterize_projected<float>(const ProjectedT<float>
 template RenderImagesT<double> rasterize_projected<double>(const ProjectedT<double>&, const Camera&,
                                                            const RasterOptions&,
                                                            ForwardState<double>*);
+template void rasterize_projected_into<float>(const ProjectedT<float>&, const Camera&,
+                                              const RasterOptions&, ForwardState<float>*,
+                                              RenderImagesT<float>&);
+template void rasterize_projected_into<double>(const ProjectedT<double>&, const Camera&,
+                                               const RasterOptions&, ForwardState<double>*,
+                                               RenderImagesT<double>&);
+template void forward_into<float>(const map::GaussiansT<float>&, const Camera&,
+                                  const RasterOptions&, ForwardState<float>*,
+                                  RenderImagesT<float>&);
+template void forward_into<double>(const map::GaussiansT<double>&, const Camera&,
+                                   const RasterOptions&, ForwardState<double>*,
+                                   RenderImagesT<double>&);
 template RenderImagesT<float> forward<float>(const map::GaussiansT<float>&, const Camera&,
                                              const RasterOptions&, ForwardState<float>*);
 template RenderImagesT<double> forward<double>(const map::GaussiansT<double>&, const Camera&,

@@ -43,6 +43,9 @@ struct ForwardState {
   std::vector<detail::Splat<T>> splats;  // per Gaussian: the compositing record
   std::vector<T> final_T;                // per pixel: transmittance after the last Gaussian
   std::vector<std::uint32_t> n_taken;    // per pixel: list entries up to the last one used
+  // Working memory, kept so that the next render with this state reuses it.
+  BinScratch bin_scratch;
+  std::vector<std::uint8_t> used;  // per list entry: some pixel took it
 };
 
 // Buffers of the backward pass, kept by a caller that renders repeatedly so that each pass
@@ -58,6 +61,11 @@ struct BackwardScratch {
 template <class T>
 RenderImagesT<T> forward(const map::GaussiansT<T>& g, const Camera& cam, const RasterOptions& opt,
                          ForwardState<T>* state = nullptr);
+// The same into `out` (overwritten; its storage is reused), for callers that render
+// repeatedly.
+template <class T>
+void forward_into(const map::GaussiansT<T>& g, const Camera& cam, const RasterOptions& opt,
+                  ForwardState<T>* state, RenderImagesT<T>& out);
 
 // The compositing stage alone, from already projected Gaussians (bins and composites).
 // forward() = project() + this; exposed so tests can perturb screen-space quantities
@@ -65,6 +73,10 @@ RenderImagesT<T> forward(const map::GaussiansT<T>& g, const Camera& cam, const R
 template <class T>
 RenderImagesT<T> rasterize_projected(const ProjectedT<T>& proj, const Camera& cam,
                                      const RasterOptions& opt, ForwardState<T>* state = nullptr);
+template <class T>
+void rasterize_projected_into(const ProjectedT<T>& proj, const Camera& cam,
+                              const RasterOptions& opt, ForwardState<T>* state,
+                              RenderImagesT<T>& out);
 
 // Gradients of a loss with respect to the images (empty vectors: zero) back to the
 // Gaussian parameters (pre-activation) and to the projected 2D means (pixels).

@@ -16,10 +16,10 @@ namespace {
 // every tile's list come out in depth order from the fill below, with no per-tile sort.
 // float: a stable LSD radix sort of the depth bits (positive floats order as their bits;
 // the near plane keeps visible depths > 0); double (tests only): a comparison sort.
-std::vector<std::uint32_t> depth_order(const std::vector<int>& radii,
-                                       const std::vector<float>& depths) {
-  std::vector<std::uint32_t> ids, tmp;
-  std::vector<std::uint32_t> keys, ktmp;
+void depth_order(const std::vector<int>& radii, const std::vector<float>& depths, BinScratch& sc) {
+  std::vector<std::uint32_t>& ids = sc.order;
+  std::vector<std::uint32_t>&tmp = sc.ids_tmp, &keys = sc.keys, &ktmp = sc.keys_tmp;
+  ids.clear();
   for (std::size_t i = 0; i < radii.size(); ++i)
     if (radii[i] > 0) ids.push_back(static_cast<std::uint32_t>(i));
   keys.resize(ids.size());
@@ -44,40 +44,45 @@ std::vector<std::uint32_t> depth_order(const std::vector<int>& radii,
     ids.swap(tmp);
     keys.swap(ktmp);
   }
-  return ids;
 }
 
-std::vector<std::uint32_t> depth_order(const std::vector<int>& radii,
-                                       const std::vector<double>& depths) {
-  std::vector<std::uint32_t> ids;
+void depth_order(const std::vector<int>& radii, const std::vector<double>& depths, BinScratch& sc) {
+  std::vector<std::uint32_t>& ids = sc.order;
+  ids.clear();
   for (std::size_t i = 0; i < radii.size(); ++i)
     if (radii[i] > 0) ids.push_back(static_cast<std::uint32_t>(i));
   std::sort(ids.begin(), ids.end(), [&](std::uint32_t a, std::uint32_t b) {
     return depths[a] < depths[b] || (depths[a] == depths[b] && a < b);
   });
-  return ids;
 }
 
 }  // namespace
 
 template <class T>
-void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins) {
+void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins,
+               BinScratch* scratch) {
+  BinScratch local;
+  BinScratch& sc = scratch ? *scratch : local;
   const auto& radii = proj.radii;
   const std::size_t n = proj.size();
   bins.tiles_x = (width + kTileSize - 1) / kTileSize;
   bins.tiles_y = (height + kTileSize - 1) / kTileSize;
   const int num_tiles = bins.num_tiles();
 
-  std::vector<TileRect> rects;
+  std::vector<TileRect>& rects = sc.rects;
   detail::reserve_huge(rects, n);
   rects.resize(n);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
-    if (radii[i] <= 0 || !(proj.extents[i][0] >= T(0))) return;
+    if (radii[i] <= 0 || !(proj.extents[i][0] >= T(0))) {
+      rects[i] = TileRect{};  // the scratch holds the last call's rects
+      return;
+    }
     const T r = T(radii[i]);
     rects[i] = tile_rect(proj.means2d[i].x(), proj.means2d[i].y(), std::min(r, proj.extents[i][0]),
                          std::min(r, proj.extents[i][1]), bins.tiles_x, bins.tiles_y);
   });
-  const std::vector<std::uint32_t> order = depth_order(radii, proj.depths);
+  depth_order(radii, proj.depths, sc);
+  const std::vector<std::uint32_t>& order = sc.order;
   const std::size_t nv = order.size();
 
   // Chunks of the depth order count and fill in parallel; each chunk writes, per tile,
@@ -86,7 +91,8 @@ void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins)
   constexpr std::size_t kChunk = 4096;
   constexpr std::size_t kAhead = 16;  // entries of prefetch distance
   const std::size_t chunks = (nv + kChunk - 1) / kChunk;
-  std::vector<std::uint32_t> counts(chunks * num_tiles, 0);  // [chunk][tile]
+  std::vector<std::uint32_t>& counts = sc.counts;  // [chunk][tile]
+  counts.assign(chunks * num_tiles, 0);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::uint32_t* cnt = counts.data() + c * num_tiles;
     const std::size_t end = std::min(nv, (c + 1) * kChunk);
@@ -141,7 +147,7 @@ void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins)
   });
 }
 
-template void bin_tiles<float>(const ProjectedT<float>&, int, int, TileBins&);
-template void bin_tiles<double>(const ProjectedT<double>&, int, int, TileBins&);
+template void bin_tiles<float>(const ProjectedT<float>&, int, int, TileBins&, BinScratch*);
+template void bin_tiles<double>(const ProjectedT<double>&, int, int, TileBins&, BinScratch*);
 
 }  // namespace rmgs::render::cpu

@@ -56,10 +56,20 @@ struct TileBins {
 template <class T>
 struct ProjectedT;
 
+// Working memory of bin_tiles(), kept by a caller that bins repeatedly so the next call
+// reuses it instead of faulting in fresh pages.
+struct BinScratch {
+  std::vector<TileRect> rects;                // per Gaussian
+  std::vector<std::uint32_t> order, ids_tmp;  // visible Gaussians in depth order
+  std::vector<std::uint32_t> keys, keys_tmp;  // their depth bits
+  std::vector<std::uint32_t> counts;          // [chunk][tile]
+};
+
 // Builds the bins of projected Gaussians (radius 0 = culled). A Gaussian is binned to the
 // tiles of its 3-sigma box cut to its alpha >= 1/255 box (ProjectedT::extents): the tiles
 // it can reach a pixel of, often far fewer than the 3-sigma square's.
 template <class T>
-void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins);
+void bin_tiles(const ProjectedT<T>& proj, int width, int height, TileBins& bins,
+               BinScratch* scratch = nullptr);
 
 }  // namespace rmgs::render::cpu
