@@ -16,6 +16,7 @@
 #include "machine_name.hpp"
 #include "map_bounds.hpp"
 #include "render/backend.hpp"
+#include "render/cpu/simd_level.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
 #include "storage/gaussian_ply.hpp"
@@ -39,7 +40,9 @@ void usage() {
       "  --ply      Gaussians from an INRIA 3DGS PLY instead of the simulator's campus; the\n"
       "             camera looks at its bounding box and counts larger than the file repeat it\n"
       "  --counts   Gaussian counts (default 100000,300000,1000000)\n"
-      "  --repeat   timed runs per cell, median reported (default 5)\n");
+      "  --repeat   timed runs per cell, median reported (default 5)\n"
+      "environment: RMGS_RASTER_SIMD=portable|avx2|avx512 picks the CPU backend's kernels\n"
+      "  (default: the best this CPU has)\n");
 }
 
 template <class F>
@@ -175,7 +178,12 @@ int main(int argc, char** argv) {
                                          campus->preset.camera.intrinsics,
                                          campus->preset.T_imu_camera, p);
     };
-    std::printf("Rasterizer benchmark: %s backend on %s\n", o.backend.c_str(),
+    const std::string kernels = o.backend == "cpu"
+                                    ? std::string(" (") +
+                                          render::cpu::simd_level_name(render::cpu::simd_level()) +
+                                          " kernels; RMGS_RASTER_SIMD overrides)"
+                                    : std::string();
+    std::printf("Rasterizer benchmark: %s backend%s on %s\n", o.backend.c_str(), kernels.c_str(),
                 rmgs::bench::machine_name().c_str());
     std::printf("Gaussians: %s; median of %d runs\n\n", source.c_str(), o.repeat);
     std::printf("| Gaussians | image | visible | forward ms | forward+backward ms |\n");

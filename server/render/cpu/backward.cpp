@@ -65,29 +65,9 @@ struct BwdScratchF {
   std::int32_t taken[kPix];
 };
 
-#pragma GCC push_options
-#pragma GCC target("avx2,fma")
-namespace avx2 {
-using F = detail::simd::f8;
-using I = detail::simd::i8;
-constexpr int kLanes = 8;
-#include "render/cpu/simd_ops.inl"
-// The kernels, after the helpers they use.
-#include "render/cpu/backward_tile.inl"
-}  // namespace avx2
-#pragma GCC pop_options
-
-#pragma GCC push_options
-#pragma GCC target("avx512f,avx512dq,avx512bw,avx512vl,avx2,fma")
-namespace avx512 {
-using F = detail::simd::f16;
-using I = detail::simd::i16;
-constexpr int kLanes = 16;
-#include "render/cpu/simd_ops.inl"
-// The kernels, after the helpers they use.
-#include "render/cpu/backward_tile.inl"
-}  // namespace avx512
-#pragma GCC pop_options
+#define RMGS_SIMD_KERNELS "render/cpu/backward_tile.inl"
+#include "render/cpu/simd_targets.inl"
+#undef RMGS_SIMD_KERNELS
 #endif
 
 }  // namespace

@@ -125,70 +125,52 @@ Ewa<T> ewa(const map::GaussiansT<T>& g, std::size_t i, const ViewT<T>& V, const 
 }  // namespace
 
 #ifdef RMGS_RASTER_X86
-#pragma GCC push_options
-#pragma GCC target("avx2,fma")
-namespace avx2 {
-using F = detail::simd::f8;
-using I = detail::simd::i8;
-constexpr int kLanes = 8;
-#include "render/cpu/simd_ops.inl"
-// The kernels, after the helpers they use.
-#include "render/cpu/projection_backward_lanes.inl"
-#include "render/cpu/projection_lanes.inl"
-}  // namespace avx2
-#pragma GCC pop_options
+#define RMGS_SIMD_KERNELS "render/cpu/projection_lanes.inl"
+#define RMGS_SIMD_KERNELS_2 "render/cpu/projection_backward_lanes.inl"
+#include "render/cpu/simd_targets.inl"
+#undef RMGS_SIMD_KERNELS
+#undef RMGS_SIMD_KERNELS_2
 
-#pragma GCC push_options
-#pragma GCC target("avx512f,avx512dq,avx512bw,avx512vl,avx2,fma")
-namespace avx512 {
-using F = detail::simd::f16;
-using I = detail::simd::i16;
-constexpr int kLanes = 16;
-#include "render/cpu/simd_ops.inl"
-// The kernels, after the helpers they use.
-#include "render/cpu/projection_backward_lanes.inl"
-#include "render/cpu/projection_lanes.inl"
-}  // namespace avx512
-#pragma GCC pop_options
+// Runs kernel(wide, i0) in parallel for every vector's worth of Gaussians [i0, i0 + lanes)
+// of n, wide = whether the AVX-512 kernel is the one to call; false when the level is
+// portable (nothing ran).
+template <class Kernel>
+bool for_gaussian_vectors(std::size_t n, Kernel&& kernel) {
+  const SimdLevel level = simd_level();
+  if (level == SimdLevel::kPortable || n == 0) return false;
+  const bool wide = level == SimdLevel::kAvx512;
+  const std::size_t lanes = wide ? 16 : 8, vectors = (n + lanes - 1) / lanes;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vectors, 64), [&](const auto& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v)
+      kernel(wide, v * lanes);
+  });
+  return true;
+}
 
 // project() for float Gaussians with a vector kernel; false when the level is portable.
 bool project_vectorized(const map::Gaussians& g, const Camera& cam, ProjectedT<float>& out) {
-  const SimdLevel level = simd_level();
-  if (level == SimdLevel::kPortable || g.size() == 0) return false;
   const ViewT<float> V(cam);
   const int tiles_x = (cam.width + kTileSize - 1) / kTileSize;
   const int tiles_y = (cam.height + kTileSize - 1) / kTileSize;
-  const std::size_t lanes = level == SimdLevel::kAvx512 ? 16 : 8;
-  const std::size_t blocks = (g.size() + lanes - 1) / lanes;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 64), [&](const auto& range) {
-    for (std::size_t b = range.begin(); b != range.end(); ++b) {
-      if (level == SimdLevel::kAvx512)
-        avx512::project_lanes(g, V, tiles_x, tiles_y, b * lanes, out);
-      else
-        avx2::project_lanes(g, V, tiles_x, tiles_y, b * lanes, out);
-    }
+  return for_gaussian_vectors(g.size(), [&](bool wide, std::size_t i0) {
+    if (wide)
+      avx512::project_lanes(g, V, tiles_x, tiles_y, i0, out);
+    else
+      avx2::project_lanes(g, V, tiles_x, tiles_y, i0, out);
   });
-  return true;
 }
 
 // project_backward() for float Gaussians with a vector kernel; false when portable.
 bool project_backward_vectorized(const map::Gaussians& g, const Camera& cam,
                                  const ProjectedT<float>& proj, const ScreenGradsT<float>& sg,
                                  GaussianGrads& out) {
-  const SimdLevel level = simd_level();
-  if (level == SimdLevel::kPortable || g.size() == 0) return false;
   const ViewT<float> V(cam);
-  const std::size_t lanes = level == SimdLevel::kAvx512 ? 16 : 8;
-  const std::size_t blocks = (g.size() + lanes - 1) / lanes;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 64), [&](const auto& range) {
-    for (std::size_t b = range.begin(); b != range.end(); ++b) {
-      if (level == SimdLevel::kAvx512)
-        avx512::project_backward_lanes(g, V, proj, sg, b * lanes, out);
-      else
-        avx2::project_backward_lanes(g, V, proj, sg, b * lanes, out);
-    }
+  return for_gaussian_vectors(g.size(), [&](bool wide, std::size_t i0) {
+    if (wide)
+      avx512::project_backward_lanes(g, V, proj, sg, i0, out);
+    else
+      avx2::project_backward_lanes(g, V, proj, sg, i0, out);
   });
-  return true;
 }
 #endif
 

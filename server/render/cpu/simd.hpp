@@ -2,12 +2,13 @@
 // extensions) and the two instruction sets they are built for, chosen at run time
 // (simd_level.hpp): AVX2 (8 lanes, half a tile row) and AVX-512 (16 lanes, one tile row).
 //
-// How the kernels are built: a pass's kernel lives in a .inl file that the pass's source
-// includes twice, each time inside its own namespace under `#pragma GCC target` for one
-// instruction set, after simd_ops.inl (the vector helpers, written once for any lane
-// count). Everything a kernel calls is therefore compiled for that target and always
-// inlined, so no vector crosses a call boundary (no ABI dependence on the target) and
-// nothing outside the kernels (std, TBB) is compiled with instructions the CPU may lack.
+// How the kernels are built: a pass's kernel lives in a .inl file, and the pass's source
+// compiles it through simd_targets.inl once per instruction set, each time inside its own
+// namespace under `#pragma GCC target`, after simd_ops.inl (the vector helpers, written
+// once for any lane count). Everything a kernel calls is therefore compiled for that
+// target and always inlined, so no vector crosses a call boundary (no ABI dependence on
+// the target) and nothing outside the kernels (std, TBB) is compiled with instructions
+// the CPU may lack.
 // (A template instantiated from a target function is not enough: GCC lowers its vector
 // code for the default target first.) The kernels' sources are compiled with FP
 // contraction (a*b+c becomes one FMA), so their float results differ from the portable
