@@ -78,14 +78,16 @@ inline PixelRange tile_pixels(int tile, int tiles_x, int width, int height) {
           std::min(height, (ty + 1) * kTileSize)};
 }
 
-// ceil(v) and floor(v) + 1, clamped to [a, b] before the int cast (v may be huge).
+// ceil(v) and floor(v) + 1, clamped to [a, b] (in T before the int cast: v may be huge).
+// Branch-free: clamping first gives the same result (ceil(a) = a, floor(b - 1) + 1 = b)
+// and spares the kernels a mispredicted branch per box side.
 template <class T>
 inline int ceil_in(T v, int a, int b) {
-  return v <= T(a) ? a : (v >= T(b) ? b : static_cast<int>(std::ceil(v)));
+  return static_cast<int>(std::ceil(std::min(std::max(v, T(a)), T(b))));
 }
 template <class T>
 inline int floor1_in(T v, int a, int b) {
-  return v < T(a) ? a : (v >= T(b - 1) ? b : static_cast<int>(std::floor(v)) + 1);
+  return static_cast<int>(std::floor(std::min(std::max(v, T(a - 1)), T(b - 1)))) + 1;
 }
 
 // The pixels [x0, x1) x [y0, y1) of `pr` inside the splat's alpha >= 1/255 box (empty
