@@ -5,12 +5,8 @@
 // results are unaffected, and elsewhere (or if refused) these are plain allocations.
 #pragma once
 
-#include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
-#include <memory>
-#include <new>
 #include <vector>
 
 #if defined(__linux__)
