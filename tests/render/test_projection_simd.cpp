@@ -14,20 +14,6 @@
 namespace rmgs::render {
 namespace {
 
-// max |a - b| / max |b| over flat float / double arrays of the same layout.
-template <class VF, class VD>
-double rel_err(const VF& a, const VD& b) {
-  const auto* fa = reinterpret_cast<const float*>(a.data());
-  const auto* db = reinterpret_cast<const double*>(b.data());
-  const std::size_t n = a.size() * sizeof(typename VF::value_type) / sizeof(float);
-  double num = 0, den = 1e-12;
-  for (std::size_t i = 0; i < n; ++i) {
-    num = std::max(num, std::abs(double(fa[i]) - db[i]));
-    den = std::max(den, std::abs(db[i]));
-  }
-  return num / den;
-}
-
 struct Fixture {
   Camera cam = test::make_camera(97, 71);
   map::GaussiansT<double> gd;
@@ -65,11 +51,11 @@ TEST_F(EveryLevel, ProjectionMatchesDouble) {
     cpu::project(f.gf, f.cam, p);
     EXPECT_EQ(p.radii, ref.radii);
     EXPECT_EQ(p.color_clamped, ref.color_clamped);
-    EXPECT_LT(rel_err(p.means2d, ref.means2d), 1e-5);
-    EXPECT_LT(rel_err(p.depths, ref.depths), 1e-5);
-    EXPECT_LT(rel_err(p.conics, ref.conics), 1e-4);
-    EXPECT_LT(rel_err(p.colors, ref.colors), 1e-5);
-    EXPECT_LT(rel_err(p.opacities, ref.opacities), 1e-5);
+    EXPECT_LT(test::rel_err(p.means2d, ref.means2d), 1e-5);
+    EXPECT_LT(test::rel_err(p.depths, ref.depths), 1e-5);
+    EXPECT_LT(test::rel_err(p.conics, ref.conics), 1e-4);
+    EXPECT_LT(test::rel_err(p.colors, ref.colors), 1e-5);
+    EXPECT_LT(test::rel_err(p.opacities, ref.opacities), 1e-5);
     for (std::size_t i = 0; i < ref.size(); ++i)
       for (int k = 0; k < 3; ++k) {
         const double want = ref.extents[i][k];
@@ -120,11 +106,11 @@ TEST_F(EveryLevel, ProjectionBackwardMatchesDoubleTermByTerm) {
       out.params.resize(3);  // wrong shape: must be replaced
       cpu::project_backward(f.gf, f.cam, pf, sgf, out);
       ASSERT_EQ(out.params.size(), f.gd.size());
-      EXPECT_LT(rel_err(out.params.means, ref.params.means), 2e-4);
-      EXPECT_LT(rel_err(out.params.log_scales, ref.params.log_scales), 2e-4);
-      EXPECT_LT(rel_err(out.params.rotations, ref.params.rotations), 2e-4);
-      EXPECT_LT(rel_err(out.params.opacity_logits, ref.params.opacity_logits), 2e-4);
-      EXPECT_LT(rel_err(out.params.sh, ref.params.sh), 2e-4);
+      EXPECT_LT(test::rel_err(out.params.means, ref.params.means), 2e-4);
+      EXPECT_LT(test::rel_err(out.params.log_scales, ref.params.log_scales), 2e-4);
+      EXPECT_LT(test::rel_err(out.params.rotations, ref.params.rotations), 2e-4);
+      EXPECT_LT(test::rel_err(out.params.opacity_logits, ref.params.opacity_logits), 2e-4);
+      EXPECT_LT(test::rel_err(out.params.sh, ref.params.sh), 2e-4);
       // Culled Gaussians get exact zeros, also when `out` held other values before.
       cpu::project_backward(f.gf, f.cam, pf, sgf, out);
       for (std::size_t i = 0; i < pd.size(); ++i)

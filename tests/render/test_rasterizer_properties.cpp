@@ -107,20 +107,6 @@ TEST(RasterizerProperties, DeterministicAcrossRunsAndThreadCounts) {
   }
 }
 
-// max |a - b| over max(|b|, tiny): the relative error of a whole gradient array.
-template <class VF, class VD>
-double rel_err(const VF& a, const VD& b) {
-  double num = 0, den = 1e-12;
-  const auto* fa = reinterpret_cast<const float*>(a.data());
-  const auto* db = reinterpret_cast<const double*>(b.data());
-  const std::size_t n = a.size() * sizeof(typename VF::value_type) / sizeof(float);
-  for (std::size_t i = 0; i < n; ++i) {
-    num = std::max(num, std::abs(double(fa[i]) - db[i]));
-    den = std::max(den, std::abs(db[i]));
-  }
-  return num / den;
-}
-
 // Every float kernel this CPU can run (portable, AVX2, AVX-512) against the double path:
 // images, contributor counts and every gradient array, on a dense scene with odd sizes.
 TEST(RasterizerProperties, EveryInstructionSetMatchesDouble) {
@@ -161,12 +147,12 @@ TEST(RasterizerProperties, EveryInstructionSetMatchesDouble) {
     for (std::size_t p = 0; p < ref.contributors.size(); ++p)
       differ += ref.contributors[p] != r.img.contributors[p];
     EXPECT_LE(differ, ref.contributors.size() / 100);
-    EXPECT_LT(rel_err(r.grads.params.means, gref.params.means), 1e-3);
-    EXPECT_LT(rel_err(r.grads.params.log_scales, gref.params.log_scales), 1e-3);
-    EXPECT_LT(rel_err(r.grads.params.rotations, gref.params.rotations), 1e-3);
-    EXPECT_LT(rel_err(r.grads.params.opacity_logits, gref.params.opacity_logits), 1e-3);
-    EXPECT_LT(rel_err(r.grads.params.sh, gref.params.sh), 1e-3);
-    EXPECT_LT(rel_err(r.grads.means2d, gref.means2d), 1e-3);
+    EXPECT_LT(test::rel_err(r.grads.params.means, gref.params.means), 1e-3);
+    EXPECT_LT(test::rel_err(r.grads.params.log_scales, gref.params.log_scales), 1e-3);
+    EXPECT_LT(test::rel_err(r.grads.params.rotations, gref.params.rotations), 1e-3);
+    EXPECT_LT(test::rel_err(r.grads.params.opacity_logits, gref.params.opacity_logits), 1e-3);
+    EXPECT_LT(test::rel_err(r.grads.params.sh, gref.params.sh), 1e-3);
+    EXPECT_LT(test::rel_err(r.grads.means2d, gref.means2d), 1e-3);
     // The same buffers reused (as a training loop does) give the same result.
     cpu::ForwardState<float> st;
     cpu::BackwardScratch<float> scratch;

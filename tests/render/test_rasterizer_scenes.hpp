@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -66,6 +67,21 @@ inline map::GaussiansT<double> random_scene(const Camera& cam, const SceneParams
     g.push_back(T_world_camera * pc, ls, q, std::log(o / (1 - o)), sh);
   }
   return g;
+}
+
+// max |a - b| / max |b| over two arrays of the same layout, float against double (flat
+// element order): the relative error of a whole output or gradient array.
+template <class VF, class VD>
+double rel_err(const VF& a, const VD& b) {
+  const auto* fa = reinterpret_cast<const float*>(a.data());
+  const auto* db = reinterpret_cast<const double*>(b.data());
+  const std::size_t n = a.size() * sizeof(typename VF::value_type) / sizeof(float);
+  double num = 0, den = 1e-12;
+  for (std::size_t i = 0; i < n; ++i) {
+    num = std::max(num, std::abs(double(fa[i]) - db[i]));
+    den = std::max(den, std::abs(db[i]));
+  }
+  return num / den;
 }
 
 }  // namespace rmgs::render::test

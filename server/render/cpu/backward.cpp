@@ -104,14 +104,10 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
     const BwdTileF ctx{&st.splats, &bins,     &st,       &dL,
                        has_rgb,    has_depth, has_alpha, {bg[0], bg[1], bg[2]},
                        W,          H,         slot_grads};
-    const SimdLevel level = simd_level();
-    if (level == SimdLevel::kAvx512)
-      detail::simd::for_tiles<BwdScratchF>(
-          bins.num_tiles(), [&](int tile, BwdScratchF& sc) { avx512::bwd_tile(ctx, tile, sc); });
-    else if (level == SimdLevel::kAvx2)
-      detail::simd::for_tiles<BwdScratchF>(
-          bins.num_tiles(), [&](int tile, BwdScratchF& sc) { avx2::bwd_tile(ctx, tile, sc); });
-    fast = level != SimdLevel::kPortable;
+    fast = detail::simd::for_tiles_at<BwdScratchF>(
+        simd_level(), bins.num_tiles(),
+        [&](int tile, BwdScratchF& sc) { avx512::bwd_tile(ctx, tile, sc); },
+        [&](int tile, BwdScratchF& sc) { avx2::bwd_tile(ctx, tile, sc); });
   }
 #endif
   if (!fast) {

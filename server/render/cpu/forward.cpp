@@ -86,14 +86,10 @@ void rasterize_projected_into(const ProjectedT<T>& proj, const Camera& cam,
 #ifdef RMGS_RASTER_X86
   if constexpr (std::is_same_v<T, float>) {
     const FwdTileF ctx{&st.splats, &bins, used.data(), &img, &st, {bg[0], bg[1], bg[2]}, W, H};
-    const SimdLevel level = simd_level();
-    if (level == SimdLevel::kAvx512)
-      detail::simd::for_tiles<FwdScratchF>(
-          bins.num_tiles(), [&](int tile, FwdScratchF& sc) { avx512::fwd_tile(ctx, tile, sc); });
-    else if (level == SimdLevel::kAvx2)
-      detail::simd::for_tiles<FwdScratchF>(
-          bins.num_tiles(), [&](int tile, FwdScratchF& sc) { avx2::fwd_tile(ctx, tile, sc); });
-    fast = level != SimdLevel::kPortable;
+    fast = detail::simd::for_tiles_at<FwdScratchF>(
+        simd_level(), bins.num_tiles(),
+        [&](int tile, FwdScratchF& sc) { avx512::fwd_tile(ctx, tile, sc); },
+        [&](int tile, FwdScratchF& sc) { avx2::fwd_tile(ctx, tile, sc); });
   }
 #endif
   if (!fast) {

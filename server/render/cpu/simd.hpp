@@ -55,6 +55,17 @@ void for_tiles(int tiles, Kernel&& kernel) {
   });
 }
 
+// Runs, for every tile, the kernel of `level`: wide(tile, scratch) for AVX-512,
+// narrow(tile, scratch) for AVX2. Returns false (nothing ran) for the portable level.
+template <class Scratch, class Wide, class Narrow>
+bool for_tiles_at(SimdLevel level, int tiles, Wide&& wide, Narrow&& narrow) {
+  if (level == SimdLevel::kAvx512)
+    for_tiles<Scratch>(tiles, wide);
+  else if (level == SimdLevel::kAvx2)
+    for_tiles<Scratch>(tiles, narrow);
+  return level != SimdLevel::kPortable;
+}
+
 // The instruction sets the kernels are built for: x86 with GCC (#pragma GCC target).
 #if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__) && !defined(__clang__)
 #define RMGS_RASTER_X86 1
