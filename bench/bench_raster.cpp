@@ -2,11 +2,14 @@
 // 1280×1024 for 100k, 300k and 1M Gaussians, on Gaussians sampled from the simulator's
 // campus (or loaded from a PLY), seen from a pose on the trajectory. Prints a markdown
 // table naming the machine; the last line is fwd_bwd_ms_300k_640x512=<ms>.
+#include <tbb/global_control.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -29,18 +32,40 @@ struct Options {
   std::string backend = "cpu";
   std::string ply;
   std::vector<std::size_t> counts{100000, 300000, 1000000};
+  std::vector<std::pair<int, int>> sizes{{640, 512}, {1280, 1024}};
   int repeat = 5;
+  int threads = 0;  // 0: all cores
 };
+
+// "640x512,1280x1024" as (width, height) pairs; throws naming the bad item.
+std::vector<std::pair<int, int>> parse_sizes(const std::string& v) {
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t p = 0; p <= v.size();) {
+    const std::size_t q = std::min(v.find(',', p), v.size());
+    const std::string item = v.substr(p, q - p);
+    int w = 0, h = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(item.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w <= 0 ||
+        h <= 0)
+      throw std::invalid_argument("--sizes: '" + item + "' is not WIDTHxHEIGHT");
+    out.emplace_back(w, h);
+    p = q + 1;
+  }
+  return out;
+}
 
 void usage() {
   std::printf(
       "usage: rmgs-bench-raster [--backend cpu|cuda|auto] [--ply FILE] [--counts a,b,c] "
       "[--repeat N]\n"
+      "                         [--sizes WxH,...] [--threads N]\n"
       "  --backend  render backend (default cpu)\n"
       "  --ply      Gaussians from an INRIA 3DGS PLY instead of the simulator's campus; the\n"
       "             camera looks at its bounding box and counts larger than the file repeat it\n"
       "  --counts   Gaussian counts (default 100000,300000,1000000)\n"
       "  --repeat   timed runs per cell, median reported (default 5)\n"
+      "  --sizes    image sizes (default 640x512,1280x1024; the last line needs 640x512)\n"
+      "  --threads  worker threads (default: all cores)\n"
       "environment: RMGS_RASTER_SIMD=portable|avx2|avx512 picks the CPU backend's kernels\n"
       "  (default: the best this CPU has)\n");
 }
@@ -128,6 +153,15 @@ int main(int argc, char** argv) {
       o.ply = value();
     } else if (a == "--repeat") {
       o.repeat = std::max(1, std::stoi(value()));
+    } else if (a == "--threads") {
+      o.threads = std::max(1, std::stoi(value()));
+    } else if (a == "--sizes") {
+      try {
+        o.sizes = parse_sizes(value());
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "rmgs-bench-raster: %s\n", e.what());
+        return 2;
+      }
     } else if (a == "--counts") {
       o.counts.clear();
       std::string v = value();
@@ -146,6 +180,10 @@ int main(int argc, char** argv) {
     }
   }
   core::keep_freed_memory();  // per-call buffers are recycled, as in the server
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (o.threads > 0)
+    thread_limit = std::make_unique<tbb::global_control>(
+        tbb::global_control::max_allowed_parallelism, std::size_t(o.threads));
   try {
     render::BackendConfig cfg;
     cfg.kind = o.backend;
@@ -183,8 +221,10 @@ int main(int argc, char** argv) {
                                           render::cpu::simd_level_name(render::cpu::simd_level()) +
                                           " kernels; RMGS_RASTER_SIMD overrides)"
                                     : std::string();
-    std::printf("Rasterizer benchmark: %s backend%s on %s\n", o.backend.c_str(), kernels.c_str(),
-                rmgs::bench::machine_name().c_str());
+    const std::string workers =
+        o.threads > 0 ? ", " + std::to_string(o.threads) + " used" : std::string();
+    std::printf("Rasterizer benchmark: %s backend%s on %s%s\n", o.backend.c_str(), kernels.c_str(),
+                rmgs::bench::machine_name().c_str(), workers.c_str());
     std::printf("Gaussians: %s; median of %d runs\n\n", source.c_str(), o.repeat);
     std::printf("| Gaussians | image | visible | forward ms | forward+backward ms |\n");
     std::printf("|---|---|---|---|---|\n");
@@ -192,7 +232,7 @@ int main(int argc, char** argv) {
     for (std::size_t n : o.counts) {
       auto backend = render::make_backend(cfg);
       backend->add(gaussians(n), 0);
-      for (const auto& [w, h] : {std::pair{640, 512}, std::pair{1280, 1024}}) {
+      for (const auto& [w, h] : o.sizes) {
         const render::Camera cam = make_camera(w, h, T_cw);
         render::RenderImages img;
         const double fwd = median_ms(o.repeat, [&] { img = backend->render(cam); });

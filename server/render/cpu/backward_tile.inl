@@ -49,7 +49,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
     }
     const Splat<float>& s = sc.splats[j];
     const detail::PixelRange box =
-        j < max_taken ? detail::clip_box(pr, s) : detail::PixelRange{0, 0, 0, 0};
+        j < max_taken ? clip_box_k(pr, s) : detail::PixelRange{0, 0, 0, 0};
     if (box.x1 <= box.x0 || box.y1 <= box.y0) {
       std::fill(dst, dst + kNumGrads, 0.f);
       continue;
@@ -65,32 +65,56 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
     const F mx = splat<F>(s.mx), ca = splat<F>(s.ca), cb = splat<F>(s.cb);
     const F op = splat<F>(s.opacity), sr = splat<F>(s.r), sg = splat<F>(s.g), sb = splat<F>(s.b),
             sz = splat<F>(s.z);
+    // The splat's row blocks that some pixel behind it reaches, then their arithmetic two
+    // blocks at a time, statement by statement: each block's chain (falloff, exp, alpha,
+    // division) is long, and interleaving two lets the core overlap them.
+    constexpr int kMaxBlocks = kTileSize * (kTileSize / kLanes);
+    I inbox_b[kMaxBlocks];
+    F dx_b[kMaxBlocks];
+    float dy_b[kMaxBlocks];
+    int o_b[kMaxBlocks];
+    int nb = 0;
     for (int py = box.y0; py < box.y1; ++py) {
       if (j >= row_taken[py - pr.y0]) continue;  // behind every pixel's last Gaussian
-      const float dys = s.my - float(py);
-      const F dy = splat<F>(dys), dy2 = splat<F>(dys * dys);
-      const float ccdd = s.cc * dys * dys;
       const int row = (py - pr.y0) * kTileSize;
       for (int ch = c0; ch <= c1; ++ch) {
         const int o = row + kLanes * ch;
         const I col = iotai() + kLanes * ch;
         const I inbox = (col >= bx0) & (col < bx1) & (load<I>(sc.taken + o) > jv);
         if (!any(inbox)) continue;
-        const F dx = mx - (splat<F>(float(pr.x0 + kLanes * ch)) + iota());
-        const F power = power_row(ca, cb, dx, dy, ccdd);
-        const F G = exp_nonpositive(power);
-        const F oG = op * G;
-        const F alpha = sel(oG < R::kMaxAlpha, oG, splat<F>(R::kMaxAlpha));
+        inbox_b[nb] = inbox;
+        dx_b[nb] = mx - (splat<F>(float(pr.x0 + kLanes * ch)) + iota());
+        dy_b[nb] = s.my - float(py);
+        o_b[nb] = o;
+        ++nb;
+      }
+    }
+    const auto blocks = [&](auto n_const, int b) RMGS_SIMD_LAMBDA {
+      constexpr int U = decltype(n_const)::value;
+      F dx[U], dy[U], power[U], G[U], oG[U], alpha[U];
+      I ok[U];
+      for (int u = 0; u < U; ++u) {
+        dx[u] = dx_b[b + u];
+        dy[u] = splat<F>(dy_b[b + u]);
+        power[u] = power_row(ca, cb, dx[u], dy[u], s.cc * dy_b[b + u] * dy_b[b + u]);
+      }
+      for (int u = 0; u < U; ++u)
+        G[u] = exp_nonpositive(power[u]);
+      for (int u = 0; u < U; ++u) {
+        oG[u] = op * G[u];
+        alpha[u] = sel(oG[u] < R::kMaxAlpha, oG[u], splat<F>(R::kMaxAlpha));
         // (power <= 0 folded into alpha: GCC 12 lowers a three-way mask AND lane by lane.)
-        const I ok = inbox & (sel(power <= 0.f, alpha, F{}) >= R::kMinAlpha);
-        if (!any(ok)) continue;
+        ok[u] = inbox_b[b + u] & (sel(power[u] <= 0.f, alpha[u], F{}) >= R::kMinAlpha);
+      }
+      for (int u = 0; u < U; ++u) {
+        const int o = o_b[b + u];
         const F tr = load<F>(sc.tr + o), rec_g = load<F>(sc.rec_g + o);
         const F gr = load<F>(sc.gr + o), gg = load<F>(sc.gg + o), gb = load<F>(sc.gb + o),
                 gd = load<F>(sc.gd + o), tgT = load<F>(sc.tgT + o);
-        const F one_minus = 1.f - alpha;
+        const F one_minus = 1.f - alpha[u];
         const F inv_one_minus = 1.f / one_minus;  // one division for both uses
         const F tr_i = tr * inv_one_minus;        // transmittance in front of splat j
-        const F w = and_zero(ok, alpha * tr_i);
+        const F w = and_zero(ok[u], alpha[u] * tr_i);
         acc[kR] += w * gr;
         acc[kG] += w * gg;
         acc[kB] += w * gb;
@@ -99,22 +123,26 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         // it enters only through rec_g (see BwdScratchF).
         const F own_g = sr * gr + sg * gg + sb * gb + sz * gd;
         const F dalpha = tr_i * (own_g - rec_g) - tgT * inv_one_minus;
-        store(sc.rec_g + o, sel(ok, alpha * own_g + one_minus * rec_g, rec_g));
-        store(sc.tr + o, sel(ok, tr_i, tr));
+        store(sc.rec_g + o, sel(ok[u], alpha[u] * own_g + one_minus * rec_g, rec_g));
+        store(sc.tr + o, sel(ok[u], tr_i, tr));
         // Where alpha is clamped it is flat in o and G.
-        const F da = and_zero(ok & (oG < R::kMaxAlpha), dalpha);
-        acc[kOpacity] += G * da;
+        const F da = and_zero(ok[u] & (oG[u] < R::kMaxAlpha), dalpha);
+        acc[kOpacity] += G[u] * da;
         // dL/dpower times the five monomials of the mean and conic gradients; the splat's
         // constants (ca, cb, cc, -1/2) are applied once to the sums, after the loop.
-        const F dpow = oG * da;
-        const F h = dpow * dx;
+        const F dpow = oG[u] * da;
+        const F h = dpow * dx[u];
         acc[kSx] += h;
-        acc[kSy] += dpow * dy;
-        acc[kSxx] += h * dx;
-        acc[kSxy] += h * dy;
-        acc[kSyy] += dpow * dy2;
+        acc[kSy] += dpow * dy[u];
+        acc[kSxx] += h * dx[u];
+        acc[kSxy] += h * dy[u];
+        acc[kSyy] += dpow * dy[u] * dy[u];
       }
-    }
+    };
+    int b = 0;
+    for (; b + 2 <= nb; b += 2)
+      blocks(std::integral_constant<int, 2>{}, b);
+    if (b < nb) blocks(std::integral_constant<int, 1>{}, b);
     static_assert(kNumGrads == 10, "hsum10 reduces ten sums");
     float sum[kNumGrads];
     hsum10(acc, sum);

@@ -25,8 +25,8 @@ constexpr int kPix = kTileSize * kTileSize;
 // walks splat-major instead).
 struct FwdScratchF {
   std::vector<Splat<float>> splats;  // the tile's list, gathered
-  std::vector<std::uint32_t> lists;  // per block, the splats (list indices) reaching it
-  std::vector<std::int32_t> box_x;   // per splat: its clip box's columns [x0, x1), tile-relative
+  std::vector<std::int32_t> lists;   // per block, the splats (list indices) reaching it
+  std::vector<std::int32_t> boxes;   // the splats' clip boxes (see fwd_tile)
   std::vector<std::uint8_t> hit;     // per splat: some pixel took it
 };
 

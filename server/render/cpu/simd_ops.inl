@@ -58,6 +58,156 @@ RMGS_SIMD_INLINE bool any(M m) {
   }
 }
 
+// Lane masks, M, for the pixel kernels' hot loops. AVX-512 keeps them in its mask
+// registers (__mmask16) and blends under them directly; written with vector comparisons
+// instead, GCC converts between vector and mask registers at nearly every use, and those
+// conversions sit on the loops' dependency chains. AVX2 has no mask registers: there M is
+// the comparison's vector (all ones or zero per lane). Float comparisons are ordered
+// (false on NaN) unless named "not" (ngt: !(a > b), true on NaN).
+#if RMGS_SIMD_WIDE
+using M = __mmask16;
+RMGS_SIMD_INLINE __m512 ps(F v) {
+  return reinterpret_cast<__m512>(v);
+}
+RMGS_SIMD_INLINE __m512i si(I v) {
+  return reinterpret_cast<__m512i>(v);
+}
+RMGS_SIMD_INLINE M m_lt(F a, F b) {
+  return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_LT_OQ);
+}
+RMGS_SIMD_INLINE M m_ge(F a, F b) {
+  return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_GE_OQ);
+}
+RMGS_SIMD_INLINE M m_le(F a, F b) {
+  return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_LE_OQ);
+}
+RMGS_SIMD_INLINE M m_ngt(F a, F b) {
+  return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_NGT_UQ);
+}
+RMGS_SIMD_INLINE M m_nlt(F a, F b) {
+  return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_NLT_UQ);
+}
+RMGS_SIMD_INLINE M m_lt(I a, I b) {
+  return _mm512_cmplt_epi32_mask(si(a), si(b));
+}
+RMGS_SIMD_INLINE M m_ge(I a, I b) {
+  return _mm512_cmpge_epi32_mask(si(a), si(b));
+}
+RMGS_SIMD_INLINE M m_gt(I a, I b) {
+  return _mm512_cmpgt_epi32_mask(si(a), si(b));
+}
+RMGS_SIMD_INLINE M m_and(M a, M b) {
+  return _kand_mask16(a, b);
+}
+RMGS_SIMD_INLINE M m_andnot(M a, M b) {
+  return _kandn_mask16(a, b);
+}  // ~a & b
+RMGS_SIMD_INLINE M m_or(M a, M b) {
+  return _kor_mask16(a, b);
+}
+RMGS_SIMD_INLINE unsigned m_bits(M m) {
+  return _cvtmask16_u32(m);
+}
+RMGS_SIMD_INLINE bool m_any(M m) {
+  return m != 0;
+}
+RMGS_SIMD_INLINE F m_sel(M m, F a, F b) {  // m ? a : b
+  return reinterpret_cast<F>(_mm512_mask_blend_ps(m, ps(b), ps(a)));
+}
+RMGS_SIMD_INLINE I m_sel(M m, I a, I b) {
+  return reinterpret_cast<I>(_mm512_mask_blend_epi32(m, si(b), si(a)));
+}
+RMGS_SIMD_INLINE F m_zero(M m, F a) {  // m ? a : 0
+  return reinterpret_cast<F>(_mm512_maskz_mov_ps(m, ps(a)));
+}
+RMGS_SIMD_INLINE I m_inc(M m, I a) {  // m ? a + 1 : a
+  return reinterpret_cast<I>(_mm512_mask_sub_epi32(si(a), m, si(a), _mm512_set1_epi32(-1)));
+}
+#else
+using M = I;
+RMGS_SIMD_INLINE M m_lt(F a, F b) {
+  return a < b;
+}
+RMGS_SIMD_INLINE M m_ge(F a, F b) {
+  return a >= b;
+}
+RMGS_SIMD_INLINE M m_le(F a, F b) {
+  return a <= b;
+}
+RMGS_SIMD_INLINE M m_ngt(F a, F b) {
+  return ~(a > b);
+}
+RMGS_SIMD_INLINE M m_nlt(F a, F b) {
+  return ~(a < b);
+}
+RMGS_SIMD_INLINE M m_lt(I a, I b) {
+  return a < b;
+}
+RMGS_SIMD_INLINE M m_ge(I a, I b) {
+  return a >= b;
+}
+RMGS_SIMD_INLINE M m_gt(I a, I b) {
+  return a > b;
+}
+RMGS_SIMD_INLINE M m_and(M a, M b) {
+  return a & b;
+}
+RMGS_SIMD_INLINE M m_andnot(M a, M b) {
+  return ~a & b;
+}
+RMGS_SIMD_INLINE M m_or(M a, M b) {
+  return a | b;
+}
+RMGS_SIMD_INLINE unsigned m_bits(M m) {
+  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(m)));
+}
+RMGS_SIMD_INLINE bool m_any(M m) {
+  const __m256i v = reinterpret_cast<__m256i>(m);
+  return !_mm256_testz_si256(v, v);
+}
+RMGS_SIMD_INLINE F m_sel(M m, F a, F b) {
+  return m ? a : b;
+}
+RMGS_SIMD_INLINE I m_sel(M m, I a, I b) {
+  return m ? a : b;
+}
+RMGS_SIMD_INLINE F m_zero(M m, F a) {
+  return m ? a : F{};
+}
+RMGS_SIMD_INLINE I m_inc(M m, I a) {
+  return a - m;
+}
+#endif
+
+// Writes the lanes of v that m selects, in lane order, to dst[0, count) and returns count.
+// Writes all kLanes values: dst must have room for them (those past count are garbage).
+#if RMGS_SIMD_WIDE
+RMGS_SIMD_INLINE int compress_store(std::int32_t* dst, I v, M m) {
+  // The register form: compressing straight to memory is microcoded and slow on Zen 4.
+  _mm512_storeu_si512(dst, _mm512_maskz_compress_epi32(m, si(v)));
+  return __builtin_popcount(m);
+}
+#else
+// For each 8-bit selection, the permutation that moves the selected lanes to the front.
+struct CompressTable {
+  std::int32_t index[256][8];
+  constexpr CompressTable() : index{} {
+    for (int bits = 0; bits < 256; ++bits)
+      for (int l = 0, n = 0; l < 8; ++l)
+        if (bits >> l & 1) index[bits][n++] = l;
+  }
+};
+inline constexpr CompressTable kCompressTable{};
+RMGS_SIMD_INLINE int compress_store(std::int32_t* dst, I v, M m) {
+  const unsigned bits = m_bits(m);
+  const __m256i index =
+      _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kCompressTable.index[bits]));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst),
+                      _mm256_permutevar8x32_epi32(reinterpret_cast<__m256i>(v), index));
+  return __builtin_popcount(bits);
+}
+#endif
+
 template <class V>
 RMGS_SIMD_INLINE V min_v(V a, V b) {
   return sel(a < b, a, b);
@@ -88,10 +238,35 @@ RMGS_SIMD_INLINE F exp_core(F x) {
 RMGS_SIMD_INLINE F exp_v(F x) {
   return exp_core(min_v(max_v(x, splat<F>(-87.f)), splat<F>(88.f)));
 }
-// The same for the pixel kernels' falloff exponents, which are used only where <= 0: one
-// clamp instead of two (lanes above 88 give garbage that the kernels mask out).
-RMGS_SIMD_INLINE F exp_nonpositive(F x) {
-  return exp_core(max_v(x, splat<F>(-87.f)));
+// e^x for the pixel kernels' falloff exponents, which are used only where <= 0 (lanes
+// above 0 give garbage that the kernels mask out). Built for a short dependency chain,
+// which is what bounds the pixel loops: one fused reduction step (x - n ln 2 rounds once,
+// so its error is n times that of the float ln 2, < 3e-7 relative down to -87) and
+// Cephes' degree-5 polynomial by Estrin's scheme; relative error < 4e-7 on [-87, 0].
+template <class V = F>  // a template only so that `if constexpr` drops the other branch
+RMGS_SIMD_INLINE V exp_nonpositive(V x) {
+  static_assert(sizeof(V) == sizeof(F), "lane type");
+  x = max_v(x, splat<F>(-87.f));
+  const F t = x * 1.44269504f + 12582912.f;  // 1.5 2^23 + n, n = round(x / ln 2)
+  const F n = t - 12582912.f;
+  const F r = x - n * 0.693147181f;
+  const F r2 = r * r;
+  const F a = r * 1.6666665459e-1f + 5.0000001201e-1f;
+  const F b = r * 8.3334519073e-3f + 4.1665795894e-2f;
+  const F c = r * 1.9875691500e-4f + 1.3981999507e-3f;
+  const F q = a + r2 * (b + r2 * c);
+  const F e = (r + 1.f) + r2 * q;
+  if constexpr (sizeof(V) == 64) {
+    const __m512 v = reinterpret_cast<__m512>(e);
+    return reinterpret_cast<V>(_mm512_mask_scalef_ps(v, 0xffff, v, reinterpret_cast<__m512>(n)));
+  } else {
+    I bits;
+    std::memcpy(&bits, &t, sizeof bits);  // the low mantissa bits of t hold n
+    const I pow2 = (bits + (127 - 0x4B400000)) << 23;
+    F scale;
+    std::memcpy(&scale, &pow2, sizeof scale);
+    return e * scale;
+  }
 }
 
 // The falloff exponent of composite.hpp's power_at for the pixels dx of one row dy
@@ -147,6 +322,24 @@ RMGS_SIMD_INLINE F log_v(F x) {
   y += fe * -2.12194440e-4f;
   y -= 0.5f * z;
   return m + y + fe * 0.693359375f;
+}
+
+// detail::clip_box, the same values, for the kernels: compiled here it rounds with the
+// target's instructions (SSE4.1 round) instead of calls to ceilf and floorf, which the
+// baseline x86-64 build of composite.hpp makes, four per splat and tile. (A template
+// only because this file is also included where those types are not declared.)
+template <class PixelRange, class Splat>
+RMGS_SIMD_INLINE PixelRange clip_box_k(const PixelRange& pr, const Splat& s) {
+  if (s.ex < 0.f) return {0, 0, 0, 0};
+  const auto clamp = [](float v, float a, float b) { return v < a ? a : (v > b ? b : v); };
+  const auto ceil_in = [&](float v, int a, int b) {
+    return static_cast<int>(__builtin_ceilf(clamp(v, float(a), float(b))));
+  };
+  const auto floor1_in = [&](float v, int a, int b) {
+    return static_cast<int>(__builtin_floorf(clamp(v, float(a - 1), float(b - 1)))) + 1;
+  };
+  return {ceil_in(s.mx - s.ex, pr.x0, pr.x1), ceil_in(s.my - s.ey, pr.y0, pr.y1),
+          floor1_in(s.mx + s.ex, pr.x0, pr.x1), floor1_in(s.my + s.ey, pr.y0, pr.y1)};
 }
 
 // dst[k] = the lane sum of acc[k], k < 10, by a shuffle tree over all ten at once (about a
