@@ -152,8 +152,9 @@ void rasterize_backward(const Camera& cam, const RasterOptions& opt, const Forwa
       for (int j = m - 1; j >= 0; --j) {
         T acc[kNumGrads] = {};
         const Splat<T>& s = sc.splats[j];
-        const detail::PixelRange box =
-            j < max_taken ? detail::clip_box(pr, s) : detail::PixelRange{0, 0, 0, 0};
+        const detail::PixelRange box = j < max_taken && st.entry_hit[base + j]
+                                           ? detail::clip_box(pr, s)
+                                           : detail::PixelRange{0, 0, 0, 0};
         const T jj = T(j);
         for (int py = box.y0; py < box.y1; ++py) {
           if (j >= row_taken[py - pr.y0]) continue;  // behind every pixel's last Gaussian

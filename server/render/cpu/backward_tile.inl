@@ -40,6 +40,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
                               (c.has_alpha ? dL.alpha[p] : 0.f));
     }
   const std::uint32_t base = bins.tile_offsets[tile];
+  const std::uint8_t* const hit = st.entry_hit.data() + base;
   for (int j = m - 1; j >= 0; --j) {
     float* dst = c.slot_grads + std::size_t(bins.slots[base + j]) * kNumGrads;
     if (j >= 4) {  // the slots are scattered: start the next ones' cache misses early
@@ -49,7 +50,9 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
     }
     const Splat<float>& s = sc.splats[j];
     const detail::PixelRange box =
-        j < max_taken ? clip_box_k(pr, s) : detail::PixelRange{0, 0, 0, 0};
+        // Only splats some pixel took (in the forward) have gradients: the others fail
+        // alpha >= 1/255 or lie behind every pixel's last one wherever they reach.
+        j < max_taken && hit[j] ? clip_box_k(pr, s) : detail::PixelRange{0, 0, 0, 0};
     if (box.x1 <= box.x0 || box.y1 <= box.y0) {
       std::fill(dst, dst + kNumGrads, 0.f);
       continue;

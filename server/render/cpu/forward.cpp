@@ -34,6 +34,7 @@ struct FwdTileF {
   const std::vector<Splat<float>>* splats;
   const TileBins* bins;
   std::uint8_t* used;
+  std::uint8_t* entry_hit;
   RenderImagesT<float>* img;
   ForwardState<float>* st;
   float bg[3];
@@ -80,12 +81,16 @@ void rasterize_projected_into(const ProjectedT<T>& proj, const Camera& cam,
   std::vector<std::uint8_t>& used = st.used;  // by slot
   detail::reserve_huge(used, bins.num_entries());
   used.assign(bins.num_entries(), 0);
+  detail::reserve_huge(st.entry_hit, bins.num_entries());
+  st.entry_hit.resize(bins.num_entries());  // every entry is written below
   const T bg[3] = {T(opt.background[0]), T(opt.background[1]), T(opt.background[2])};
 
   bool fast = false;  // a float kernel ran
 #ifdef RMGS_RASTER_X86
   if constexpr (std::is_same_v<T, float>) {
-    const FwdTileF ctx{&st.splats, &bins, used.data(), &img, &st, {bg[0], bg[1], bg[2]}, W, H};
+    const FwdTileF ctx{&st.splats, &bins, used.data(),           st.entry_hit.data(),
+                       &img,       &st,   {bg[0], bg[1], bg[2]}, W,
+                       H};
     fast = detail::simd::for_tiles_at<FwdScratchF>(
         simd_level(), bins.num_tiles(),
         [&](int tile, FwdScratchF& sc) { avx512::fwd_tile(ctx, tile, sc); },
@@ -106,6 +111,7 @@ void rasterize_projected_into(const ProjectedT<T>& proj, const Camera& cam,
       Scratch& sc = scratch.local();
       const int m = detail::gather_tile(st.splats, bins, tile, sc.splats);
       const std::uint32_t base = bins.tile_offsets[tile];
+      std::fill_n(st.entry_hit.begin() + base, m, std::uint8_t{0});  // the loop may stop early
       const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, W, H);
       int active = (pr.x1 - pr.x0) * (pr.y1 - pr.y0);
       std::fill(sc.tr, sc.tr + kPix, T(1));
@@ -147,7 +153,7 @@ void rasterize_projected_into(const ProjectedT<T>& proj, const Camera& cam,
             contributed = true;
           }
         }
-        if (contributed) used[bins.slots[base + j]] = 1;
+        if (contributed) used[bins.slots[base + j]] = st.entry_hit[base + j] = 1;
       }
       for (int py = pr.y0; py < pr.y1; ++py)
         for (int px = pr.x0; px < pr.x1; ++px) {

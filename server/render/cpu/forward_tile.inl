@@ -4,7 +4,7 @@
 // instruction set.
 
 // Composites tile `tile` pixel-major (see FwdScratchF) into c.img and c.st, and marks the
-// list entries some pixel took in c.used.
+// list entries some pixel took in c.used and c.entry_hit.
 void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
   using R = Rules<float>;
   constexpr int kPerRow = kTileSize / kLanes;
@@ -113,4 +113,5 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
   }
   for (int j = 0; j < m; ++j)
     if (sc.hit[j]) c.used[bins.slots[base + j]] = 1;
+  std::copy_n(sc.hit.data(), m, c.entry_hit + base);
 }

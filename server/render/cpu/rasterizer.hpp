@@ -45,7 +45,8 @@ struct ForwardState {
   std::vector<std::uint32_t> n_taken;    // per pixel: list entries up to the last one used
   // Working memory, kept so that the next render with this state reuses it.
   BinScratch bin_scratch;
-  std::vector<std::uint8_t> used;  // per list entry: some pixel took it
+  std::vector<std::uint8_t> used;       // per list slot (TileBins::slots): some pixel took it
+  std::vector<std::uint8_t> entry_hit;  // the same per list entry, in tile order
 };
 
 // Buffers of the backward pass, kept by a caller that renders repeatedly so that each pass
