@@ -14,8 +14,8 @@ namespace {
 
 // The visible Gaussians (radius > 0) front to back, ties by index. Sorting once here makes
 // every tile's list come out in depth order from the fill below, with no per-tile sort.
-// float: a stable LSD radix sort of the depth bits (positive floats order as their bits;
-// the near plane keeps visible depths > 0); double (tests only): a comparison sort.
+// float: a stable LSD radix sort of the depth bits, parallel (positive floats order as their
+// bits; the near plane keeps visible depths > 0); double (tests only): a comparison sort.
 void depth_order(const std::vector<int>& radii, const std::vector<float>& depths, BinScratch& sc) {
   std::vector<std::uint32_t>& ids = sc.order;
   std::vector<std::uint32_t>&tmp = sc.ids_tmp, &keys = sc.keys, &ktmp = sc.keys_tmp;
@@ -29,18 +29,37 @@ void depth_order(const std::vector<int>& radii, const std::vector<float>& depths
   }
   tmp.resize(ids.size());
   ktmp.resize(ids.size());
+  // Each pass: chunks count their digits in parallel, then scatter in parallel, chunk c
+  // after the entries of chunks < c within each digit: the same stable order as a serial
+  // pass, whatever the thread count.
   constexpr int kBits = 11, kBuckets = 1 << kBits;
+  const std::size_t nv = ids.size();
+  const std::size_t chunks = std::clamp<std::size_t>(nv / 32768, 1, 16);
+  const std::size_t per = (nv + chunks - 1) / chunks;
+  std::vector<std::uint32_t>& hist = sc.histogram;
+  hist.resize(chunks * kBuckets);
   for (int shift = 0; shift < 32; shift += kBits) {
-    std::uint32_t hist[kBuckets + 1] = {};
-    for (const std::uint32_t k : keys)
-      ++hist[((k >> shift) & (kBuckets - 1)) + 1];
+    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+      std::uint32_t* h = hist.data() + c * kBuckets;
+      std::fill_n(h, kBuckets, 0u);
+      for (std::size_t k = c * per, end = std::min(nv, k + per); k < end; ++k)
+        ++h[(keys[k] >> shift) & (kBuckets - 1)];
+    });
+    std::uint32_t acc = 0;
     for (int b = 0; b < kBuckets; ++b)
-      hist[b + 1] += hist[b];
-    for (std::size_t k = 0; k < ids.size(); ++k) {
-      const std::uint32_t e = hist[(keys[k] >> shift) & (kBuckets - 1)]++;
-      tmp[e] = ids[k];
-      ktmp[e] = keys[k];
-    }
+      for (std::size_t c = 0; c < chunks; ++c) {
+        const std::uint32_t t = hist[c * kBuckets + b];
+        hist[c * kBuckets + b] = acc;
+        acc += t;
+      }
+    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+      std::uint32_t* cursor = hist.data() + c * kBuckets;
+      for (std::size_t k = c * per, end = std::min(nv, k + per); k < end; ++k) {
+        const std::uint32_t e = cursor[(keys[k] >> shift) & (kBuckets - 1)]++;
+        tmp[e] = ids[k];
+        ktmp[e] = keys[k];
+      }
+    });
     ids.swap(tmp);
     keys.swap(ktmp);
   }

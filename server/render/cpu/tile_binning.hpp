@@ -63,6 +63,7 @@ struct BinScratch {
   std::vector<std::uint32_t> order, ids_tmp;  // visible Gaussians in depth order
   std::vector<std::uint32_t> keys, keys_tmp;  // their depth bits
   std::vector<std::uint32_t> counts;          // [chunk][tile]
+  std::vector<std::uint32_t> histogram;       // [chunk][digit] of the depth sort
 };
 
 // Builds the bins of projected Gaussians (radius 0 = culled). A Gaussian is binned to the
