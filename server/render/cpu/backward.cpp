@@ -58,11 +58,14 @@ struct BwdTileF {
 // (normalized by that transmittance: the 3DGS accum_rec of colour and depth) dotted with
 // the pixel's colour and depth gradient, which is all dL/dα needs of it (one value
 // instead of four); and the incoming gradients.
+// The pixel state of one tile, row-major, kPix values plus a padding the kernels' blocks
+// may read past the last row (lanes they mask out).
+constexpr int kPixPadded = kPix + 2 * kTileSize;
 struct BwdScratchF {
   std::vector<Splat<float>> splats;
-  float tr[kPix], rec_g[kPix];
-  float gr[kPix], gg[kPix], gb[kPix], gd[kPix], tgT[kPix];
-  std::int32_t taken[kPix];
+  float tr[kPixPadded], rec_g[kPixPadded];
+  float gr[kPixPadded], gg[kPixPadded], gb[kPixPadded], gd[kPixPadded], tgT[kPixPadded];
+  std::int32_t taken[kPixPadded];
 };
 
 #define RMGS_SIMD_KERNELS "render/cpu/backward_tile.inl"

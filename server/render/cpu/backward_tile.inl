@@ -13,14 +13,14 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
   const int m = detail::gather_tile(*c.splats, bins, tile, sc.splats);
   if (m == 0) return;
   const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
-  std::fill(sc.taken, sc.taken + kPix, 0);
-  std::fill(sc.tr, sc.tr + kPix, 0.f);
-  std::fill(sc.rec_g, sc.rec_g + kPix, 0.f);
-  std::fill(sc.gr, sc.gr + kPix, 0.f);
-  std::fill(sc.gg, sc.gg + kPix, 0.f);
-  std::fill(sc.gb, sc.gb + kPix, 0.f);
-  std::fill(sc.gd, sc.gd + kPix, 0.f);
-  std::fill(sc.tgT, sc.tgT + kPix, 0.f);
+  std::fill(sc.taken, sc.taken + kPixPadded, 0);
+  std::fill(sc.tr, sc.tr + kPixPadded, 0.f);
+  std::fill(sc.rec_g, sc.rec_g + kPixPadded, 0.f);
+  std::fill(sc.gr, sc.gr + kPixPadded, 0.f);
+  std::fill(sc.gg, sc.gg + kPixPadded, 0.f);
+  std::fill(sc.gb, sc.gb + kPixPadded, 0.f);
+  std::fill(sc.gd, sc.gd + kPixPadded, 0.f);
+  std::fill(sc.tgT, sc.tgT + kPixPadded, 0.f);
   std::int32_t max_taken = 0;
   std::int32_t row_taken[kTileSize] = {};
   for (int py = pr.y0; py < pr.y1; ++py)
@@ -68,38 +68,60 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
     const F mx = splat<F>(s.mx), ca = splat<F>(s.ca), cb = splat<F>(s.cb);
     const F op = splat<F>(s.opacity), sr = splat<F>(s.r), sg = splat<F>(s.g), sb = splat<F>(s.b),
             sz = splat<F>(s.z);
-    // The splat's row blocks that some pixel behind it reaches, then their arithmetic two
+    // The splat's pixel blocks that some pixel behind it reaches, then their arithmetic two
     // blocks at a time, statement by statement: each block's chain (falloff, exp, alpha,
-    // division) is long, and interleaving two lets the core overlap them.
+    // division) is long, and interleaving two lets the core overlap them. A block is two
+    // half vectors at o0 and o1: a row's (o1 = o0 + kLanes / 2) or, with 16 lanes and a
+    // box at most 8 columns wide, the box's columns in two rows (o1 = o0 + kTileSize),
+    // which halves the blocks of the narrow splats that make up most lists.
     constexpr int kMaxBlocks = kTileSize * (kTileSize / kLanes);
+    constexpr int kHalf = kLanes / 2;
     I inbox_b[kMaxBlocks];
-    F dx_b[kMaxBlocks];
-    float dy_b[kMaxBlocks];
-    int o_b[kMaxBlocks];
+    F dx_b[kMaxBlocks], dy_b[kMaxBlocks];
+    int o0_b[kMaxBlocks], o1_b[kMaxBlocks];
     int nb = 0;
-    for (int py = box.y0; py < box.y1; ++py) {
-      if (j >= row_taken[py - pr.y0]) continue;  // behind every pixel's last Gaussian
-      const int row = (py - pr.y0) * kTileSize;
-      for (int ch = c0; ch <= c1; ++ch) {
-        const int o = row + kLanes * ch;
-        const I col = iotai() + kLanes * ch;
-        const I inbox = (col >= bx0) & (col < bx1) & (load<I>(sc.taken + o) > jv);
-        if (!any(inbox)) continue;
-        inbox_b[nb] = inbox;
-        dx_b[nb] = mx - (splat<F>(float(pr.x0 + kLanes * ch)) + iota());
-        dy_b[nb] = s.my - float(py);
-        o_b[nb] = o;
-        ++nb;
+    const auto add_block = [&](int o0, int o1, I taken, I col, I row, I valid) RMGS_SIMD_LAMBDA {
+      const I inbox = valid & (taken > jv);
+      if (!any(inbox)) return;
+      inbox_b[nb] = inbox;
+      dx_b[nb] = mx - __builtin_convertvector(col + pr.x0, F);
+      dy_b[nb] = splat<F>(s.my) - __builtin_convertvector(row + pr.y0, F);
+      o0_b[nb] = o0;
+      o1_b[nb] = o1;
+      ++nb;
+    };
+    const I lane = iotai();
+    const bool paired = kLanes == 16 && bx1 - bx0 <= kHalf;
+    if (paired) {
+      const I col = (lane & (kHalf - 1)) + bx0, second = lane >> 3;  // second row's lanes
+      const I in_cols = col < bx1;
+      for (int r = box.y0 - pr.y0; r < box.y1 - pr.y0; r += 2) {
+        const bool pair = r + 1 < box.y1 - pr.y0;
+        if (j >= std::max(row_taken[r], pair ? row_taken[r + 1] : 0)) continue;
+        const int o0 = r * kTileSize + bx0;
+        add_block(o0, o0 + kTileSize, load_halves<I>(sc.taken, o0, o0 + kTileSize), col, second + r,
+                  in_cols & (pair ? ~I{} : second == 0));
+      }
+    } else {
+      for (int r = box.y0 - pr.y0; r < box.y1 - pr.y0; ++r) {
+        if (j >= row_taken[r]) continue;  // behind every pixel's last Gaussian
+        for (int ch = c0; ch <= c1; ++ch) {
+          const I col = lane + kLanes * ch;
+          const int o0 = r * kTileSize + kLanes * ch;
+          add_block(o0, o0 + kHalf, load<I>(sc.taken + o0), col, splat<I>(r),
+                    (col >= bx0) & (col < bx1));
+        }
       }
     }
-    const auto blocks = [&](auto n_const, int b) RMGS_SIMD_LAMBDA {
+    const auto blocks = [&](auto n_const, auto paired_const, int b) RMGS_SIMD_LAMBDA {
       constexpr int U = decltype(n_const)::value;
+      constexpr bool P = decltype(paired_const)::value;
       F dx[U], dy[U], power[U], G[U], oG[U], alpha[U];
       I ok[U];
       for (int u = 0; u < U; ++u) {
         dx[u] = dx_b[b + u];
-        dy[u] = splat<F>(dy_b[b + u]);
-        power[u] = power_row(ca, cb, dx[u], dy[u], s.cc * dy_b[b + u] * dy_b[b + u]);
+        dy[u] = dy_b[b + u];
+        power[u] = power_row(ca, cb, dx[u], dy[u], s.cc * dy[u] * dy[u]);
       }
       for (int u = 0; u < U; ++u)
         G[u] = exp_nonpositive(power[u]);
@@ -110,10 +132,11 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         ok[u] = inbox_b[b + u] & (sel(power[u] <= 0.f, alpha[u], F{}) >= R::kMinAlpha);
       }
       for (int u = 0; u < U; ++u) {
-        const int o = o_b[b + u];
-        const F tr = load<F>(sc.tr + o), rec_g = load<F>(sc.rec_g + o);
-        const F gr = load<F>(sc.gr + o), gg = load<F>(sc.gg + o), gb = load<F>(sc.gb + o),
-                gd = load<F>(sc.gd + o), tgT = load<F>(sc.tgT + o);
+        const int o0 = o0_b[b + u], o1 = o1_b[b + u];
+        const F tr = load_block<P, F>(sc.tr, o0, o1), rec_g = load_block<P, F>(sc.rec_g, o0, o1);
+        const F gr = load_block<P, F>(sc.gr, o0, o1), gg = load_block<P, F>(sc.gg, o0, o1),
+                gb = load_block<P, F>(sc.gb, o0, o1), gd = load_block<P, F>(sc.gd, o0, o1),
+                tgT = load_block<P, F>(sc.tgT, o0, o1);
         const F one_minus = 1.f - alpha[u];
         const F inv_one_minus = 1.f / one_minus;  // one division for both uses
         const F tr_i = tr * inv_one_minus;        // transmittance in front of splat j
@@ -126,8 +149,8 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         // it enters only through rec_g (see BwdScratchF).
         const F own_g = sr * gr + sg * gg + sb * gb + sz * gd;
         const F dalpha = tr_i * (own_g - rec_g) - tgT * inv_one_minus;
-        store(sc.rec_g + o, sel(ok[u], alpha[u] * own_g + one_minus * rec_g, rec_g));
-        store(sc.tr + o, sel(ok[u], tr_i, tr));
+        store_block<P>(sc.rec_g, o0, o1, sel(ok[u], alpha[u] * own_g + one_minus * rec_g, rec_g));
+        store_block<P>(sc.tr, o0, o1, sel(ok[u], tr_i, tr));
         // Where alpha is clamped it is flat in o and G.
         const F da = and_zero(ok[u] & (oG[u] < R::kMaxAlpha), dalpha);
         acc[kOpacity] += G[u] * da;
@@ -142,10 +165,16 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
         acc[kSyy] += dpow * dy[u] * dy[u];
       }
     };
-    int b = 0;
-    for (; b + 2 <= nb; b += 2)
-      blocks(std::integral_constant<int, 2>{}, b);
-    if (b < nb) blocks(std::integral_constant<int, 1>{}, b);
+    const auto run = [&](auto paired) RMGS_SIMD_LAMBDA {
+      int b = 0;
+      for (; b + 2 <= nb; b += 2)
+        blocks(std::integral_constant<int, 2>{}, paired, b);
+      if (b < nb) blocks(std::integral_constant<int, 1>{}, paired, b);
+    };
+    if (paired)
+      run(std::true_type{});
+    else
+      run(std::false_type{});
     static_assert(kNumGrads == 10, "hsum10 reduces ten sums");
     float sum[kNumGrads];
     hsum10(acc, sum);

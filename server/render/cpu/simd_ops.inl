@@ -272,7 +272,8 @@ RMGS_SIMD_INLINE V exp_nonpositive(V x) {
 // The falloff exponent of composite.hpp's power_at for the pixels dx of one row dy
 // (ccdd = cc dy², as a scalar). Both passes use this one expression, so the forward and
 // backward kernels agree bit for bit on which pixels a splat reaches.
-RMGS_SIMD_INLINE F power_row(F ca, F cb, F dx, F dy, float ccdd) {
+template <class C>  // float, or F where dy varies by lane
+RMGS_SIMD_INLINE F power_row(F ca, F cb, F dx, F dy, C ccdd) {
   return -0.5f * (ca * dx * dx + ccdd) - cb * dx * dy;
 }
 
@@ -322,6 +323,47 @@ RMGS_SIMD_INLINE F log_v(F x) {
   y += fe * -2.12194440e-4f;
   y -= 0.5f * z;
   return m + y + fe * 0.693359375f;
+}
+
+// Vectors of two half-vectors at p + o0 and p + o1 (lanes [0, kLanes/2) and the rest):
+// the pixel blocks of two half rows. Contiguous (o1 = o0 + kLanes/2) they are one vector.
+template <class V, class S>
+RMGS_SIMD_INLINE V load_halves(const S* p, int o0, int o1) {
+#if RMGS_SIMD_WIDE
+  // Two masked loads, the second shifted so its lanes 8-15 read p[o1, o1 + 8) (o1 >= 8).
+  const __m512i lo = _mm512_maskz_loadu_epi32(0x00ff, p + o0);
+  return reinterpret_cast<V>(_mm512_mask_loadu_epi32(lo, 0xff00, p + o1 - kLanes / 2));
+#else
+  (void)o1;
+  return load<V>(p + o0);
+#endif
+}
+template <class V, class S>
+RMGS_SIMD_INLINE void store_halves(S* p, int o0, int o1, V v) {
+#if RMGS_SIMD_WIDE
+  const __m512i w = reinterpret_cast<__m512i>(v);
+  _mm512_mask_storeu_epi32(p + o0, 0x00ff, w);
+  _mm512_mask_storeu_epi32(p + o1 - kLanes / 2, 0xff00, w);
+#else
+  (void)o1;
+  store(p + o0, v);
+#endif
+}
+
+// A block's vector: two halves (load_halves) when Paired, else one at p + o0.
+template <bool Paired, class V, class S>
+RMGS_SIMD_INLINE V load_block(const S* p, int o0, int o1) {
+  if constexpr (Paired)
+    return load_halves<V>(p, o0, o1);
+  else
+    return load<V>(p + o0);
+}
+template <bool Paired, class V, class S>
+RMGS_SIMD_INLINE void store_block(S* p, int o0, int o1, V v) {
+  if constexpr (Paired)
+    store_halves(p, o0, o1, v);
+  else
+    store(p + o0, v);
 }
 
 // detail::clip_box, the same values, for the kernels: compiled here it rounds with the
