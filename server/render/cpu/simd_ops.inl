@@ -59,11 +59,11 @@ RMGS_SIMD_INLINE bool any(M m) {
 }
 
 // Lane masks, M, for the pixel kernels' hot loops. AVX-512 keeps them in its mask
-// registers (__mmask16) and blends under them directly; written with vector comparisons
-// instead, GCC converts between vector and mask registers at nearly every use, and those
-// conversions sit on the loops' dependency chains. AVX2 has no mask registers: there M is
-// the comparison's vector (all ones or zero per lane). Float comparisons are ordered
-// (false on NaN) unless named "not" (ngt: !(a > b), true on NaN).
+// registers (__mmask16) and blends and compresses under them directly (written with vector
+// comparisons instead, GCC converts between vector and mask registers at nearly every
+// use). AVX2 has no mask registers: there M is the comparison's vector (all ones or zero
+// per lane). Float comparisons are ordered (false on NaN) unless named "not" (ngt:
+// !(a > b), true on NaN).
 #if RMGS_SIMD_WIDE
 using M = __mmask16;
 RMGS_SIMD_INLINE __m512 ps(F v) {
@@ -74,12 +74,6 @@ RMGS_SIMD_INLINE __m512i si(I v) {
 }
 RMGS_SIMD_INLINE M m_lt(F a, F b) {
   return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_LT_OQ);
-}
-RMGS_SIMD_INLINE M m_ge(F a, F b) {
-  return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_GE_OQ);
-}
-RMGS_SIMD_INLINE M m_le(F a, F b) {
-  return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_LE_OQ);
 }
 RMGS_SIMD_INLINE M m_ngt(F a, F b) {
   return _mm512_cmp_ps_mask(ps(a), ps(b), _CMP_NGT_UQ);
@@ -127,12 +121,6 @@ RMGS_SIMD_INLINE I m_inc(M m, I a) {  // m ? a + 1 : a
 using M = I;
 RMGS_SIMD_INLINE M m_lt(F a, F b) {
   return a < b;
-}
-RMGS_SIMD_INLINE M m_ge(F a, F b) {
-  return a >= b;
-}
-RMGS_SIMD_INLINE M m_le(F a, F b) {
-  return a <= b;
 }
 RMGS_SIMD_INLINE M m_ngt(F a, F b) {
   return ~(a > b);
