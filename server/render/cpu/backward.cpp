@@ -40,7 +40,7 @@ void check_grad_size(std::size_t got, std::size_t want, const char* what) {
 }
 
 #ifdef RMGS_RASTER_X86
-// The float tile kernels: one vector's pixels of a tile row at a time (8 or 16).
+// The float tile kernels: one vector's pixels at a time (8 or 16; see bwd_tile's blocks).
 // Per splat, the per-pixel gradient terms accumulate lane-wise over its pixels, then the
 // lanes are summed in a fixed order: deterministic for a given instruction set.
 struct BwdTileF {

@@ -18,11 +18,11 @@ namespace {
 constexpr int kPix = kTileSize * kTileSize;
 
 #ifdef RMGS_RASTER_X86
-// The float tile kernels composite pixel-major: a block of one vector's pixels (a tile row,
-// or half of one) keeps its colour, depth, transmittance and counts in registers and walks
-// the splats that reach it in list order, until every pixel of it is saturated. Per pixel
-// this is exactly the front-to-back loop of 3DGS (and of the portable loop below, which
-// walks splat-major instead).
+// The float tile kernels composite pixel-major: a block of one vector's pixels (8x2 with
+// AVX-512, 8x1 with AVX2) keeps its colour, depth, transmittance and counts in registers
+// and walks the splats that reach it in list order, until every pixel of it is saturated.
+// Per pixel this is exactly the front-to-back loop of 3DGS (and of the portable loop
+// below, which walks splat-major instead).
 struct FwdScratchF {
   std::vector<Splat<float>> splats;  // the tile's list, gathered
   std::vector<std::int32_t> lists;   // per block, the splats (list indices) reaching it

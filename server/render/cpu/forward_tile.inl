@@ -7,13 +7,17 @@
 // list entries some pixel took in c.used and c.entry_hit.
 void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
   using R = Rules<float>;
-  constexpr int kPerRow = kTileSize / kLanes;
-  constexpr int kBlocks = kTileSize * kPerRow;
+  // A block: kBlockW columns by kBlockH rows, one vector: 8x2 with 16 lanes, which lists a
+  // narrow splat in about half as many blocks as whole rows would, and 8x1 with 8.
+  constexpr int kBlockW = 8, kBlockH = kLanes / kBlockW;
+  constexpr int kPerRow = kTileSize / kBlockW;
+  constexpr int kBlocks = kPerRow * (kTileSize / kBlockH);
+  const I lane_col = iotai() & (kBlockW - 1), lane_row = iotai() / kBlockW;
   const TileBins& bins = *c.bins;
   const int m = detail::gather_tile(*c.splats, bins, tile, sc.splats);
   const std::uint32_t base = bins.tile_offsets[tile];
   const detail::PixelRange pr = detail::tile_pixels(tile, bins.tiles_x, c.W, c.H);
-  const int tile_w = pr.x1 - pr.x0;
+  const int tile_w = pr.x1 - pr.x0, tile_h = pr.y1 - pr.y0;
 
   // The splats' clip boxes, tile-relative, as four arrays of m_pad (padding: empty boxes).
   // Grown only (a resize down and up again would zero-fill the difference each tile).
@@ -41,13 +45,14 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
     sc.lists.resize(2 * std::size_t(kBlocks) * m_pad);
   int count[kBlocks] = {};
   for (int b = 0; b < kBlocks; ++b) {
-    const int row = b / kPerRow, first = (b % kPerRow) * kLanes;
-    if (pr.y0 + row >= pr.y1 || first >= tile_w) continue;
+    const int row = (b / kPerRow) * kBlockH, first = (b % kPerRow) * kBlockW;
+    if (row >= tile_h || first >= tile_w) continue;
     std::int32_t* const list = sc.lists.data() + std::size_t(b) * m_pad;
-    const I r = splat<I>(row), lo = splat<I>(first), hi = splat<I>(first + kLanes);
+    const I r0 = splat<I>(row), r1 = splat<I>(row + kBlockH);
+    const I lo = splat<I>(first), hi = splat<I>(first + kBlockW);
     int n = 0;
     for (int j = 0; j < m_pad; j += kLanes) {
-      const M rows = m_and(m_ge(r, load<I>(box_y0 + j)), m_lt(r, load<I>(box_y1 + j)));
+      const M rows = m_and(m_lt(load<I>(box_y0 + j), r1), m_gt(load<I>(box_y1 + j), r0));
       const M cols = m_and(m_lt(load<I>(box_x0 + j), hi), m_gt(load<I>(box_x1 + j), lo));
       n += compress_store(list + n, iotai() + j, m_and(rows, cols));
     }
@@ -57,14 +62,14 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
   RenderImagesT<float>& img = *c.img;
   ForwardState<float>& st = *c.st;
   for (int b = 0; b < kBlocks; ++b) {
-    const int row = b / kPerRow, first = (b % kPerRow) * kLanes;
-    const int py = pr.y0 + row;
-    if (py >= pr.y1 || first >= tile_w) continue;
-    const float pyf = float(py);
-    const I col = iotai() + first;
-    const F px = splat<F>(float(pr.x0 + first)) + iota();
+    const int row0 = (b / kPerRow) * kBlockH, first = (b % kPerRow) * kBlockW;
+    if (row0 >= tile_h || first >= tile_w) continue;
+    const I col = lane_col + first, row = lane_row + row0;
+    const F px = __builtin_convertvector(col + pr.x0, F);
+    const F py = __builtin_convertvector(row + pr.y0, F);
     const unsigned all = (1u << kLanes) - 1;
-    M done = m_ge(col, splat<I>(tile_w));  // lanes beyond the image never composite
+    // Lanes beyond the image never composite.
+    M done = m_or(m_ge(col, splat<I>(tile_w)), m_ge(row, splat<I>(tile_h)));
     F tr = splat<F>(1.f), cr{}, cg{}, cb{}, cd{};
     I taken{}, contributors{};
     const std::int32_t* list = sc.lists.data() + std::size_t(b) * m_pad;
@@ -72,12 +77,13 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
       if (m_bits(done) == all) break;  // the block is saturated
       const int j = list[k];
       const Splat<float>& s = sc.splats[j];
-      const M live =
-          m_andnot(done, m_and(m_ge(col, splat<I>(box_x0[j])), m_lt(col, splat<I>(box_x1[j]))));
-      const float dys = s.my - pyf;
-      const F dx = splat<F>(s.mx) - px;
-      const F power =
-          power_row(splat<F>(s.ca), splat<F>(s.cb), dx, splat<F>(dys), s.cc * dys * dys);
+      // Only inside the clip box, as in the backward: the box holds every pixel with alpha
+      // >= 1/255, and testing it keeps the two passes in exact agreement.
+      const M in_cols = m_and(m_ge(col, splat<I>(box_x0[j])), m_lt(col, splat<I>(box_x1[j])));
+      const M in_rows = m_and(m_ge(row, splat<I>(box_y0[j])), m_lt(row, splat<I>(box_y1[j])));
+      const M live = m_andnot(done, m_and(in_cols, in_rows));
+      const F dx = splat<F>(s.mx) - px, dy = splat<F>(s.my) - py;
+      const F power = power_row(splat<F>(s.ca), splat<F>(s.cb), dx, dy, s.cc * dy * dy);
       // (No min_power test: it only spares the scalar loop an exp(), and below it alpha
       // < 1/255 anyway.)
       const F oG = s.opacity * exp_nonpositive(power);
@@ -99,8 +105,9 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
       contributors = m_inc(take, contributors);
       sc.hit[j] |= static_cast<std::uint8_t>(m_any(take));
     }
-    for (int l = 0; l < kLanes && first + l < tile_w; ++l) {
-      const std::size_t p = std::size_t(py) * c.W + (pr.x0 + first + l);
+    for (int l = 0; l < kLanes; ++l) {
+      if (col[l] >= tile_w || row[l] >= tile_h) continue;
+      const std::size_t p = std::size_t(pr.y0 + row[l]) * c.W + (pr.x0 + col[l]);
       img.rgb[3 * p] = cr[l] + tr[l] * c.bg[0];
       img.rgb[3 * p + 1] = cg[l] + tr[l] * c.bg[1];
       img.rgb[3 * p + 2] = cb[l] + tr[l] * c.bg[2];

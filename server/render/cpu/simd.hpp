@@ -1,6 +1,6 @@
 // Internal to the CPU rasterizer: the vectors of the float pixel kernels (GCC vector
 // extensions) and the two instruction sets they are built for, chosen at run time
-// (simd_level.hpp): AVX2 (8 lanes, half a tile row) and AVX-512 (16 lanes, one tile row).
+// (simd_level.hpp): AVX2 (8 lanes) and AVX-512 (16 lanes).
 //
 // How the kernels are built: a pass's kernel lives in a .inl file, and the pass's source
 // compiles it through simd_targets.inl once per instruction set, each time inside its own

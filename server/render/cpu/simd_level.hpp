@@ -12,7 +12,7 @@ namespace rmgs::render::cpu {
 enum class SimdLevel {
   kPortable,  // plain C++ loops (what the double path runs)
   kAvx2,      // 8 pixels per vector, AVX2 + FMA
-  kAvx512,    // 16 pixels (one tile row) per vector, AVX-512 F/DQ/BW/VL + FMA
+  kAvx512,    // 16 pixels per vector, AVX-512 F/DQ/BW/VL + FMA
 };
 
 // "portable", "avx2" or "avx512".
