@@ -52,7 +52,7 @@ void bwd_tile(const BwdTileF& c, int tile, BwdScratchF& sc) {
     const detail::PixelRange box =
         // Only splats some pixel took (in the forward) have gradients: the others fail
         // alpha >= 1/255 or lie behind every pixel's last one wherever they reach.
-        j < max_taken && hit[j] ? clip_box_k(pr, s) : detail::PixelRange{0, 0, 0, 0};
+        j < max_taken && hit[j] ? detail::clip_box(pr, s) : detail::PixelRange{0, 0, 0, 0};
     if (box.x1 <= box.x0 || box.y1 <= box.y0) {
       std::fill(dst, dst + kNumGrads, 0.f);
       continue;

@@ -80,14 +80,20 @@ inline PixelRange tile_pixels(int tile, int tiles_x, int width, int height) {
 
 // ceil(v) and floor(v) + 1, clamped to [a, b] (in T before the int cast: v may be huge).
 // Branch-free: clamping first gives the same result (ceil(a) = a, floor(b - 1) + 1 = b)
-// and spares the kernels a mispredicted branch per box side.
+// and spares the kernels a mispredicted branch per box side. Rounded by truncating and
+// correcting by one, exact once clamped to int range: std::ceil and std::floor are calls
+// to ceilf and floorf in the baseline x86-64 build (no SSE4.1), four per splat and tile.
 template <class T>
 inline int ceil_in(T v, int a, int b) {
-  return static_cast<int>(std::ceil(std::min(std::max(v, T(a)), T(b))));
+  const T c = std::min(std::max(v, T(a)), T(b));
+  const int t = static_cast<int>(c);  // toward zero
+  return t + (c > T(t));
 }
 template <class T>
 inline int floor1_in(T v, int a, int b) {
-  return static_cast<int>(std::floor(std::min(std::max(v, T(a - 1)), T(b - 1)))) + 1;
+  const T c = std::min(std::max(v, T(a - 1)), T(b - 1));
+  const int t = static_cast<int>(c);
+  return t - (c < T(t)) + 1;
 }
 
 // The pixels [x0, x1) x [y0, y1) of `pr` inside the splat's alpha >= 1/255 box (empty

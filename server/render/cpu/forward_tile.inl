@@ -28,7 +28,7 @@ void fwd_tile(const FwdTileF& c, int tile, FwdScratchF& sc) {
   std::int32_t* const box_y0 = box_x1 + m_pad;
   std::int32_t* const box_y1 = box_y0 + m_pad;
   for (int j = 0; j < m; ++j) {
-    const detail::PixelRange box = clip_box_k(pr, sc.splats[j]);
+    const detail::PixelRange box = detail::clip_box(pr, sc.splats[j]);
     box_x0[j] = box.x0 - pr.x0;
     box_x1[j] = box.x1 - pr.x0;
     box_y0[j] = box.y0 - pr.y0;

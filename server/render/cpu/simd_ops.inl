@@ -354,24 +354,6 @@ RMGS_SIMD_INLINE void store_block(S* p, int o0, int o1, V v) {
     store(p + o0, v);
 }
 
-// detail::clip_box, the same values, for the kernels: compiled here it rounds with the
-// target's instructions (SSE4.1 round) instead of calls to ceilf and floorf, which the
-// baseline x86-64 build of composite.hpp makes, four per splat and tile. (A template
-// only because this file is also included where those types are not declared.)
-template <class PixelRange, class Splat>
-RMGS_SIMD_INLINE PixelRange clip_box_k(const PixelRange& pr, const Splat& s) {
-  if (s.ex < 0.f) return {0, 0, 0, 0};
-  const auto clamp = [](float v, float a, float b) { return v < a ? a : (v > b ? b : v); };
-  const auto ceil_in = [&](float v, int a, int b) {
-    return static_cast<int>(__builtin_ceilf(clamp(v, float(a), float(b))));
-  };
-  const auto floor1_in = [&](float v, int a, int b) {
-    return static_cast<int>(__builtin_floorf(clamp(v, float(a - 1), float(b - 1)))) + 1;
-  };
-  return {ceil_in(s.mx - s.ex, pr.x0, pr.x1), ceil_in(s.my - s.ey, pr.y0, pr.y1),
-          floor1_in(s.mx + s.ex, pr.x0, pr.x1), floor1_in(s.my + s.ey, pr.y0, pr.y1)};
-}
-
 // dst[k] = the lane sum of acc[k], k < 10, by a shuffle tree over all ten at once (about a
 // fifth of the instructions of ten separate sums); a fixed order on every call.
 template <class V>
