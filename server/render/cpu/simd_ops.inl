@@ -205,36 +205,13 @@ RMGS_SIMD_INLINE V max_v(V a, V b) {
   return sel(a > b, a, b);
 }
 
-// 2^round(x / ln 2) times the degree-6 Taylor polynomial of the remainder: detail::exp_fast
-// (evaluated with FMAs here) for x in [-87, 88].
-RMGS_SIMD_INLINE F exp_core(F x) {
-  const F n = (x * 1.44269504f + 12582912.f) - 12582912.f;
-  const F r = (x - n * 0.693359375f) + n * 2.12194440e-4f;
-  F p = splat<F>(1.f / 720.f);
-  p = p * r + 1.f / 120.f;
-  p = p * r + 1.f / 24.f;
-  p = p * r + 1.f / 6.f;
-  p = p * r + 0.5f;
-  p = p * r + 1.f;
-  p = p * r + 1.f;
-  const I pow2 = (__builtin_convertvector(n, I) + 127) << 23;
-  F scale;
-  std::memcpy(&scale, &pow2, sizeof scale);
-  return p * scale;
-}
-// Lane-wise detail::exp_fast(float), clamped to [-87, 88] like it.
-RMGS_SIMD_INLINE F exp_v(F x) {
-  return exp_core(min_v(max_v(x, splat<F>(-87.f)), splat<F>(88.f)));
-}
-// e^x for the pixel kernels' falloff exponents, which are used only where <= 0 (lanes
-// above 0 give garbage that the kernels mask out). Built for a short dependency chain,
-// which is what bounds the pixel loops: one fused reduction step (x - n ln 2 rounds once,
-// so its error is n times that of the float ln 2, < 3e-7 relative down to -87) and
-// Cephes' degree-5 polynomial by Estrin's scheme; relative error < 4e-7 on [-87, 0].
+// e^x for x in [-87, 88], built for a short dependency chain, which is what bounds the
+// pixel loops: one fused reduction step (x - n ln 2 rounds once, so its error is n times
+// that of the float ln 2, < 3e-7 relative at |n| = 127) and Cephes' degree-5 polynomial
+// by Estrin's scheme; relative error < 4e-7. (detail::exp_fast is the scalar loops'.)
 template <class V = F>  // a template only so that `if constexpr` drops the other branch
-RMGS_SIMD_INLINE V exp_nonpositive(V x) {
+RMGS_SIMD_INLINE V exp_core(V x) {
   static_assert(sizeof(V) == sizeof(F), "lane type");
-  x = max_v(x, splat<F>(-87.f));
   const F t = x * 1.44269504f + 12582912.f;  // 1.5 2^23 + n, n = round(x / ln 2)
   const F n = t - 12582912.f;
   const F r = x - n * 0.693147181f;
@@ -256,12 +233,20 @@ RMGS_SIMD_INLINE V exp_nonpositive(V x) {
     return e * scale;
   }
 }
+// e^x lane-wise, clamped to [-87, 88] like detail::exp_fast.
+RMGS_SIMD_INLINE F exp_v(F x) {
+  return exp_core(min_v(max_v(x, splat<F>(-87.f)), splat<F>(88.f)));
+}
+// The same for the pixel kernels' falloff exponents, which are used only where <= 0: one
+// clamp instead of two (lanes above 88 give garbage that the kernels mask out).
+RMGS_SIMD_INLINE F exp_nonpositive(F x) {
+  return exp_core(max_v(x, splat<F>(-87.f)));
+}
 
-// The falloff exponent of composite.hpp's power_at for the pixels dx of one row dy
-// (ccdd = cc dy², as a scalar). Both passes use this one expression, so the forward and
-// backward kernels agree bit for bit on which pixels a splat reaches.
-template <class C>  // float, or F where dy varies by lane
-RMGS_SIMD_INLINE F power_row(F ca, F cb, F dx, F dy, C ccdd) {
+// The falloff exponent of composite.hpp's power_at for pixels dx, dy (ccdd = cc dy²).
+// Both passes use this one expression, so the forward and backward kernels agree bit for
+// bit on which pixels a splat reaches.
+RMGS_SIMD_INLINE F power_row(F ca, F cb, F dx, F dy, F ccdd) {
   return -0.5f * (ca * dx * dx + ccdd) - cb * dx * dy;
 }
 
