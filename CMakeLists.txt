@@ -97,6 +97,11 @@ add_subdirectory(client)
 if(RMGS_HAVE_CUDA)
   add_subdirectory(cuda)
 endif()
+# The CUDA backend on the CPU emulation, for tests (cuda/emulation/CMakeLists.txt).
+option(RMGS_CUDA_EMULATION "Build tests/cuda a second time against the CPU emulation of CUDA" ON)
+if(RMGS_CUDA_EMULATION AND RMGS_BUILD_TESTS)
+  add_subdirectory(cuda/emulation)
+endif()
 
 # Every render backend this build has, for executables and tests: rmgs_render (CPU) and,
 # when built, rmgs_cuda. rmgs_cuda registers itself with render::make_backend from a static

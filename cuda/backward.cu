@@ -205,7 +205,7 @@ void composite_backward(const ProjectedDevice& proj, std::size_t n, const TileBi
     fixed_order->slots.zero();
     a.slots = fixed_order->slots.data();
   }
-  backward_kernel<<<num_tiles, kTileThreads>>>(a);
+  RMGS_LAUNCH(backward_kernel, num_tiles, kTileThreads)(a);
   RMGS_CUDA_CHECK_LAUNCH();
   if (!fixed_order) return;
 
@@ -216,7 +216,7 @@ void composite_backward(const ProjectedDevice& proj, std::size_t n, const TileBi
   f.iota.resize(m);
   f.keys_out.resize(m);
   f.by_gaussian.resize(m);
-  iota_kernel<<<detail::blocks_for(m), detail::kThreads>>>(m, f.iota.data());
+  RMGS_LAUNCH(iota_kernel, detail::blocks_for(m), detail::kThreads)(m, f.iota.data());
   RMGS_CUDA_CHECK_LAUNCH();
   int id_bits = 1;
   while (id_bits < 32 && (std::size_t(1) << id_bits) < n)
@@ -229,9 +229,9 @@ void composite_backward(const ProjectedDevice& proj, std::size_t n, const TileBi
   RMGS_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
       f.temp.data(), bytes, bins.ids_sorted.data(), f.keys_out.data(), f.iota.data(),
       f.by_gaussian.data(), static_cast<int>(m), 0, id_bits));
-  fixed_order_sum_kernel<<<detail::blocks_for(n), detail::kThreads>>>(
-      n, bins.offsets.data(), proj.tiles_touched.data(), f.by_gaussian.data(), f.slots.data(),
-      screen_grads);
+  RMGS_LAUNCH(fixed_order_sum_kernel, detail::blocks_for(n), detail::kThreads)
+  (n, bins.offsets.data(), proj.tiles_touched.data(), f.by_gaussian.data(), f.slots.data(),
+   screen_grads);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 

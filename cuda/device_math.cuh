@@ -10,6 +10,13 @@
 
 #include "cuda/rasterizer.hpp"
 
+// kernel<<<grid, block>>>(args): every launch is spelled RMGS_LAUNCH(kernel, grid, block)(args)
+// so that the CPU emulation (cuda/emulation/device.hpp, defined there first) runs the same
+// kernels in the GPU-less test build.
+#ifndef RMGS_LAUNCH
+#define RMGS_LAUNCH(kernel, grid, block) kernel<<<(grid), (block)>>>
+#endif
+
 namespace rmgs::cuda::detail {
 
 constexpr int kThreads = 256;  // 1D kernels

@@ -131,7 +131,7 @@ void composite_forward(const ProjectedDevice& proj, std::size_t n, const TileBin
                 frame.contributors.data(),
                 frame.n_taken.data(),
                 frame.visible.data()};
-  forward_kernel<<<num_tiles, kTileThreads>>>(a);
+  RMGS_LAUNCH(forward_kernel, num_tiles, kTileThreads)(a);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 

@@ -209,7 +209,7 @@ void support_mask(const float* alpha, const std::uint8_t* view_mask, double thre
                   int height, std::uint8_t* out) {
   const std::size_t n = std::size_t(width) * height;
   if (n == 0) return;
-  support_kernel<<<blocks_for(n), kThreads>>>(n, alpha, view_mask, threshold, out);
+  RMGS_LAUNCH(support_kernel, blocks_for(n), kThreads)(n, alpha, view_mask, threshold, out);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 
@@ -220,7 +220,8 @@ void erode_disk(const std::uint8_t* in, int width, int height, int radius, std::
     RMGS_CUDA_CHECK(cudaMemset(out, 0, n));  // the disk never fits: nothing survives
     return;
   }
-  erode_kernel<<<blocks_for(n), kThreads>>>(width, height, radius < 0 ? 0 : radius, in, out);
+  RMGS_LAUNCH(erode_kernel, blocks_for(n), kThreads)
+  (width, height, radius < 0 ? 0 : radius, in, out);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 
@@ -246,16 +247,18 @@ render::LossTerms combined_loss(const float* pred_rgb, const float* target_rgb,
   scratch.sums.zero();
   unsigned long long* counts = scratch.counts.data();
   double* sums = scratch.sums.data();
-  count_kernel<<<blocks_for(n), kThreads>>>(n, mask, depth ? target_depth : nullptr, counts);
+  RMGS_LAUNCH(count_kernel, blocks_for(n), kThreads)
+  (n, mask, depth ? target_depth : nullptr, counts);
   RMGS_CUDA_CHECK_LAUNCH();
   if (wr != 0.f) {
-    l1_kernel<<<blocks_for(n), kThreads>>>(n, 3, pred_rgb, target_rgb, mask, false, counts,
-                                           grad_weight * wr, grad_rgb, sums);
+    RMGS_LAUNCH(l1_kernel, blocks_for(n), kThreads)
+    (n, 3, pred_rgb, target_rgb, mask, false, counts, grad_weight * wr, grad_rgb, sums);
     RMGS_CUDA_CHECK_LAUNCH();
   }
   if (depth) {
-    l1_kernel<<<blocks_for(n), kThreads>>>(n, 1, pred_depth, target_depth, mask, true, counts + 1,
-                                           grad_weight * wd, grad_depth, sums + 1);
+    RMGS_LAUNCH(l1_kernel, blocks_for(n), kThreads)
+    (n, 1, pred_depth, target_depth, mask, true, counts + 1, grad_weight * wd, grad_depth,
+     sums + 1);
     RMGS_CUDA_CHECK_LAUNCH();
   }
   if (ws != 0.f) {
@@ -264,18 +267,17 @@ render::LossTerms combined_loss(const float* pred_rgb, const float* target_rgb,
     scratch.planes.resize((15 + 9) * plane);
     float* vert = scratch.planes.data();  // 15 planes: 5 moments x 3 channels
     float* coef = vert + 15 * plane;      // 9 planes: a, b, c x 3 channels
-    ssim_vertical5<<<blocks_for(3 * plane), kThreads>>>(width, height, pred_rgb, target_rgb, mask,
-                                                        win, vert);
+    RMGS_LAUNCH(ssim_vertical5, blocks_for(3 * plane), kThreads)
+    (width, height, pred_rgb, target_rgb, mask, win, vert);
     RMGS_CUDA_CHECK_LAUNCH();
-    ssim_horizontal_map<<<blocks_for(3 * plane), kThreads>>>(width, height, vert, mask, win, counts,
-                                                             grad_weight * ws,
-                                                             grad_rgb ? coef : nullptr, sums + 2);
+    RMGS_LAUNCH(ssim_horizontal_map, blocks_for(3 * plane), kThreads)
+    (width, height, vert, mask, win, counts, grad_weight * ws, grad_rgb ? coef : nullptr, sums + 2);
     RMGS_CUDA_CHECK_LAUNCH();
     if (grad_rgb) {
-      ssim_vertical3<<<blocks_for(9 * plane), kThreads>>>(width, height, coef, win, vert);
+      RMGS_LAUNCH(ssim_vertical3, blocks_for(9 * plane), kThreads)(width, height, coef, win, vert);
       RMGS_CUDA_CHECK_LAUNCH();
-      ssim_horizontal_grad<<<blocks_for(3 * plane), kThreads>>>(width, height, vert, pred_rgb,
-                                                                target_rgb, mask, win, grad_rgb);
+      RMGS_LAUNCH(ssim_horizontal_grad, blocks_for(3 * plane), kThreads)
+      (width, height, vert, pred_rgb, target_rgb, mask, win, grad_rgb);
       RMGS_CUDA_CHECK_LAUNCH();
     }
   }

@@ -73,7 +73,7 @@ std::size_t keep_indices(const std::uint8_t* keep, std::size_t n,
   if (n == 0) return 0;
   DeviceBuffer<std::uint32_t> flags(n);
   index.resize(n);
-  flags_kernel<<<blocks_for(n), kThreads>>>(keep, n, flags.data());
+  RMGS_LAUNCH(flags_kernel, blocks_for(n), kThreads)(keep, n, flags.data());
   RMGS_CUDA_CHECK_LAUNCH();
   std::size_t bytes = 0;
   RMGS_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, bytes, flags.data(), index.data(),
@@ -96,7 +96,8 @@ void compact_rows(DeviceBuffer<T>& buf, std::size_t n, int width, const std::uin
     return;
   }
   DeviceBuffer<T> dst(kept * std::size_t(width));
-  compact_kernel<T><<<blocks_for(total), kThreads>>>(buf.data(), dst.data(), n, width, keep, index);
+  RMGS_LAUNCH(compact_kernel<T>, blocks_for(total), kThreads)
+  (buf.data(), dst.data(), n, width, keep, index);
   RMGS_CUDA_CHECK_LAUNCH();
   buf = std::move(dst);
 }
@@ -118,21 +119,21 @@ void transform_segment(DeviceGaussians& g, const std::uint32_t* segment_ids, std
     X.t[k] = t[k];
   for (int k = 0; k < 4; ++k)
     X.q[k] = qT[k];
-  transform_kernel<<<blocks_for(g.n), kThreads>>>(g.n, g.means.data(), g.rotations.data(),
-                                                  segment_ids, segment, X);
+  RMGS_LAUNCH(transform_kernel, blocks_for(g.n), kThreads)
+  (g.n, g.means.data(), g.rotations.data(), segment_ids, segment, X);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 
 void set_frozen(std::uint8_t* frozen, const std::uint32_t* segment_ids, std::size_t n,
                 std::uint32_t segment, std::uint8_t value) {
   if (n == 0) return;
-  frozen_kernel<<<blocks_for(n), kThreads>>>(frozen, segment_ids, n, segment, value);
+  RMGS_LAUNCH(frozen_kernel, blocks_for(n), kThreads)(frozen, segment_ids, n, segment, value);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 
 void or_into(std::uint8_t* acc, const std::uint8_t* add, std::size_t n) {
   if (n == 0) return;
-  or_kernel<<<blocks_for(n), kThreads>>>(acc, add, n);
+  RMGS_LAUNCH(or_kernel, blocks_for(n), kThreads)(acc, add, n);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 
@@ -141,7 +142,7 @@ std::size_t update_mask(const std::uint8_t* visible, const std::uint8_t* frozen,
   if (n == 0) return 0;
   counter.resize(1);
   counter.zero();
-  update_kernel<<<blocks_for(n), kThreads>>>(visible, frozen, n, update, counter.data());
+  RMGS_LAUNCH(update_kernel, blocks_for(n), kThreads)(visible, frozen, n, update, counter.data());
   RMGS_CUDA_CHECK_LAUNCH();
   unsigned long long c = 0;
   counter.download(&c, 1);

@@ -285,7 +285,7 @@ void project(const DeviceGaussians& g, const ViewParams& view, ProjectedDevice& 
       g.sh.data(),          g.sh_degree,         g.sh_coeffs(),      n,
       out.means2d.data(),   out.conics.data(),   out.depths.data(),  out.colors.data(),
       out.opacities.data(), out.clamped.data(),  out.radii.data(),   out.tiles_touched.data()};
-  project_kernel<<<detail::blocks_for(n), kThreads>>>(a, view);
+  RMGS_LAUNCH(project_kernel, detail::blocks_for(n), kThreads)(a, view);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 
@@ -311,7 +311,7 @@ void project_backward(const DeviceGaussians& g, const ViewParams& view, const Pr
                     grads.opacity.data(),
                     grads.sh.data(),
                     means2d};
-  project_backward_kernel<<<detail::blocks_for(n), kThreads>>>(a, view);
+  RMGS_LAUNCH(project_backward_kernel, detail::blocks_for(n), kThreads)(a, view);
   RMGS_CUDA_CHECK_LAUNCH();
 }
 

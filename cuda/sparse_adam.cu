@@ -113,7 +113,7 @@ AdamCounts sparse_adam_step(DeviceGaussians& params, const DeviceGaussians& grad
              update,
              config,
              state.counters.data()};
-  adam_kernel<<<blocks_for(n), kThreads>>>(a);
+  RMGS_LAUNCH(adam_kernel, blocks_for(n), kThreads)(a);
   RMGS_CUDA_CHECK_LAUNCH();
   const auto c = state.counters.to_host();
   stats.updated = std::size_t(c[0]);

@@ -93,9 +93,9 @@ void bin_tiles(const ProjectedDevice& proj, std::size_t n, const ViewParams& vie
   bins.keys_sorted.resize(m);
   bins.ids.resize(m);
   bins.ids_sorted.resize(m);
-  emit_keys_kernel<<<detail::blocks_for(n), kThreads>>>(
-      n, proj.means2d.data(), proj.radii.data(), proj.depths.data(), bins.offsets.data(),
-      proj.tiles_touched.data(), view.tiles_x, view.tiles_y, bins.keys.data(), bins.ids.data());
+  RMGS_LAUNCH(emit_keys_kernel, detail::blocks_for(n), kThreads)
+  (n, proj.means2d.data(), proj.radii.data(), proj.depths.data(), bins.offsets.data(),
+   proj.tiles_touched.data(), view.tiles_x, view.tiles_y, bins.keys.data(), bins.ids.data());
   RMGS_CUDA_CHECK_LAUNCH();
   // Only the bits in use: 32 of depth, and as many tile bits as the tile count needs.
   int tile_bits = 0;
@@ -110,8 +110,8 @@ void bin_tiles(const ProjectedDevice& proj, std::size_t n, const ViewParams& vie
   RMGS_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
       tmp, bytes, bins.keys.data(), bins.keys_sorted.data(), bins.ids.data(),
       bins.ids_sorted.data(), static_cast<int>(m), 0, end_bit));
-  tile_ranges_kernel<<<detail::blocks_for(m), kThreads>>>(m, bins.keys_sorted.data(),
-                                                          bins.ranges.data());
+  RMGS_LAUNCH(tile_ranges_kernel, detail::blocks_for(m), kThreads)
+  (m, bins.keys_sorted.data(), bins.ranges.data());
   RMGS_CUDA_CHECK_LAUNCH();
 }
 

@@ -17,8 +17,8 @@ PACKAGES=(
   libopencv-dnn-dev python3-onnx
   # simulator ray casting
   libembree-dev
-  # viewer HTTP/WebSocket
-  libboost-dev libboost-system-dev
+  # viewer HTTP/WebSocket; fibers of the CUDA emulation (cuda/emulation, tests)
+  libboost-dev libboost-system-dev libboost-context-dev
   # ROS1 bags (C++ reading/writing; Python for the interop test)
   librosbag-dev libsensor-msgs-dev pluginlib-dev libclass-loader-dev
   python3-rosbag python3-sensor-msgs

@@ -5,8 +5,12 @@ include(GoogleTest)
 get_filename_component(RMGS_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 
 # One GoogleTest executable per folder, from every test_*.cpp in it.
+# NAME: the executable's suffix and the tests' prefix (default: the folder).
 function(rmgs_test_folder folder)
-  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "NAME" "LIBS" ${ARGN})
+  if(NOT T_NAME)
+    set(T_NAME ${folder})
+  endif()
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
   if(NOT srcs)
     return()
@@ -17,7 +21,7 @@ function(rmgs_test_folder folder)
       return()
     endif()
   endforeach()
-  set(name test_${folder})
+  set(name test_${T_NAME})
   add_executable(${name} ${srcs})
   target_compile_options(${name} PRIVATE ${RMGS_WARNINGS})
   target_compile_definitions(${name} PRIVATE
@@ -26,7 +30,7 @@ function(rmgs_test_folder folder)
     RMGS_BINARY_DIR="${PROJECT_BINARY_DIR}")
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} TEST_PREFIX "${folder}." DISCOVERY_TIMEOUT 60
+  gtest_discover_tests(${name} TEST_PREFIX "${T_NAME}." DISCOVERY_TIMEOUT 60
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endfunction()
 
@@ -46,6 +50,11 @@ rmgs_test_folder(service LIBS rmgs_service rmgs_render_backends opencv_core open
 rmgs_test_folder(client LIBS rmgs_client rmgs_bag)  # against an in-process fake server
 if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
   rmgs_test_folder(cuda LIBS rmgs_render_backends)
+endif()
+# The same tests on the CPU emulation of CUDA (cuda/emulation): GPU or not, they run.
+if(TARGET rmgs_cuda_emulated)
+  rmgs_test_folder(cuda NAME cuda_emulated LIBS rmgs_render_backends_emulated)
+  rmgs_test_folder(cuda_emulation LIBS rmgs_cuda_emulated)  # the emulator's own rules
 endif()
 
 # End to end: the simulator's bag opened by ROS's own Python rosbag (FAST-LIVO2 names,

@@ -91,9 +91,12 @@ render::TrainingView make_view(const render::Camera& cam, const map::Gaussians& 
   v.depth.resize(img.depth.size());
   for (std::size_t p = 0; p < img.depth.size(); ++p)
     v.depth[p] = img.normalized_depth(p);
+  // A band of unsupervised columns. (Scattered single pixels would not do: the erosion of
+  // the support mask, radius 2, would then leave no pixel supervised.)
   v.mask.assign(img.alpha.size(), 1);
-  for (std::size_t p = 0; p < v.mask.size(); p += 7)
-    v.mask[p] = 0;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = cam.width / 4; x < cam.width / 4 + 6; ++x)
+      v.mask[std::size_t(y) * cam.width + x] = 0;
   return v;
 }
 
@@ -113,6 +116,7 @@ TEST(CudaBackend, TrainStepMatchesCpu) {
     const render::TrainStepStats b = cpu->train_step({&v1, &v2});
     EXPECT_EQ(a.views, b.views);
     EXPECT_NEAR(a.loss, b.loss, 1e-4 * std::abs(b.loss) + 1e-6) << "step " << step;
+    EXPECT_GT(b.masked_pixels, 0u);
     EXPECT_GT(b.loss, 0.0);
     EXPECT_NEAR(double(a.masked_pixels), double(b.masked_pixels), 2 + 0.002 * b.masked_pixels);
     EXPECT_NEAR(double(a.visible), double(b.visible), 1 + 0.01 * b.visible);
