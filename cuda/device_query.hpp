@@ -22,4 +22,12 @@ std::vector<DeviceInfo> list_devices();
 // The runtime's reason when list_devices() is empty (e.g. "no CUDA-capable device").
 std::string no_device_reason();
 
+// The oldest compute capability this build has GPU code for (major * 10 + minor; from
+// RMGS_CUDA_ARCHITECTURES, cuda/sources.cmake); 0 when the list names no number ("native").
+int min_compute_capability();
+
+// "" when device 0, the one the backend uses, can run this build's kernels; else why not
+// (no device with the runtime's words, or a compute capability below the build's).
+std::string unusable_reason();
+
 }  // namespace rmgs::cuda

@@ -32,7 +32,8 @@ add_library(rmgs_cuda_emulated
 # BEFORE: the emulation's cuda_runtime.h and cub/cub.cuh, never a toolkit's.
 target_include_directories(rmgs_cuda_emulated BEFORE PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(rmgs_cuda_emulated PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(rmgs_cuda_emulated PUBLIC RMGS_CUDA_EMULATION=1)
+target_compile_definitions(rmgs_cuda_emulated PUBLIC RMGS_CUDA_EMULATION=1
+  PRIVATE RMGS_CUDA_MIN_COMPUTE=${RMGS_CUDA_MIN_COMPUTE})
 target_compile_options(rmgs_cuda_emulated PRIVATE ${RMGS_WARNINGS})
 target_link_libraries(rmgs_cuda_emulated PUBLIC rmgs_render rmgs_map rmgs_core Boost::context)
 

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstring>
 #include <map>
 
 namespace rmgs::cuda::emulation {
@@ -60,8 +61,12 @@ void* device_allocate(std::size_t bytes) {
   if (base == MAP_FAILED) return nullptr;
   char* b = static_cast<char*>(base);
   Allocation a{b, payload + page, payload, bytes};
-  if (g_access_depth > 0) protect(a, true);
   char* ptr = b + payload - rounded;
+  // cudaMalloc's contents are undefined (on a GPU often a previous user's data): all-ones
+  // bytes make a read before the first write visible (NaN floats, out-of-range indices).
+  protect(a, true);
+  std::memset(ptr, 0xff, rounded);
+  if (g_access_depth == 0) protect(a, false);
   table().emplace(reinterpret_cast<std::uintptr_t>(ptr), a);
   return ptr;
 }

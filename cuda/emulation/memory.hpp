@@ -16,7 +16,8 @@ namespace rmgs::cuda::emulation {
 // kernels' __shared__ statics, the thread indices) serves one caller at a time.
 std::recursive_mutex& runtime_mutex();
 
-// nullptr when the mapping fails. bytes > 0.
+// nullptr when the mapping fails. bytes > 0. The contents are all-ones bytes, not zeros, so
+// that a kernel reading memory nobody wrote shows it.
 void* device_allocate(std::size_t bytes);
 // False when ptr is not the start of a live allocation.
 bool device_free(void* ptr);

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -57,9 +58,18 @@ cudaError_t cudaGetDeviceProperties(cudaDeviceProp* prop, int device) {
                 "device " + std::to_string(device) + " (the emulator has device 0 only)");
   *prop = cudaDeviceProp{};
   std::snprintf(prop->name, sizeof prop->name, "RMGS CUDA emulation on the CPU");
-  // The compute capability the kernels are built for (sm_90), so the backend accepts it.
+  // 9.0 (an H100's), or RMGS_CUDA_EMULATION_CC="major.minor" to try the backend's
+  // device check with another.
   prop->major = 9;
   prop->minor = 0;
+  if (const char* cc = std::getenv("RMGS_CUDA_EMULATION_CC")) {
+    int major = 0, minor = 0;
+    if (std::sscanf(cc, "%d.%d", &major, &minor) != 2 || major < 1 || minor < 0 || minor > 9)
+      return fail(cudaErrorInvalidDevice, "cudaGetDeviceProperties",
+                  std::string("RMGS_CUDA_EMULATION_CC='") + cc + "' is not major.minor");
+    prop->major = major;
+    prop->minor = minor;
+  }
   prop->totalGlobalMem = std::size_t(16) << 30;
   prop->multiProcessorCount = 1;
   prop->warpSize = 32;

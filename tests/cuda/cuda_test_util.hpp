@@ -18,12 +18,8 @@ namespace rmgs::cuda::test {
 
 // Empty when the CUDA backend can run here, else why not.
 inline std::string gpu_missing() {
-  const auto devices = list_devices();
-  if (devices.empty()) return "no GPU: " + no_device_reason();
-  if (devices.front().compute_major < 9)
-    return "device 0 is compute capability " + std::to_string(devices.front().compute_major) +
-           ".x; the kernels are built for 9.0";
-  return "";
+  const std::string why = unusable_reason();
+  return why.empty() ? "" : "no usable GPU: " + why;
 }
 
 // First statement of every test that needs a GPU.

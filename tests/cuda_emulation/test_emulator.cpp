@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cub/cub.cuh"
+#include "cuda/device_query.hpp"
 #include "cuda/emulation/device.hpp"
 
 namespace {
@@ -185,6 +186,8 @@ TEST(CudaEmulation, LaunchConfigurationIsChecked) {
 
 TEST(CudaEmulation, CopiesAndFreesAreChecked) {
   Device<float> buf(10);
+  for (float v : buf.get())  // undefined contents read as NaN, never as a plausible 0
+    EXPECT_TRUE(std::isnan(v));
   std::vector<float> host(20, 1.f);
   EXPECT_EQ(cudaMemcpy(buf.p, host.data(), 11 * sizeof(float), cudaMemcpyHostToDevice),
             cudaErrorInvalidValue);
@@ -296,6 +299,17 @@ TEST(CudaEmulation, AtomicsAccumulateOverTheGrid) {
   EXPECT_EQ(f.get()[0], 0.5f * 7 * 96);
   EXPECT_EQ(c.get()[0], 7ull * 96);
   EXPECT_EQ(m.get()[0], 7 * 96 - 1);
+}
+
+TEST(CudaEmulation, DeviceCheckNamesATooOldComputeCapability) {
+  ASSERT_GT(rmgs::cuda::min_compute_capability(), 0);
+  EXPECT_EQ(rmgs::cuda::unusable_reason(), "");  // the emulated device is 9.0
+  setenv("RMGS_CUDA_EMULATION_CC", "7.0", 1);
+  const std::string why = rmgs::cuda::unusable_reason();
+  unsetenv("RMGS_CUDA_EMULATION_CC");
+  EXPECT_NE(why.find("compute capability 7.0; this build has GPU code for"), std::string::npos)
+      << why;
+  EXPECT_EQ(rmgs::cuda::unusable_reason(), "");
 }
 
 }  // namespace
