@@ -49,11 +49,11 @@ rmgs_test_folder(viewer LIBS rmgs_viewer)  # a fake Catalog; loopback HTTP + Web
 rmgs_test_folder(service LIBS rmgs_service rmgs_render_backends opencv_core opencv_imgcodecs)
 rmgs_test_folder(client LIBS rmgs_client rmgs_bag)  # against an in-process fake server
 if(TARGET rmgs_cuda)  # via the whole-archive target, so "cuda" is registered
-  rmgs_test_folder(cuda LIBS rmgs_render_backends)
+  rmgs_test_folder(cuda LIBS rmgs_render_backends rmgs_storage)  # storage: the real PLY
 endif()
 # The same tests on the CPU emulation of CUDA (cuda/emulation): GPU or not, they run.
 if(TARGET rmgs_cuda_emulated)
-  rmgs_test_folder(cuda NAME cuda_emulated LIBS rmgs_render_backends_emulated)
+  rmgs_test_folder(cuda NAME cuda_emulated LIBS rmgs_render_backends_emulated rmgs_storage)
   rmgs_test_folder(cuda_emulation LIBS rmgs_cuda_emulated)  # the emulator's own rules
 endif()
 
