@@ -1,6 +1,6 @@
 // The CUDA Backend's state operations and training step against the CPU backend: add /
-// snapshot / segment_ids round trips, remove, transform_segment, frozen segments, and one
-// train_step from the same state (loss, counts, parameters).
+// snapshot / segment_ids round trips, remove, transform_segment, frozen segments, train
+// steps from the same state (loss, counts, parameters), also with edits between them.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -100,6 +100,34 @@ render::TrainingView make_view(const render::Camera& cam, const map::Gaussians& 
   return v;
 }
 
+// After `steps` Adam steps from the same state: each step moves a parameter by about ±lr
+// wherever its gradient is not ~0, so the backends agree to rounding except where a tiny
+// gradient's sign differs (a flip moves it by up to 2 lr in that step).
+void expect_trained_alike(const map::Gaussians& a, const map::Gaussians& b,
+                          const render::AdamConfig& A, int steps, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  std::size_t total = 0, off = 0;
+  const auto check = [&](const float* x, const float* y, std::size_t n, float lr,
+                         const char* name) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const float d = std::abs(x[i] - y[i]);
+      ASSERT_LE(d, (2.f * steps + 0.02f) * lr + 1e-5f * (1 + std::abs(y[i])))
+          << what << " " << name << "[" << i << "]";
+      off += d > 0.05f * lr + 1e-6f * (1 + std::abs(y[i]));
+      ++total;
+    }
+  };
+  check(a.means.data()->data(), b.means.data()->data(), 3 * a.size(), A.lr_means, "means");
+  check(a.log_scales.data()->data(), b.log_scales.data()->data(), 3 * a.size(), A.lr_log_scales,
+        "log_scales");
+  check(a.rotations.data()->data(), b.rotations.data()->data(), 4 * a.size(), A.lr_rotations,
+        "rotations");
+  check(a.opacity_logits.data(), b.opacity_logits.data(), a.size(), A.lr_opacity, "opacity");
+  check(a.sh.data(), b.sh.data(), a.sh.size(), A.lr_sh_dc, "sh");
+  EXPECT_LT(double(off), 0.02 * double(total))
+      << what << ": " << off << " of " << total << " values differ";
+}
+
 TEST(CudaBackend, TrainStepMatchesCpu) {
   RMGS_REQUIRE_GPU();
   const render::Camera cam1 = render::test::make_camera(96, 72),
@@ -123,28 +151,68 @@ TEST(CudaBackend, TrainStepMatchesCpu) {
     EXPECT_NEAR(double(a.updated), double(b.updated), 1 + 0.01 * b.updated);
     EXPECT_GT(b.updated, 0u);
   }
-  // Adam's first steps are ±lr wherever the gradient is not ~0, so the parameters agree
-  // to rounding except where a tiny gradient's sign differs (a flip moves by 2 lr).
-  const map::Gaussians a = gpu->snapshot(), b = cpu->snapshot();
-  const render::AdamConfig& A = cfg.training.adam;
-  std::size_t total = 0, off = 0;
-  const auto check = [&](const float* x, const float* y, std::size_t n, float lr,
-                         const char* name) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const float d = std::abs(x[i] - y[i]);
-      ASSERT_LE(d, 4.02f * lr + 1e-5f * (1 + std::abs(y[i]))) << name << "[" << i << "]";
-      off += d > 0.05f * lr + 1e-6f * (1 + std::abs(y[i]));
-      ++total;
-    }
+  expect_trained_alike(gpu->snapshot(), cpu->snapshot(), cfg.training.adam, 2, "two steps");
+}
+
+// The optimizer state follows its Gaussians through remove, add and transform between
+// steps, and frozen segments keep theirs: a wrong compaction of the Adam moments or step
+// counts would show in the steps after the edit.
+TEST(CudaBackend, EditsBetweenTrainStepsKeepTheOptimizerStateAsTheCpu) {
+  RMGS_REQUIRE_GPU();
+  const render::Camera cam1 = render::test::make_camera(80, 60),
+                       cam2 = render::test::make_camera(72, 54);
+  const map::Gaussians g = scene(cam1, 250, 2, 51), extra = scene(cam1, 80, 2, 52);
+  render::BackendConfig cfg;
+  cfg.training.support_alpha = 0.3;
+  auto gpu = make("cuda", cfg), cpu = make("cpu", cfg);
+  const render::TrainingView v1 = make_view(cam1, g, 3), v2 = make_view(cam2, g, 4);
+  // The first steps see a narrow strip only: Gaussians outside it keep step count 0, so a
+  // count that does not follow its Gaussian changes the later steps' bias correction.
+  const render::TrainingView strip = make_view(render::test::make_camera(24, 60, 80), g, 5);
+  const auto both = [&](const auto& f) {
+    f(*gpu);
+    f(*cpu);
   };
-  check(a.means.data()->data(), b.means.data()->data(), 3 * a.size(), A.lr_means, "means");
-  check(a.log_scales.data()->data(), b.log_scales.data()->data(), 3 * a.size(), A.lr_log_scales,
-        "log_scales");
-  check(a.rotations.data()->data(), b.rotations.data()->data(), 4 * a.size(), A.lr_rotations,
-        "rotations");
-  check(a.opacity_logits.data(), b.opacity_logits.data(), a.size(), A.lr_opacity, "opacity");
-  check(a.sh.data(), b.sh.data(), a.sh.size(), A.lr_sh_dc, "sh");
-  EXPECT_LT(double(off), 0.02 * double(total)) << off << " of " << total << " values differ";
+  both([&](render::Backend& b) { b.add(g, 0); });
+  int steps = 0;
+  const auto step = [&](const std::string& what, bool narrow = false) {
+    const std::vector<const render::TrainingView*> views =
+        narrow ? std::vector<const render::TrainingView*>{&strip}
+               : std::vector<const render::TrainingView*>{&v1, &v2};
+    const render::TrainStepStats a = gpu->train_step(views);
+    const render::TrainStepStats b = cpu->train_step(views);
+    ++steps;
+    EXPECT_NEAR(a.loss, b.loss, 1e-3 * std::abs(b.loss) + 1e-6) << what;
+    EXPECT_NEAR(double(a.updated), double(b.updated), 1 + 0.01 * b.updated) << what;
+    EXPECT_GT(b.updated, 0u) << what;
+  };
+  step("step 1", true);
+  step("step 2", true);
+  std::mt19937 rng(9);
+  std::vector<std::uint8_t> rm(gpu->size());
+  for (auto& r : rm)
+    r = rng() % 4 == 0;
+  both([&](render::Backend& b) {
+    b.remove(rm);
+    b.add(extra, 1);  // fresh Adam state
+    b.transform_segment(
+        1, core::SE3(core::SO3::exp(core::Vec3(0.02, -0.01, 0.03)), core::Vec3(0.01, 0.02, -0.01)));
+    b.set_segment_frozen(0, true);
+  });
+  EXPECT_EQ(gpu->segment_ids(), cpu->segment_ids());
+  const map::Gaussians before = gpu->snapshot();
+  step("step 3, segment 0 frozen");
+  const map::Gaussians after = gpu->snapshot();
+  const std::vector<std::uint32_t> ids = gpu->segment_ids();
+  for (std::size_t i = 0; i < after.size(); ++i)
+    if (ids[i] == 0) {
+      ASSERT_EQ(after.means[i], before.means[i]) << "frozen Gaussian " << i;
+    }
+  both([&](render::Backend& b) { b.set_segment_frozen(0, false); });
+  step("step 4");
+  step("step 5");
+  expect_trained_alike(gpu->snapshot(), cpu->snapshot(), cfg.training.adam, steps,
+                       "after edits and five steps");
 }
 
 TEST(CudaBackend, FrozenSegmentsRenderButDoNotMove) {
