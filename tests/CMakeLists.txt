@@ -55,6 +55,20 @@ endif()
 if(TARGET rmgs_cuda_emulated)
   rmgs_test_folder(cuda NAME cuda_emulated LIBS rmgs_render_backends_emulated rmgs_storage)
   rmgs_test_folder(cuda_emulation LIBS rmgs_cuda_emulated)  # the emulator's own rules
+  # rmgs-bench-raster's --backend cuda path, as cuda/check.sh runs it on a GPU: the table
+  # row and the RMGS_CUDA_TIMING line that check.sh reads, on a small scene.
+  if(RMGS_BUILD_BENCH)
+    add_executable(bench_raster_emulated ${PROJECT_SOURCE_DIR}/bench/bench_raster.cpp)
+    target_compile_options(bench_raster_emulated PRIVATE ${RMGS_WARNINGS})
+    target_link_libraries(bench_raster_emulated PRIVATE rmgs_sim rmgs_bag
+      rmgs_render_backends_emulated rmgs_storage)
+    set_target_properties(bench_raster_emulated PROPERTIES
+      RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+    add_test(NAME cuda_emulated.bench_raster_cuda_path
+      COMMAND sh -c "out=$(RMGS_CUDA_TIMING=1 \"$0\" --backend cuda --counts 2000 --sizes 64x48 --repeat 1 2>&1) || { echo \"$out\"; exit 1; }; echo \"$out\"; echo \"$out\" | grep -q '^| 2000 | 64x48 |' && echo \"$out\" | grep -Eq 'render_gradients n=2000 image=64x48 device_ms=[0-9.]+'"
+        $<TARGET_FILE:bench_raster_emulated>)
+    set_tests_properties(cuda_emulated.bench_raster_cuda_path PROPERTIES TIMEOUT 300)
+  endif()
 endif()
 
 # End to end: the simulator's bag opened by ROS's own Python rosbag (FAST-LIVO2 names,
