@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,25 @@ inline map::Gaussians scene(const render::Camera& cam, int n, int sh_degree, uns
   sp.n = n;
   sp.sh_degree = sh_degree;
   return render::test::random_scene(cam, sp, seed).cast<float>();
+}
+
+// A random loss gradient on every image of a w x h render: U(-1, 1) on RGB, 0.3 U on
+// depth, 0.5 U on alpha.
+inline render::ImageGrads random_image_grads(int w, int h, unsigned seed) {
+  const std::size_t npix = std::size_t(w) * h;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> U(-1.f, 1.f);
+  render::ImageGrads dL;
+  dL.rgb.resize(3 * npix);
+  dL.depth.resize(npix);
+  dL.alpha.resize(npix);
+  for (auto& v : dL.rgb)
+    v = U(rng);
+  for (auto& v : dL.depth)
+    v = 0.3f * U(rng);
+  for (auto& v : dL.alpha)
+    v = 0.5f * U(rng);
+  return dL;
 }
 
 inline double mean_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {

@@ -87,19 +87,7 @@ TEST(CudaRasterizer, GradientsMatchCpu) {
     auto gpu = make("cuda", cfg), cpu = make("cpu", cfg);
     gpu->add(g, 0);
     cpu->add(g, 0);
-    const std::size_t npix = std::size_t(c.width) * c.height;
-    std::mt19937 rng(c.seed);
-    std::uniform_real_distribution<float> U(-1.f, 1.f);
-    render::ImageGrads dL;
-    dL.rgb.resize(3 * npix);
-    dL.depth.resize(npix);
-    dL.alpha.resize(npix);
-    for (auto& v : dL.rgb)
-      v = U(rng);
-    for (auto& v : dL.depth)
-      v = 0.3f * U(rng);
-    for (auto& v : dL.alpha)
-      v = 0.5f * U(rng);
+    const render::ImageGrads dL = random_image_grads(c.width, c.height, c.seed);
     render::RenderImages ia, ib;
     const render::GaussianGrads a = grads_of(*gpu, cam, dL, &ia);
     const render::GaussianGrads b = grads_of(*cpu, cam, dL, &ib);

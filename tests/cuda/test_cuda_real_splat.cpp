@@ -29,14 +29,7 @@ render::Camera around(const map::Gaussians& g, int k, int n, int w, int h) {
       centre +
       2.2 * radius *
           Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
-  render::Camera c;
-  c.width = w;
-  c.height = h;
-  c.fx = c.fy = 0.9 * w;
-  c.cx = 0.5 * (w - 1);
-  c.cy = 0.5 * (h - 1);
-  c.T_camera_world = render::look_at(eye, centre);
-  return c;
+  return render::test::look_at_camera(eye, centre, w, h);
 }
 
 TEST(CudaRealSplat, DonutRendersAndDifferentiatesAsTheCpu) {
@@ -62,19 +55,7 @@ TEST(CudaRealSplat, DonutRendersAndDifferentiatesAsTheCpu) {
     // Gradients at 64x48 (the emulated backward is slow): a random loss gradient on every
     // image, compared per parameter type.
     const render::Camera cam = around(g, k, 3, 64, 48);
-    const std::size_t npix = 64 * 48;
-    std::mt19937 rng(40 + k);
-    std::uniform_real_distribution<float> U(-1.f, 1.f);
-    render::ImageGrads dL;
-    dL.rgb.resize(3 * npix);
-    dL.depth.resize(npix);
-    dL.alpha.resize(npix);
-    for (auto& v : dL.rgb)
-      v = U(rng);
-    for (auto& v : dL.depth)
-      v = 0.3f * U(rng);
-    for (auto& v : dL.alpha)
-      v = 0.5f * U(rng);
+    const render::ImageGrads dL = random_image_grads(64, 48, 40 + k);
     render::GaussianGrads ga, gb;
     gpu->render_gradients(cam, dL, ga, nullptr);
     cpu->render_gradients(cam, dL, gb, nullptr);

@@ -30,6 +30,20 @@ inline Camera make_camera(int w, int h, double f = 0) {
   return cam;
 }
 
+// A pinhole camera at `eye` looking at `target` (render::look_at): focal 0.9 w pixels,
+// principal point at the image centre.
+inline Camera look_at_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int w,
+                             int h) {
+  Camera c;
+  c.width = w;
+  c.height = h;
+  c.fx = c.fy = 0.9 * w;
+  c.cx = 0.5 * (w - 1);
+  c.cy = 0.5 * (h - 1);
+  c.T_camera_world = look_at(eye, target);
+  return c;
+}
+
 struct SceneParams {
   int n = 12;
   int sh_degree = 3;

@@ -6,23 +6,13 @@
 #include <filesystem>
 #include <fstream>
 
+#include "../render/test_rasterizer_scenes.hpp"
 #include "gaussian_ply_test_util.hpp"
 #include "render/backend.hpp"
 #include "storage/gaussian_ply.hpp"
 
 namespace rmgs::storage {
 namespace {
-
-render::Camera view(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int w, int h) {
-  render::Camera c;
-  c.width = w;
-  c.height = h;
-  c.fx = c.fy = 0.9 * w;
-  c.cx = 0.5 * (w - 1);
-  c.cy = 0.5 * (h - 1);
-  c.T_camera_world = render::look_at(eye, target);
-  return c;
-}
 
 void write_ppm(const std::string& path, const render::RenderImages& img) {
   std::ofstream f(path, std::ios::binary);
@@ -52,7 +42,8 @@ TEST(DonutRender, RendersAPlausibleObjectFromAllAround) {
         centre +
         2.2 * radius *
             Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
-    const render::RenderImages img = backend->render(view(eye, centre, 160, 120));
+    const render::RenderImages img =
+        backend->render(render::test::look_at_camera(eye, centre, 160, 120));
     write_ppm(out_dir + "/view" + std::to_string(k) + ".ppm", img);
     std::size_t covered = 0;
     double sum = 0, sum2 = 0;
