@@ -112,6 +112,40 @@ TEST(CudaRasterizer, GradientsMatchCpu) {
   }
 }
 
+// Nearly opaque, thin and needle-like Gaussians, many layers deep: the alpha clamp at 0.99
+// (flat in opacity and falloff), pixels that stop at T < 1e-4 (the backward starts from
+// each pixel's last used entry), and conics of 100:1 aspect.
+TEST(CudaRasterizer, OpaqueThinLayersMatchCpu) {
+  RMGS_REQUIRE_GPU();
+  const render::Camera cam = render::test::make_camera(96, 80);
+  render::test::SceneParams sp;
+  sp.n = 900;
+  sp.sh_degree = 2;
+  sp.scale_min = 0.004;
+  sp.scale_max = 0.4;
+  sp.opacity_min = 0.9;
+  sp.opacity_max = 0.9995;
+  const map::Gaussians g = render::test::random_scene(cam, sp, 12).cast<float>();
+  auto gpu = make("cuda"), cpu = make("cpu");
+  gpu->add(g, 0);
+  cpu->add(g, 0);
+  const render::ImageGrads dL = random_image_grads(96, 80, 13);
+  render::RenderImages ia, ib;
+  const render::GaussianGrads a = grads_of(*gpu, cam, dL, &ia);
+  const render::GaussianGrads b = grads_of(*cpu, cam, dL, &ib);
+  expect_images_match(ia, ib, "opaque thin layers");
+  std::size_t stopped = 0;  // pixels that ended on the transmittance threshold
+  for (float al : ib.alpha)
+    stopped += al > 0.999f;
+  EXPECT_GT(stopped, ib.alpha.size() / 4) << "the scene must be opaque";
+  EXPECT_LT(rel_err(a.params.means, b.params.means), 1e-3) << "means";
+  EXPECT_LT(rel_err(a.params.log_scales, b.params.log_scales), 1e-3) << "log_scales";
+  EXPECT_LT(rel_err(a.params.rotations, b.params.rotations), 1e-3) << "rotations";
+  EXPECT_LT(rel_err(a.params.opacity_logits, b.params.opacity_logits), 1e-3) << "opacity";
+  EXPECT_LT(rel_err(a.params.sh, b.params.sh), 1e-3) << "sh";
+  EXPECT_LT(rel_err(a.means2d, b.means2d), 1e-3) << "means2d";
+}
+
 TEST(CudaRasterizer, DeterministicModeIsBitReproducibleAndMatchesCpu) {
   RMGS_REQUIRE_GPU();
   const render::Camera cam = render::test::make_camera(150, 110);
