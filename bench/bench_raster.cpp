@@ -10,7 +10,6 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -140,17 +139,6 @@ map::Gaussians resized(const map::Gaussians& base, std::size_t n) {
   return out;
 }
 
-// n of g's Gaussians, spread evenly over its order (g.size() >= n).
-map::Gaussians exactly(map::Gaussians g, std::size_t n) {
-  const std::size_t m = g.size();
-  if (m == n) return g;
-  std::vector<std::uint8_t> keep(m, 0);
-  for (std::size_t i = 0; i < m; ++i)  // index i is kept when floor(i n / m) steps up
-    keep[i] = (i + 1) * n / m > i * n / m;
-  g.keep_if(keep);
-  return g;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -224,22 +212,9 @@ int main(int argc, char** argv) {
       p.views = 10;
       p.t_begin_s = 11.5;
       p.t_end_s = 12.0;
-      const auto sample = [&] {
-        return sim::sample_scene_gaussians(*campus->caster, campus->traj,
-                                           campus->preset.camera.intrinsics,
-                                           campus->preset.T_imu_camera, p);
-      };
-      // Rays into the sky hit nothing (about 11 % here), so ask for more in proportion and
-      // keep exactly n, spread evenly over the sample: a row must mean its count.
-      map::Gaussians g = sample();
-      if (g.size() < n && g.size() > 0) {
-        p.count = std::size_t(double(n) * double(n) / double(g.size()) * 1.02) + 16;
-        g = sample();
-      }
-      if (g.size() < n)
-        throw std::runtime_error("the campus gave " + std::to_string(g.size()) + " of " +
-                                 std::to_string(n) + " Gaussians");
-      return exactly(std::move(g), n);
+      return sim::sample_scene_gaussians(*campus->caster, campus->traj,
+                                         campus->preset.camera.intrinsics,
+                                         campus->preset.T_imu_camera, p);
     };
     const std::string kernels = o.backend == "cpu"
                                     ? std::string(" (") +

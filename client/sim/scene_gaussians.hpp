@@ -13,7 +13,7 @@
 namespace rmgs::sim {
 
 struct SceneGaussianParams {
-  std::size_t count = 100000;  // Gaussians in total (fewer if rays miss)
+  std::size_t count = 100000;  // Gaussians in total (fewer only if a view sees nothing)
   int views = 40;              // viewpoints spread evenly over [t_begin_s, t_end_s]
   double t_begin_s = 0;        // trajectory time of the first view
   double t_end_s = 30;         // and of the last
@@ -23,10 +23,11 @@ struct SceneGaussianParams {
   std::uint64_t seed = 7;
 };
 
-// Casts `count` rays through random pixels of the camera at `views` poses along the
-// trajectory (camera pose = T_world_imu(t) · T_imu_camera) and puts one flat Gaussian at each
-// hit: mean on the surface (world frame), thin along the normal, tangent size matched to
-// the ray spacing so neighbours overlap, DC colour from the surface albedo.
+// Casts rays through random pixels of the camera at `views` poses along the trajectory
+// (camera pose = T_world_imu(t) · T_imu_camera) until each view has count / views hits
+// (rays that miss are cast again), and puts one flat Gaussian at each hit: mean on the
+// surface (world frame), thin along the normal, tangent size matched to the sample spacing
+// so neighbours overlap, DC colour from the surface albedo.
 map::Gaussians sample_scene_gaussians(const RayCaster& caster, const Trajectory& trajectory,
                                       const sensors::CameraIntrinsics& camera,
                                       const core::SE3& T_imu_camera,

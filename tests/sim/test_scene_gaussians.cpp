@@ -19,7 +19,7 @@ TEST(SceneGaussians, FlatGaussiansOnTheSurfacesSeenAlongTheTrajectory) {
   p.views = 6;
   const map::Gaussians g =
       sample_scene_gaussians(caster, traj, preset.camera.intrinsics, preset.T_imu_camera, p);
-  ASSERT_GT(g.size(), 2500u) << "most camera rays hit something within 60 m";
+  ASSERT_EQ(g.size(), 3000u) << "rays that miss are cast again";
   g.check_consistent();
   EXPECT_EQ(g.sh_degree, 3);
   const core::SE3& T_scene_world = traj.T_scene_world();
