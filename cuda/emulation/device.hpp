@@ -17,8 +17,6 @@
 
 #define __global__
 #define __device__
-#define __host__
-#define __forceinline__ inline
 // A block's threads share the kernel's statics: blocks run one at a time (grid.hpp).
 #define __shared__ static
 #define __launch_bounds__(...)
@@ -32,30 +30,15 @@ extern uint3 threadIdx;
 extern uint3 blockIdx;
 extern dim3 blockDim;
 extern dim3 gridDim;
-constexpr int warpSize = 32;
 
 inline int min(int a, int b) {
   return a < b ? a : b;
-}
-inline int max(int a, int b) {
-  return a > b ? a : b;
-}
-inline unsigned min(unsigned a, unsigned b) {
-  return a < b ? a : b;
-}
-inline unsigned max(unsigned a, unsigned b) {
-  return a > b ? a : b;
 }
 
 inline unsigned __float_as_uint(float f) {
   unsigned u;
   std::memcpy(&u, &f, sizeof u);
   return u;
-}
-inline float __uint_as_float(unsigned u) {
-  float f;
-  std::memcpy(&f, &u, sizeof f);
-  return f;
 }
 inline int __popc(unsigned v) {
   return __builtin_popcount(v);

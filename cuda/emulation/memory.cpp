@@ -84,10 +84,6 @@ bool is_device_pointer(const void* ptr) {
   return find(ptr, nullptr) != nullptr;
 }
 
-bool is_device_range(const void* ptr, std::size_t bytes) {
-  return check_device_range(ptr, bytes, "").empty();
-}
-
 std::string check_device_range(const void* ptr, std::size_t bytes, const char* what) {
   if (bytes == 0) return "";  // nothing is accessed
   std::uintptr_t start = 0;

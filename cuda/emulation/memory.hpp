@@ -22,8 +22,6 @@ void* device_allocate(std::size_t bytes);
 // False when ptr is not the start of a live allocation.
 bool device_free(void* ptr);
 
-// True when [ptr, ptr + bytes) lies in one live allocation (always for bytes == 0).
-bool is_device_range(const void* ptr, std::size_t bytes);
 // True when ptr points into any live allocation.
 bool is_device_pointer(const void* ptr);
 // "" when [ptr, ptr + bytes) lies in one live allocation (or bytes == 0), else what is wrong with

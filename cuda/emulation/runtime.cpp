@@ -72,8 +72,6 @@ cudaError_t cudaGetDeviceProperties(cudaDeviceProp* prop, int device) {
   }
   prop->totalGlobalMem = std::size_t(16) << 30;
   prop->multiProcessorCount = 1;
-  prop->warpSize = 32;
-  prop->maxThreadsPerBlock = 1024;
   return cudaSuccess;
 }
 
@@ -82,10 +80,6 @@ cudaError_t cudaSetDevice(int device) {
     return fail(cudaErrorInvalidDevice, "cudaSetDevice", "device " + std::to_string(device));
   return cudaSuccess;
 }
-
-cudaError_t cudaDeviceSynchronize() {
-  return cudaSuccess;
-}  // everything is synchronous
 
 cudaError_t cudaMalloc(void** ptr, std::size_t bytes) {
   const Lock lock(runtime_mutex());
@@ -110,10 +104,9 @@ cudaError_t cudaMemcpy(void* dst, const void* src, std::size_t bytes, cudaMemcpy
   const Lock lock(runtime_mutex());
   if (bytes == 0) return cudaSuccess;
   if (!dst || !src) return fail(cudaErrorInvalidValue, "cudaMemcpy", "null pointer");
-  if (kind == cudaMemcpyDefault)
-    kind = is_device_pointer(dst)
-               ? (is_device_pointer(src) ? cudaMemcpyDeviceToDevice : cudaMemcpyHostToDevice)
-               : (is_device_pointer(src) ? cudaMemcpyDeviceToHost : cudaMemcpyHostToHost);
+  if (kind != cudaMemcpyHostToDevice && kind != cudaMemcpyDeviceToHost &&
+      kind != cudaMemcpyDeviceToDevice)
+    return fail(cudaErrorInvalidValue, "cudaMemcpy", "kind " + std::to_string(int(kind)));
   const bool dst_dev = kind == cudaMemcpyHostToDevice || kind == cudaMemcpyDeviceToDevice;
   const bool src_dev = kind == cudaMemcpyDeviceToHost || kind == cudaMemcpyDeviceToDevice;
   std::string why;
@@ -145,10 +138,6 @@ cudaError_t cudaGetLastError() {
   const cudaError_t e = g_last;
   g_last = cudaSuccess;
   return e;
-}
-
-cudaError_t cudaPeekAtLastError() {
-  return g_last;
 }
 
 const char* cudaGetErrorName(cudaError_t e) {

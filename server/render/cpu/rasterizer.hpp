@@ -45,8 +45,11 @@ struct ForwardState {
   std::vector<std::uint32_t> n_taken;    // per pixel: list entries up to the last one used
   // Working memory, kept so that the next render with this state reuses it.
   BinScratch bin_scratch;
-  std::vector<std::uint8_t> used;       // per list slot (TileBins::slots): some pixel took it
-  std::vector<std::uint8_t> entry_hit;  // the same per list entry, in tile order
+  // Some pixel took the entry: per list slot (TileBins::slots, Gaussian-major, so each
+  // Gaussian's visible flag reads its own contiguous run, with no write race), and per list
+  // entry in tile order (what the backward walks).
+  std::vector<std::uint8_t> used;
+  std::vector<std::uint8_t> entry_hit;
 };
 
 // Buffers of the backward pass, kept by a caller that renders repeatedly so that each pass

@@ -24,9 +24,6 @@ RMGS_SIMD_INLINE I iotai() {
   static constexpr std::int32_t k[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
   return load<I>(k);
 }
-RMGS_SIMD_INLINE F iota() {
-  return __builtin_convertvector(iotai(), F);
-}
 
 // Lane-wise m ? a : b with m a comparison result (all ones or zero per lane).
 template <class M, class V>
@@ -147,11 +144,10 @@ RMGS_SIMD_INLINE M m_or(M a, M b) {
   return a | b;
 }
 RMGS_SIMD_INLINE unsigned m_bits(M m) {
-  return static_cast<unsigned>(_mm256_movemask_ps(reinterpret_cast<__m256>(m)));
+  return bits(m);
 }
 RMGS_SIMD_INLINE bool m_any(M m) {
-  const __m256i v = reinterpret_cast<__m256i>(m);
-  return !_mm256_testz_si256(v, v);
+  return any(m);
 }
 RMGS_SIMD_INLINE F m_sel(M m, F a, F b) {
   return m ? a : b;
