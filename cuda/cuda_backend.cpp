@@ -9,24 +9,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "cuda/device_gaussians_io.hpp"
 #include "cuda/map_ops.hpp"
 
 namespace rmgs::cuda {
 namespace {
-
-// The device arrays hold exactly the host vectors' bytes (no padding in these Eigen types).
-static_assert(sizeof(Eigen::Vector2f) == 2 * sizeof(float));
-static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float));
-static_assert(sizeof(Eigen::Vector4f) == 4 * sizeof(float));
-
-template <class V>
-const float* floats(const std::vector<V>& v) {
-  return reinterpret_cast<const float*>(v.data());
-}
-template <class V>
-float* floats(std::vector<V>& v) {
-  return reinterpret_cast<float*>(v.data());
-}
 
 void check_grad_size(std::size_t got, std::size_t want, const char* what) {
   if (got != 0 && got != want)
@@ -49,17 +36,6 @@ void zero_from(DeviceGaussians& g, std::size_t first) {
   zero_tail(g.rotations, 4 * first);
   zero_tail(g.opacity, first);
   zero_tail(g.sh, k3 * first);
-}
-
-// Overwrites `out` (its storage is reused when it already has this shape).
-void download(const DeviceGaussians& d, map::Gaussians& out) {
-  if (out.sh_degree != d.sh_degree) out = map::Gaussians(d.sh_degree);
-  out.resize(d.n);
-  d.means.download(floats(out.means), 3 * d.n);
-  d.log_scales.download(floats(out.log_scales), 3 * d.n);
-  d.rotations.download(floats(out.rotations), 4 * d.n);
-  d.opacity.download(out.opacity_logits.data(), d.n);
-  d.sh.download(out.sh.data(), out.sh.size());
 }
 
 // Keeps the rows of `g` flagged in keep (device).
@@ -141,13 +117,8 @@ void CudaBackend::add(const map::Gaussians& g, std::uint32_t segment) {
     throw std::invalid_argument("Backend::add: SH degree " + std::to_string(g.sh_degree) +
                                 " into a map of degree " + std::to_string(params_.sh_degree));
   const std::size_t old = params_.n, m = g.size(), total = old + m;
-  const std::size_t k3 = std::size_t(params_.sh_coeffs()) * 3;
   params_.resize(total, true);
-  params_.means.upload_at(3 * old, floats(g.means), 3 * m);
-  params_.log_scales.upload_at(3 * old, floats(g.log_scales), 3 * m);
-  params_.rotations.upload_at(4 * old, floats(g.rotations), 4 * m);
-  params_.opacity.upload_at(old, g.opacity_logits.data(), m);
-  params_.sh.upload_at(k3 * old, g.sh.data(), k3 * m);
+  upload_at(params_, old, g);
   adam_.m.resize(total, true);
   adam_.v.resize(total, true);
   zero_from(adam_.m, old);

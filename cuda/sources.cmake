@@ -11,6 +11,7 @@ set(RMGS_CUDA_KERNEL_SOURCES  # .cu: kernels and their launch code
   map_ops.cu)
 set(RMGS_CUDA_HOST_SOURCES  # plain C++: the Backend, the camera block, the registration
   rasterizer.cpp
+  device_gaussians_io.cpp
   cuda_backend.cpp
   register_backend.cpp)
 

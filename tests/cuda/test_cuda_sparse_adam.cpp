@@ -6,6 +6,7 @@
 #include <limits>
 #include <random>
 
+#include "cuda/device_gaussians_io.hpp"
 #include "cuda/sparse_adam.hpp"
 #include "cuda_test_util.hpp"
 #include "render/sparse_adam.hpp"
@@ -31,23 +32,13 @@ map::Gaussians random_gaussians(std::size_t n, int degree, float spread, std::mt
 void upload(const map::Gaussians& g, DeviceGaussians& d) {
   d = DeviceGaussians{};
   d.sh_degree = g.sh_degree;
-  d.n = g.size();
   d.resize(g.size(), false);
-  d.means.upload_at(0, g.means.data()->data(), 3 * g.size());
-  d.log_scales.upload_at(0, g.log_scales.data()->data(), 3 * g.size());
-  d.rotations.upload_at(0, g.rotations.data()->data(), 4 * g.size());
-  d.opacity.upload_at(0, g.opacity_logits.data(), g.size());
-  d.sh.upload_at(0, g.sh.data(), g.sh.size());
+  upload_at(d, 0, g);
 }
 
 map::Gaussians download(const DeviceGaussians& d) {
-  map::Gaussians g(d.sh_degree);
-  g.resize(d.n);
-  d.means.download(g.means.data()->data(), 3 * d.n);
-  d.log_scales.download(g.log_scales.data()->data(), 3 * d.n);
-  d.rotations.download(g.rotations.data()->data(), 4 * d.n);
-  d.opacity.download(g.opacity_logits.data(), d.n);
-  d.sh.download(g.sh.data(), g.sh.size());
+  map::Gaussians g;
+  cuda::download(d, g);
   return g;
 }
 
@@ -73,7 +64,6 @@ TEST(CudaSparseAdam, StepsMatchTheCpuAndSkipNonFiniteGradients) {
   AdamDeviceState state;
   for (DeviceGaussians* s : {&state.m, &state.v}) {
     s->sh_degree = degree;
-    s->n = n;
     s->resize(n, false);
     s->zero();
   }
