@@ -17,7 +17,7 @@
 #include "core/allocator_tuning.hpp"
 #include "core/command_line.hpp"
 #include "machine_name.hpp"
-#include "map_bounds.hpp"
+#include "map/bounds.hpp"
 #include "render/backend.hpp"
 #include "render/cpu/simd_level.hpp"
 #include "sim/presets.hpp"
@@ -116,7 +116,7 @@ render::Camera make_camera(int w, int h, const core::SE3& T_camera_world) {
 
 // A camera 1.5 bounding-box radii from the centre of `g`, looking at it.
 core::SE3 look_at_bounds(const map::Gaussians& g) {
-  const bench::MapBounds b = bench::map_bounds(g);
+  const map::Bounds b = map::bounds_of(g);
   const Eigen::Vector3d& c = b.centre;
   const double r = b.radius;
   return render::look_at(c + Eigen::Vector3d(0.3, -1.0, 0.4).normalized() * 1.5 * r, c);

@@ -23,7 +23,7 @@
 #include "core/command_line.hpp"
 #include "eval/image_metrics.hpp"
 #include "machine_name.hpp"
-#include "map_bounds.hpp"
+#include "map/bounds.hpp"
 #include "render/backend.hpp"
 #include "sim/presets.hpp"
 #include "sim/scene_gaussians.hpp"
@@ -129,7 +129,7 @@ render::Camera camera(int w, int h, double f, const core::SE3& T_camera_world) {
 
 // Four views around the bounding box of `g`, 1.5 radii from its centre.
 std::vector<render::Camera> orbit_views(const map::Gaussians& g) {
-  const bench::MapBounds b = bench::map_bounds(g);
+  const map::Bounds b = map::bounds_of(g);
   const Eigen::Vector3d& c = b.centre;
   const double r = b.radius;
   std::vector<render::Camera> out;

@@ -81,7 +81,7 @@ CREATE TABLE edges (
 );
 )sql";
 
-// Version 2: each segment's bounding box (map_bounds.hpp: the means near the segment's
+// Version 2: each segment's bounding box (segment_bounds.hpp: the means near the segment's
 // median, so the sky shell does not swamp it), for MapInfo's bounds. NULL for segments
 // written before: unknown until a session re-writes them.
 constexpr const char* kSchemaV2 = R"sql(

@@ -18,32 +18,19 @@ namespace {
 
 const std::string kDonut = std::string(RMGS_SHARED_DATA) + "/real/splat_ply/donut_3dgs.ply";
 
-// Looking at the splat's centre from azimuth k/n of a turn, 2.2 bounding radii away.
-render::Camera around(const map::Gaussians& g, int k, int n, int w, int h) {
-  Eigen::Vector3f lo = g.means.front(), hi = lo;
-  for (const auto& m : g.means)
-    lo = lo.cwiseMin(m), hi = hi.cwiseMax(m);
-  const Eigen::Vector3d centre = (0.5f * (lo + hi)).cast<double>();
-  const double radius = 0.5 * (hi - lo).norm(), az = 2 * M_PI * k / n, el = k % 2 ? 0.6 : -0.3;
-  const Eigen::Vector3d eye =
-      centre +
-      2.2 * radius *
-          Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
-  return render::test::look_at_camera(eye, centre, w, h);
-}
-
 TEST(CudaRealSplat, DonutRendersAndDifferentiatesAsTheCpu) {
   RMGS_REQUIRE_GPU();
   if (!std::filesystem::exists(kDonut)) GTEST_SKIP() << "missing " << kDonut;
   const map::Gaussians g = storage::read_gaussian_ply(kDonut);
   ASSERT_GT(g.size(), 1000u);
+  const map::Bounds bounds = map::bounds_of(g);
   auto gpu = make("cuda"), cpu = make("cpu");
   gpu->add(g, 0);
   cpu->add(g, 0);
   for (int k = 0; k < 3; ++k) {
     const std::string what = "view " + std::to_string(k);
     // Images at 160x120, as tests/storage renders the donut.
-    const render::Camera big = around(g, k, 3, 160, 120);
+    const render::Camera big = render::test::orbit_camera(bounds, k, 3, 160, 120);
     const render::RenderImages a = gpu->render(big), b = cpu->render(big);
     EXPECT_LT(mean_abs_diff(a.rgb, b.rgb), 1e-4) << what;
     EXPECT_LT(mean_abs_diff(a.alpha, b.alpha), 1e-4) << what;
@@ -54,7 +41,7 @@ TEST(CudaRealSplat, DonutRendersAndDifferentiatesAsTheCpu) {
 
     // Gradients at 64x48 (the emulated backward is slow): a random loss gradient on every
     // image, compared per parameter type.
-    const render::Camera cam = around(g, k, 3, 64, 48);
+    const render::Camera cam = render::test::orbit_camera(bounds, k, 3, 64, 48);
     const render::ImageGrads dL = random_image_grads(64, 48, 40 + k);
     render::GaussianGrads ga, gb;
     gpu->render_gradients(cam, dL, ga, nullptr);

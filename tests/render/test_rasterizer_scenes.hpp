@@ -8,6 +8,7 @@
 #include <random>
 
 #include "core/se3.hpp"
+#include "map/bounds.hpp"
 #include "map/gaussians.hpp"
 #include "render/camera.hpp"
 
@@ -42,6 +43,14 @@ inline Camera look_at_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& 
   c.cy = 0.5 * (h - 1);
   c.T_camera_world = look_at(eye, target);
   return c;
+}
+
+// Camera k of n around a map: azimuth k/n of a turn, elevation 0.6 rad (odd k) or -0.3 rad,
+// 2.2 radii from the centre of its bounds, looking at it.
+inline Camera orbit_camera(const map::Bounds& b, int k, int n, int w, int h) {
+  const double az = 2 * M_PI * k / n, el = k % 2 ? 0.6 : -0.3;
+  const Eigen::Vector3d dir(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
+  return look_at_camera(b.centre + 2.2 * b.radius * dir, b.centre, w, h);
 }
 
 struct SceneParams {

@@ -25,11 +25,7 @@ TEST(DonutRender, RendersAPlausibleObjectFromAllAround) {
   if (!std::filesystem::exists(rmgs_ply_test::kDonut))
     GTEST_SKIP() << "missing " << rmgs_ply_test::kDonut;
   const map::Gaussians g = read_gaussian_ply(rmgs_ply_test::kDonut);
-  Eigen::Vector3f lo = g.means.front(), hi = lo;
-  for (const auto& m : g.means)
-    lo = lo.cwiseMin(m), hi = hi.cwiseMax(m);
-  const Eigen::Vector3d centre = (0.5f * (lo + hi)).cast<double>();
-  const double radius = 0.5 * (hi - lo).norm();
+  const map::Bounds bounds = map::bounds_of(g);
   render::BackendConfig cfg;
   cfg.kind = "cpu";
   auto backend = render::make_backend(cfg);
@@ -37,13 +33,8 @@ TEST(DonutRender, RendersAPlausibleObjectFromAllAround) {
   const std::string out_dir = std::string(RMGS_BINARY_DIR) + "/tests/donut_views";
   std::filesystem::create_directories(out_dir);
   for (int k = 0; k < 6; ++k) {
-    const double az = 2 * M_PI * k / 6, el = k % 2 ? 0.6 : -0.3;
-    const Eigen::Vector3d eye =
-        centre +
-        2.2 * radius *
-            Eigen::Vector3d(std::cos(az) * std::cos(el), std::sin(az) * std::cos(el), std::sin(el));
     const render::RenderImages img =
-        backend->render(render::test::look_at_camera(eye, centre, 160, 120));
+        backend->render(render::test::orbit_camera(bounds, k, 6, 160, 120));
     write_ppm(out_dir + "/view" + std::to_string(k) + ".ppm", img);
     std::size_t covered = 0;
     double sum = 0, sum2 = 0;
@@ -64,7 +55,7 @@ TEST(DonutRender, RendersAPlausibleObjectFromAllAround) {
     EXPECT_GT(mean, 0.05) << "view " << k;
     // The centre of a donut is its hole or its body; either way the depth there is sane.
     if (img.alpha[centre_px] > 0.5f) {
-      EXPECT_NEAR(img.normalized_depth(centre_px), 2.2 * radius, 1.2 * radius);
+      EXPECT_NEAR(img.normalized_depth(centre_px), 2.2 * bounds.radius, 1.2 * bounds.radius);
     }
   }
 }

@@ -1,19 +1,19 @@
 // The bounding box of a map's means as a centre and a radius (half the diagonal), metres,
-// for placing benchmark cameras around it. `g` must not be empty.
+// for placing cameras around it (benchmarks, tests). `g` must not be empty.
 #pragma once
 
 #include <Eigen/Core>
 
 #include "map/gaussians.hpp"
 
-namespace rmgs::bench {
+namespace rmgs::map {
 
-struct MapBounds {
+struct Bounds {
   Eigen::Vector3d centre;
   double radius = 0;
 };
 
-inline MapBounds map_bounds(const map::Gaussians& g) {
+inline Bounds bounds_of(const Gaussians& g) {
   Eigen::Vector3f lo = g.means.front(), hi = lo;
   for (const auto& m : g.means) {
     lo = lo.cwiseMin(m);
@@ -22,4 +22,4 @@ inline MapBounds map_bounds(const map::Gaussians& g) {
   return {(0.5f * (lo + hi)).cast<double>(), 0.5 * double((hi - lo).norm())};
 }
 
-}  // namespace rmgs::bench
+}  // namespace rmgs::map
