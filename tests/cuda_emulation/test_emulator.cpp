@@ -13,28 +13,13 @@
 #include <vector>
 
 #include "cub/cub.cuh"
+#include "cuda/device_buffer.hpp"
 #include "cuda/device_query.hpp"
 #include "cuda/emulation/device.hpp"
 
 namespace {
 
-template <class T>
-struct Device {
-  T* p = nullptr;
-  std::size_t n;
-  explicit Device(std::size_t count) : n(count) {
-    EXPECT_EQ(cudaMalloc(reinterpret_cast<void**>(&p), n * sizeof(T)), cudaSuccess);
-  }
-  ~Device() { cudaFree(p); }
-  std::vector<T> get() const {
-    std::vector<T> v(n);
-    EXPECT_EQ(cudaMemcpy(v.data(), p, n * sizeof(T), cudaMemcpyDeviceToHost), cudaSuccess);
-    return v;
-  }
-  void put(const std::vector<T>& v) {
-    EXPECT_EQ(cudaMemcpy(p, v.data(), n * sizeof(T), cudaMemcpyHostToDevice), cudaSuccess);
-  }
-};
+using rmgs::cuda::DeviceBuffer;
 
 // The last error and its message, cleared.
 std::pair<cudaError_t, std::string> last_error() {
@@ -62,10 +47,10 @@ __global__ void intrinsics_kernel(int* out) {
 
 TEST(CudaEmulation, IntrinsicsComputeWhatCudaDefines) {
   const dim3 block(8, 16);  // 128 threads, 4 warps
-  Device<int> out(2 * 128 * 5);
-  RMGS_LAUNCH(intrinsics_kernel, 2, block)(out.p);
+  DeviceBuffer<int> out(2 * 128 * 5);
+  RMGS_LAUNCH(intrinsics_kernel, 2, block)(out.data());
   ASSERT_EQ(last_error().first, cudaSuccess);
-  const std::vector<int> v = out.get();
+  const std::vector<int> v = out.to_host();
   // The shuffle-down tree on the host: a lane whose source is past the warp's end adds its
   // own value (CUDA returns the caller's value there).
   std::vector<int> tree(128);
@@ -104,16 +89,16 @@ __global__ void neighbour_kernel(int* out) {
 }
 
 TEST(CudaEmulation, SharedMemoryIsPerBlockAndAMissingBarrierShows) {
-  Device<int> out(3 * 64);
-  RMGS_LAUNCH(neighbour_kernel<true>, 3, 64)(out.p);
+  DeviceBuffer<int> out(3 * 64);
+  RMGS_LAUNCH(neighbour_kernel<true>, 3, 64)(out.data());
   ASSERT_EQ(last_error().first, cudaSuccess);
-  const std::vector<int> good = out.get();
+  const std::vector<int> good = out.to_host();
   for (int b = 0; b < 3; ++b)
     for (int t = 0; t < 64; ++t)
       ASSERT_EQ(good[b * 64 + t], 1000 * b + (t + 1) % 64);
-  RMGS_LAUNCH(neighbour_kernel<false>, 3, 64)(out.p);
+  RMGS_LAUNCH(neighbour_kernel<false>, 3, 64)(out.data());
   ASSERT_EQ(last_error().first, cudaSuccess);
-  const std::vector<int> racy = out.get();
+  const std::vector<int> racy = out.to_host();
   EXPECT_NE(racy, good) << "reads before the writers ran must see stale values";
 }
 
@@ -136,32 +121,32 @@ __global__ void mixed_ops_kernel(int* out) {
 }
 
 TEST(CudaEmulation, BrokenSynchronizationIsALaunchFailureNamingTheThreads) {
-  Device<int> out(64);
-  RMGS_LAUNCH(divergent_barrier_kernel, 1, 64)(out.p);
+  DeviceBuffer<int> out(64);
+  RMGS_LAUNCH(divergent_barrier_kernel, 1, 64)(out.data());
   auto [e, why] = last_error();
   EXPECT_EQ(e, cudaErrorLaunchFailure);
   EXPECT_NE(why.find("divergent_barrier_kernel"), std::string::npos) << why;
   EXPECT_NE(why.find("threads 0-39 wait at __syncthreads"), std::string::npos) << why;
   EXPECT_NE(why.find("threads 40-63 have exited"), std::string::npos) << why;
 
-  RMGS_LAUNCH(exited_lanes_kernel, 1, 64)(out.p);
+  RMGS_LAUNCH(exited_lanes_kernel, 1, 64)(out.data());
   std::tie(e, why) = last_error();
   EXPECT_EQ(e, cudaErrorLaunchFailure);
   EXPECT_NE(why.find("wait at a warp operation"), std::string::npos) << why;
   EXPECT_NE(why.find("30-31, 62-63 have exited"), std::string::npos) << why;
 
-  RMGS_LAUNCH(partial_mask_kernel, 1, 32)(out.p);
+  RMGS_LAUNCH(partial_mask_kernel, 1, 32)(out.data());
   std::tie(e, why) = last_error();
   EXPECT_EQ(e, cudaErrorLaunchFailure);
   EXPECT_NE(why.find("mask 0x0000ffff"), std::string::npos) << why;
 
-  RMGS_LAUNCH(mixed_ops_kernel, 1, 32)(out.p);
+  RMGS_LAUNCH(mixed_ops_kernel, 1, 32)(out.data());
   std::tie(e, why) = last_error();
   EXPECT_EQ(e, cudaErrorLaunchFailure);
   EXPECT_NE(why.find("lane 3 at __ballot_sync"), std::string::npos) << why;
 
   // The error was cleared by cudaGetLastError; a correct launch works again.
-  RMGS_LAUNCH(neighbour_kernel<true>, 1, 64)(out.p);
+  RMGS_LAUNCH(neighbour_kernel<true>, 1, 64)(out.data());
   EXPECT_EQ(last_error().first, cudaSuccess);
 }
 
@@ -171,34 +156,34 @@ __global__ void fill_kernel(float* p, std::size_t n, float v) {
 }
 
 TEST(CudaEmulation, LaunchConfigurationIsChecked) {
-  Device<float> buf(8);
-  RMGS_LAUNCH(fill_kernel, 0, 256)(buf.p, buf.n, 1.f);  // CUDA rejects empty grids
+  DeviceBuffer<float> buf(8);
+  RMGS_LAUNCH(fill_kernel, 0, 256)(buf.data(), buf.size(), 1.f);  // CUDA rejects empty grids
   EXPECT_EQ(last_error().first, cudaErrorInvalidConfiguration);
-  RMGS_LAUNCH(fill_kernel, 1, 2048)(buf.p, buf.n, 1.f);
+  RMGS_LAUNCH(fill_kernel, 1, 2048)(buf.data(), buf.size(), 1.f);
   EXPECT_EQ(last_error().first, cudaErrorInvalidConfiguration);
-  RMGS_LAUNCH(fill_kernel, 1, dim3(32, 1, 65))(buf.p, buf.n, 1.f);
+  RMGS_LAUNCH(fill_kernel, 1, dim3(32, 1, 65))(buf.data(), buf.size(), 1.f);
   EXPECT_EQ(last_error().first, cudaErrorInvalidConfiguration);
-  RMGS_LAUNCH(fill_kernel, 1, 256)(buf.p, buf.n, 2.f);
+  RMGS_LAUNCH(fill_kernel, 1, 256)(buf.data(), buf.size(), 2.f);
   EXPECT_EQ(last_error().first, cudaSuccess);
-  for (float v : buf.get())
+  for (float v : buf.to_host())
     EXPECT_EQ(v, 2.f);
 }
 
 TEST(CudaEmulation, CopiesAndFreesAreChecked) {
-  Device<float> buf(10);
-  for (float v : buf.get())  // undefined contents read as NaN, never as a plausible 0
+  DeviceBuffer<float> buf(10);
+  for (float v : buf.to_host())  // undefined contents read as NaN, never as a plausible 0
     EXPECT_TRUE(std::isnan(v));
   std::vector<float> host(20, 1.f);
-  EXPECT_EQ(cudaMemcpy(buf.p, host.data(), 11 * sizeof(float), cudaMemcpyHostToDevice),
+  EXPECT_EQ(cudaMemcpy(buf.data(), host.data(), 11 * sizeof(float), cudaMemcpyHostToDevice),
             cudaErrorInvalidValue);
   EXPECT_NE(std::string(cudaGetErrorString(cudaGetLastError())).find("past its allocation"),
             std::string::npos);
   EXPECT_EQ(cudaMemcpy(host.data(), host.data() + 10, 4, cudaMemcpyDeviceToHost),
             cudaErrorInvalidValue);  // the source is not device memory
-  EXPECT_EQ(cudaMemcpy(buf.p + 2, host.data(), 8 * sizeof(float), cudaMemcpyHostToDevice),
+  EXPECT_EQ(cudaMemcpy(buf.data() + 2, host.data(), 8 * sizeof(float), cudaMemcpyHostToDevice),
             cudaSuccess);
-  EXPECT_EQ(cudaMemset(buf.p + 5, 0, 6 * sizeof(float)), cudaErrorInvalidValue);
-  EXPECT_EQ(cudaFree(buf.p + 1), cudaErrorInvalidValue);  // not an allocation's start
+  EXPECT_EQ(cudaMemset(buf.data() + 5, 0, 6 * sizeof(float)), cudaErrorInvalidValue);
+  EXPECT_EQ(cudaFree(buf.data() + 1), cudaErrorInvalidValue);  // not an allocation's start
   cudaGetLastError();
 }
 
@@ -211,15 +196,15 @@ TEST(CudaEmulationDeathTest, KernelOverrunAndHostDereferenceAreReported) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_DEATH(
       {
-        Device<float> buf(64);  // a multiple of 16 bytes: the guard page follows directly
-        RMGS_LAUNCH(overrun_kernel, 1, 128)(buf.p, buf.n);
+        DeviceBuffer<float> buf(64);  // a multiple of 16 bytes: the guard page follows directly
+        RMGS_LAUNCH(overrun_kernel, 1, 128)(buf.data(), buf.size());
       },
       "invalid memory access .* in kernel overrun_kernel, block \\(0, 0, 0\\), thread \\(64, 0, "
       "0\\)");
   EXPECT_DEATH(
       {
-        Device<float> buf(4);
-        volatile float x = buf.p[0];
+        DeviceBuffer<float> buf(4);
+        volatile float x = buf.data()[0];
         (void)x;
       },
       "host code \\(a device pointer dereferenced outside a kernel");
@@ -234,51 +219,56 @@ TEST(CudaEmulation, CubSortIsStableOnItsBitRangeAndScansSum) {
     keys[i] = (std::uint64_t(rng() % 7) << 40) | (std::uint64_t(rng() % 50) << 8) | (rng() & 0xff);
     vals[i] = std::uint32_t(i);
   }
-  Device<std::uint64_t> k_in(n), k_out(n);
-  Device<std::uint32_t> v_in(n), v_out(n);
-  k_in.put(keys);
-  v_in.put(vals);
+  DeviceBuffer<std::uint64_t> k_in(n), k_out(n);
+  DeviceBuffer<std::uint32_t> v_in(n), v_out(n);
+  k_in.upload(keys);
+  v_in.upload(vals);
   std::size_t bytes = 0;
-  ASSERT_EQ(
-      cub::DeviceRadixSort::SortPairs(nullptr, bytes, k_in.p, k_out.p, v_in.p, v_out.p, n, 8, 40),
-      cudaSuccess);
-  Device<unsigned char> temp(bytes);
-  ASSERT_EQ(
-      cub::DeviceRadixSort::SortPairs(temp.p, bytes, k_in.p, k_out.p, v_in.p, v_out.p, n, 8, 40),
-      cudaSuccess);
+  ASSERT_EQ(cub::DeviceRadixSort::SortPairs(nullptr, bytes, k_in.data(), k_out.data(), v_in.data(),
+                                            v_out.data(), n, 8, 40),
+            cudaSuccess);
+  DeviceBuffer<unsigned char> temp(bytes);
+  ASSERT_EQ(cub::DeviceRadixSort::SortPairs(temp.data(), bytes, k_in.data(), k_out.data(),
+                                            v_in.data(), v_out.data(), n, 8, 40),
+            cudaSuccess);
   // Only bits [8, 40) order; ties (here many) keep the input order.
   std::vector<std::uint32_t> expect(vals);
   std::stable_sort(expect.begin(), expect.end(), [&](std::uint32_t a, std::uint32_t b) {
     return (keys[a] >> 8 & 0xffffffffu) < (keys[b] >> 8 & 0xffffffffu);
   });
-  EXPECT_EQ(v_out.get(), expect);
-  const std::vector<std::uint64_t> sorted = k_out.get();
+  EXPECT_EQ(v_out.to_host(), expect);
+  const std::vector<std::uint64_t> sorted = k_out.to_host();
   for (int i = 0; i < n; ++i)
     ASSERT_EQ(sorted[i], keys[expect[i]]);
   std::size_t small = bytes - 1;
-  EXPECT_EQ(cub::DeviceRadixSort::SortPairs(temp.p, small, k_in.p, k_out.p, v_in.p, v_out.p, n),
+  EXPECT_EQ(cub::DeviceRadixSort::SortPairs(temp.data(), small, k_in.data(), k_out.data(),
+                                            v_in.data(), v_out.data(), n),
             cudaErrorInvalidValue);
   std::size_t bigger = 0;  // enough temp storage for n + 1, but the arrays hold n
-  cub::DeviceRadixSort::SortPairs(nullptr, bigger, k_in.p, k_out.p, v_in.p, v_out.p, n + 1);
-  Device<unsigned char> temp_bigger(bigger);
-  EXPECT_EQ(cub::DeviceRadixSort::SortPairs(temp_bigger.p, bigger, k_in.p, k_out.p, v_in.p, v_out.p,
-                                            n + 1),
+  cub::DeviceRadixSort::SortPairs(nullptr, bigger, k_in.data(), k_out.data(), v_in.data(),
+                                  v_out.data(), n + 1);
+  DeviceBuffer<unsigned char> temp_bigger(bigger);
+  EXPECT_EQ(cub::DeviceRadixSort::SortPairs(temp_bigger.data(), bigger, k_in.data(), k_out.data(),
+                                            v_in.data(), v_out.data(), n + 1),
             cudaErrorInvalidValue);
   EXPECT_NE(std::string(cudaGetErrorString(cudaGetLastError())).find("array 0 runs 8 bytes past"),
             std::string::npos);
 
-  Device<std::uint32_t> sums(n);
+  DeviceBuffer<std::uint32_t> sums(n);
   bytes = 0;
-  ASSERT_EQ(cub::DeviceScan::InclusiveSum(nullptr, bytes, v_in.p, sums.p, n), cudaSuccess);
-  Device<unsigned char> temp2(bytes);
-  ASSERT_EQ(cub::DeviceScan::InclusiveSum(temp2.p, bytes, v_in.p, sums.p, n), cudaSuccess);
+  ASSERT_EQ(cub::DeviceScan::InclusiveSum(nullptr, bytes, v_in.data(), sums.data(), n),
+            cudaSuccess);
+  DeviceBuffer<unsigned char> temp2(bytes);
+  ASSERT_EQ(cub::DeviceScan::InclusiveSum(temp2.data(), bytes, v_in.data(), sums.data(), n),
+            cudaSuccess);
   std::vector<std::uint32_t> inc(n);
   std::inclusive_scan(vals.begin(), vals.end(), inc.begin());
-  EXPECT_EQ(sums.get(), inc);
-  ASSERT_EQ(cub::DeviceScan::ExclusiveSum(temp2.p, bytes, v_in.p, v_in.p, n), cudaSuccess);
+  EXPECT_EQ(sums.to_host(), inc);
+  ASSERT_EQ(cub::DeviceScan::ExclusiveSum(temp2.data(), bytes, v_in.data(), v_in.data(), n),
+            cudaSuccess);
   std::vector<std::uint32_t> exc(n);
   std::exclusive_scan(vals.begin(), vals.end(), exc.begin(), 0u);
-  EXPECT_EQ(v_in.get(), exc);  // in place
+  EXPECT_EQ(v_in.to_host(), exc);  // in place
 }
 
 __global__ void atomic_kernel(float* f, unsigned long long* c, int* m) {
@@ -288,17 +278,17 @@ __global__ void atomic_kernel(float* f, unsigned long long* c, int* m) {
 }
 
 TEST(CudaEmulation, AtomicsAccumulateOverTheGrid) {
-  Device<float> f(1);
-  Device<unsigned long long> c(1);
-  Device<int> m(1);
-  cudaMemset(f.p, 0, sizeof(float));
-  cudaMemset(c.p, 0, sizeof(unsigned long long));
-  cudaMemset(m.p, 0, sizeof(int));
-  RMGS_LAUNCH(atomic_kernel, 7, 96)(f.p, c.p, m.p);
+  DeviceBuffer<float> f(1);
+  DeviceBuffer<unsigned long long> c(1);
+  DeviceBuffer<int> m(1);
+  f.zero();
+  c.zero();
+  m.zero();
+  RMGS_LAUNCH(atomic_kernel, 7, 96)(f.data(), c.data(), m.data());
   ASSERT_EQ(last_error().first, cudaSuccess);
-  EXPECT_EQ(f.get()[0], 0.5f * 7 * 96);
-  EXPECT_EQ(c.get()[0], 7ull * 96);
-  EXPECT_EQ(m.get()[0], 7 * 96 - 1);
+  EXPECT_EQ(f.to_host()[0], 0.5f * 7 * 96);
+  EXPECT_EQ(c.to_host()[0], 7ull * 96);
+  EXPECT_EQ(m.to_host()[0], 7 * 96 - 1);
 }
 
 TEST(CudaEmulation, DeviceCheckNamesATooOldComputeCapability) {
