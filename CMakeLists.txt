@@ -94,6 +94,27 @@ install(DIRECTORY web/dist/ DESTINATION share/rmgs/web OPTIONAL)
 add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(client)
+
+# An INTERFACE target `name` with every render backend: rmgs_render (CPU) and, when given,
+# `cuda_lib`. A CUDA backend registers itself with render::make_backend from a static
+# object that nothing references by name, and a static archive's unreferenced objects are
+# dropped by the linker, so it is linked WHOLE_ARCHIVE (CMake >= 3.24 LINK_LIBRARY
+# feature: --whole-archive ... --no-whole-archive around it). Link only such a target,
+# never the CUDA library directly as well: CMake refuses one library with and without the
+# feature.
+function(rmgs_backends_target name)
+  add_library(${name} INTERFACE)
+  target_link_libraries(${name} INTERFACE rmgs_render)
+  foreach(cuda_lib ${ARGN})
+    if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.24)
+      target_link_libraries(${name} INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,${cuda_lib}>")
+    else()  # GNU ld / lld spelling of the same
+      target_link_libraries(${name} INTERFACE
+        "-Wl,--whole-archive" ${cuda_lib} "-Wl,--no-whole-archive")
+    endif()
+  endforeach()
+endfunction()
+
 if(RMGS_HAVE_CUDA)
   add_subdirectory(cuda)
 endif()
@@ -103,21 +124,11 @@ if(RMGS_CUDA_EMULATION AND RMGS_BUILD_TESTS)
   add_subdirectory(cuda/emulation)
 endif()
 
-# Every render backend this build has, for executables and tests: rmgs_render (CPU) and,
-# when built, rmgs_cuda. rmgs_cuda registers itself with render::make_backend from a static
-# object that nothing references by name, and a static archive's unreferenced objects are
-# dropped by the linker, so it is linked WHOLE_ARCHIVE (CMake >= 3.24 LINK_LIBRARY
-# feature: --whole-archive ... --no-whole-archive around it). Link only this target, never
-# rmgs_cuda directly as well: CMake refuses one library with and without the feature.
-add_library(rmgs_render_backends INTERFACE)
-target_link_libraries(rmgs_render_backends INTERFACE rmgs_render)
+# Every render backend this build has, for executables and tests.
 if(RMGS_HAVE_CUDA)
-  if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.24)
-    target_link_libraries(rmgs_render_backends INTERFACE "$<LINK_LIBRARY:WHOLE_ARCHIVE,rmgs_cuda>")
-  else()  # GNU ld / lld spelling of the same
-    target_link_libraries(rmgs_render_backends INTERFACE
-      "-Wl,--whole-archive" rmgs_cuda "-Wl,--no-whole-archive")
-  endif()
+  rmgs_backends_target(rmgs_render_backends rmgs_cuda)
+else()
+  rmgs_backends_target(rmgs_render_backends)
 endif()
 
 if(RMGS_BUILD_TESTS)

@@ -38,12 +38,4 @@ target_compile_options(rmgs_cuda_emulated PRIVATE ${RMGS_WARNINGS})
 target_link_libraries(rmgs_cuda_emulated PUBLIC rmgs_render rmgs_map rmgs_core Boost::context)
 
 # As rmgs_render_backends (top-level CMakeLists.txt), with the emulated "cuda".
-add_library(rmgs_render_backends_emulated INTERFACE)
-target_link_libraries(rmgs_render_backends_emulated INTERFACE rmgs_render)
-if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.24)
-  target_link_libraries(rmgs_render_backends_emulated INTERFACE
-    "$<LINK_LIBRARY:WHOLE_ARCHIVE,rmgs_cuda_emulated>")
-else()
-  target_link_libraries(rmgs_render_backends_emulated INTERFACE
-    "-Wl,--whole-archive" rmgs_cuda_emulated "-Wl,--no-whole-archive")
-endif()
+rmgs_backends_target(rmgs_render_backends_emulated rmgs_cuda_emulated)
