@@ -87,6 +87,7 @@ endfunction()
 
 install(DIRECTORY config/ DESTINATION share/rmgs/config)
 install(FILES README.md DESTINATION share/doc/rmgs)
+install(DIRECTORY docs/ DESTINATION share/doc/rmgs/docs)
 install(FILES deploy/rmgs-server.service DESTINATION share/rmgs/deploy)
 # The built viewer (deploy/build.sh runs `npm run build`), where rmgs-server looks first.
 install(DIRECTORY web/dist/ DESTINATION share/rmgs/web OPTIONAL)
