@@ -33,7 +33,7 @@ eval::HeldoutReport score_held_out(const OfflineMappingResult& r,
 
 // Revisits: segments whose opening loopframe lies within `radius_m` of the opening loopframe
 // of a segment at least `min_gap` segments older. Their inserted Gaussians over the map size
-// just before the first of them ("revisits add" in the growth table of docs/mapping.md).
+// just before the first of them ("revisits add" in the map-growth table of docs/benchmarks.md).
 struct RevisitSummary {
   std::size_t revisit_segments = 0;
   std::size_t candidates = 0, inserted = 0;  // over the revisit segments
