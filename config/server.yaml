@@ -13,7 +13,9 @@ server:
     cert: ""               # PEM certificate chain; with key: TLS, else plaintext
     key: ""
   finish_refine_s: 60      # end-of-session refinement when FinishSession gives no budget
+  max_refine_s: 1800       # the most a client's refinement_iterations may take
   ingest_capacity: 512     # packets queued per session before StreamSensors waits
+  ingest_capacity_mib: 256 # the same queue's bound in MiB (whichever comes first)
   checkpoint_every_segments: 5  # map-store checkpoint period while a session runs
   idle_finish_s: 600       # finish a session whose client left this long ago (no open
                            # stream); until then it can be resumed; 0: never

@@ -22,11 +22,13 @@ PACKAGES=(
   # ROS1 bags (C++ reading/writing; Python for the interop test)
   librosbag-dev libsensor-msgs-dev pluginlib-dev libclass-loader-dev
   python3-rosbag python3-sensor-msgs
+  # a gRPC client that is not ours (integration.server_foreign_clients); curl for the viewer
+  python3-grpcio curl
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the browser viewer's end-to-end test (headless, SwiftShader WebGL2)
   chromium
-  # the libFuzzer target of the sensor decoder (tests/fuzz; skipped without them)
+  # the libFuzzer targets (tests/fuzz; skipped without them)
   clang libclang-rt-14-dev
 )
 

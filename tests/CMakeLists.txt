@@ -113,6 +113,16 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmg
   set_tests_properties(integration.server_upload PROPERTIES TIMEOUT 600)
 endif()
 
+# Clients nobody on the project wrote: curl asks the viewer for files outside its web root,
+# Python's grpcio sends the Slam service bytes that do not parse (issue 18).
+if(TARGET rmgs-server)
+  add_test(NAME integration.server_foreign_clients
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/server_foreign_clients.sh
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_foreign_clients
+      ${PROJECT_SOURCE_DIR})
+  set_tests_properties(integration.server_foreign_clients PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+
 # kill -9 of rmgs-server mid-session, restart: the checkpointed map lists and exports.
 if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmgs-sim)
   add_test(NAME integration.server_crash

@@ -31,4 +31,13 @@ TimeNs packet_stamp(const SensorPacket& p) {
   return std::visit([](const auto& v) { return v.stamp; }, p);
 }
 
+std::size_t packet_bytes(const SensorPacket& p) {
+  std::size_t payload = 0;
+  if (const auto* scan = std::get_if<LidarScan>(&p))
+    payload = scan->points.capacity() * sizeof(LidarPoint) + scan->frame_id.capacity();
+  else if (const auto* image = std::get_if<CameraImage>(&p))
+    payload = image->data.capacity();
+  return sizeof(SensorPacket) + payload;
+}
+
 }  // namespace rmgs::sensors

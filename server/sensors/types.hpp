@@ -67,4 +67,8 @@ using SensorPacket = std::variant<ImuSample, LidarScan, CameraImage>;
 // The stamp a stream is ordered by: sample time, scan start, image time.
 TimeNs packet_stamp(const SensorPacket& p);
 
+// The memory a packet holds (bytes; its payload and the variant itself), for the byte
+// budget of the ingest queue.
+std::size_t packet_bytes(const SensorPacket& p);
+
 }  // namespace rmgs::sensors

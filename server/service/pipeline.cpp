@@ -94,7 +94,7 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
                    std::vector<frontend::PoseSample> poses, SegmentObserver observer, MapSeed seed)
     : observer_(std::move(observer)),
       T_map_first_imu_(seed.T_map_first_imu),
-      ingest_(config.ingest_capacity),
+      ingest_(config.ingest_capacity, config.ingest_capacity_mib << 20, sensors::packet_bytes),
       frames_(config.frame_capacity),
       t_start_(Clock::now()) {
   // Mapping needs images: a LiDAR-only rig, or the front-end in lio mode (updates at scan

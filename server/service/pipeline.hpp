@@ -52,6 +52,10 @@ struct PipelineConfig {
   // Chosen: ~2 s of a 200 Hz IMU + 10 Hz LiDAR + 10 Hz camera stream; the queues hold
   // packets and frames, so memory stays bounded by these counts times their sizes.
   std::size_t ingest_capacity = 512;
+  // The same queue's bound in bytes: a count alone lets a client's 2-million-point scans
+  // fill gigabytes. Chosen: 512 packets of an Avia rig are under 100 MiB (a 24k-point scan
+  // is 0.5 MiB, a JPEG 0.1 MiB), so 256 MiB never holds back real data.
+  std::size_t ingest_capacity_mib = 256;
   std::size_t frame_capacity = 8;  // front-end frames waiting for the mapper (~1 s)
 };
 

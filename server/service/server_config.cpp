@@ -26,11 +26,14 @@ ServerConfig parse_server_config(const core::ConfigNode& root) {
         t->fail(c.tls_cert.empty() ? "cert" : "key", "TLS needs both cert and key");
     }
     c.finish_refine_s = s->get_in_range<double>("finish_refine_s", c.finish_refine_s, 0.0, 1e6);
+    c.max_refine_s = s->get_in_range<double>("max_refine_s", c.max_refine_s, 1.0, 1e7);
     c.checkpoint_every_segments =
         s->get_in_range<int>("checkpoint_every_segments", c.checkpoint_every_segments, 1, 100000);
     c.idle_finish_s = s->get_in_range<double>("idle_finish_s", c.idle_finish_s, 0.0, 1e7);
     c.pipeline.ingest_capacity = std::size_t(
         s->get_in_range<int>("ingest_capacity", int(c.pipeline.ingest_capacity), 1, 1000000));
+    c.pipeline.ingest_capacity_mib = std::size_t(s->get_in_range<int>(
+        "ingest_capacity_mib", int(c.pipeline.ingest_capacity_mib), 1, 1 << 20));
   }
   if (auto v = root.optional_child("viewer")) c.viewer = viewer::parse_viewer_config(*v);
   read_pipeline_sections(root, c.pipeline);

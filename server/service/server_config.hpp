@@ -14,7 +14,9 @@
 //     token_file: ""              bearer token (first line); empty: no authentication
 //     tls: {cert: "", key: ""}    PEM files; both empty: plaintext
 //     finish_refine_s: 60         default end-of-session refinement budget, seconds
+//     max_refine_s: 1800          the most a FinishSession's refinement_iterations may take
 //     ingest_capacity: 512        per-session packet queue
+//     ingest_capacity_mib: 256    the same queue in MiB (whichever bound comes first)
 //     checkpoint_every_segments: 5  map-store checkpoint period while a session runs
 //     idle_finish_s: 600          a session with no open stream for this long is finished
 //                                 (its client is gone); 0: never
@@ -45,6 +47,8 @@ struct ServerConfig {
   std::string token_file;
   std::string tls_cert, tls_key;
   double finish_refine_s = 60;  // chosen: a minute of refinement at the end of a session
+  // Chosen: half an hour; a client's iteration count must not hold a session slot for days.
+  double max_refine_s = 1800;
   // Chosen: ~5 m of a walk; a crash loses at most that much of a live map.
   int checkpoint_every_segments = 5;
   // Chosen: 10 minutes without a stream; a client that reconnects within it resumes.

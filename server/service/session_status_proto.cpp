@@ -1,5 +1,6 @@
 #include "service/session_status_proto.hpp"
 
+#include "core/remote_text.hpp"
 #include "sensors/proto_conversion.hpp"
 
 namespace rmgs::service {
@@ -53,7 +54,7 @@ v1::SessionStatus session_status_to_proto(const Session& session, const Pipeline
     *p.mutable_latest_pose()->mutable_pose() = sensors::to_proto(s.latest_pose->T_world_body);
   }
   for (const std::string& e : s.errors)
-    p.add_errors(e);
+    p.add_errors(core::without_paths(e));  // sent to remote clients
   p.set_aligned_to_stored_map(false);
   p.set_sensor_time_ns(s.sensor_time_ns);
   return p;

@@ -1,5 +1,6 @@
 #include "service/slam_service.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -9,12 +10,13 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/process_memory.hpp"
-#include "sensors/packet_error.hpp"
+#include "core/secret.hpp"
 #include "sensors/proto_conversion.hpp"
 #include "sensors/sensor_config.hpp"
 #include "service/map_seed.hpp"
 #include "service/mapping_report.hpp"
 #include "service/session_checkpoints.hpp"
+#include "service/sensor_ingest.hpp"
 #include "service/session_status_proto.hpp"
 
 namespace rmgs::service {
@@ -34,6 +36,9 @@ std::int64_t now_ns() {
              std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
+
+constexpr std::size_t kMaxExportChunk = 4u << 20;
+constexpr std::size_t kMaxNameBytes = 256;  // a session or map name: shown, stored, logged
 
 grpc::Status not_found(const std::string& what) {
   return grpc::Status(grpc::StatusCode::NOT_FOUND, what);
@@ -100,7 +105,10 @@ grpc::Status SlamService::admit(const grpc::ServerContext* ctx) const {
   if (it == md.end())
     return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
                         "missing `authorization: Bearer <token>` metadata");
-  if (std::string(it->second.data(), it->second.size()) != "Bearer " + token_)
+  const std::string_view presented(it->second.data(), it->second.size());
+  const std::string_view bearer = "Bearer ";
+  if (presented.substr(0, bearer.size()) != bearer ||
+      !core::equal_secret(presented.substr(bearer.size()), token_))
     return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "wrong bearer token");
   return grpc::Status::OK;
 }
@@ -111,6 +119,13 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
   if (auto st = admit(ctx); !st.ok()) return st;
   if (!req->has_sensors())
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "sensors: required");
+  if (req->name().size() > kMaxNameBytes)
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "name: at most " + std::to_string(kMaxNameBytes) + " bytes");
+  if (std::any_of(req->name().begin(), req->name().end(),
+                  [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }))
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "name: control characters (a new line, a tab, ...) are not allowed");
   sensors::SensorConfig rig;
   try {
     rig = sensors::from_proto(req->sensors());
@@ -160,7 +175,7 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
     try {
       info = store_->map_info(map_id);
     } catch (const storage::NotFoundError&) {
-      return not_found("map " + map_id);
+      return not_found("map '" + map_id + "'");
     } catch (const std::exception& e) {
       return grpc::Status(grpc::StatusCode::INTERNAL, std::string("map store: ") + e.what());
     }
@@ -255,14 +270,13 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
   return grpc::Status::OK;
 }
 
-grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx,
-                                        grpc::ServerReader<v1::StreamSensorsRequest>* reader,
+grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx, SensorRequestStream& stream,
                                         v1::StreamSensorsResponse* resp) {
   if (auto st = admit(ctx); !st.ok()) return st;
-  v1::StreamSensorsRequest msg;
-  if (!reader->Read(&msg)) return grpc::Status::OK;  // an empty stream
-  const auto s = sessions_.find(msg.session_id());
-  if (!s) return not_found("session '" + msg.session_id() + "' (the first message names it)");
+  v1::StreamSensorsRequest first;
+  if (auto st = read_first_message(stream, &first); !st.ok()) return st;
+  const auto s = sessions_.find(first.session_id());
+  if (!s) return not_found("session '" + first.session_id() + "' (the first message names it)");
   if (s->finished)
     return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION, "session " + s->id + " is finished");
   // Open while reading: an idle session is one no client streams to (see idle_finish_s).
@@ -274,55 +288,13 @@ grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx,
       --s.open_streams;
     }
   } streaming(*s);
-  std::map<std::string, std::uint64_t> rejected;
-  std::uint64_t accepted = 0;
-  const auto reject = [&](const std::string& why) {
-    s->pipeline->count_rejection(why);
-    ++rejected[why];
-  };
-  do {
-    for (const v1::SensorPacket& p : msg.packets()) {
-      // Reading on while the ingest queue is full is what pushes back: push() waits, this
-      // loop stops reading, and HTTP/2 flow control reaches the client.
-      const auto push = [&](sensors::SensorPacket packet) {
-        std::string why;
-        if (s->pipeline->push(std::move(packet), &why))
-          ++accepted;
-        else
-          ++rejected[why];
-      };
-      try {
-        switch (p.payload_case()) {
-          case v1::SensorPacket::kImu:
-            for (const sensors::ImuSample& i : sensors::from_proto(p.imu()))
-              push(i);
-            break;
-          case v1::SensorPacket::kLidar:
-            push(sensors::from_proto(p.lidar()));
-            break;
-          case v1::SensorPacket::kImage:
-            push(sensors::from_proto(p.image()));
-            break;
-          default:
-            reject("packet: no payload");
-        }
-      } catch (const sensors::PacketError& e) {
-        reject(e.reason());
-        spdlog::debug("session {}: rejected: {}", s->id, e.what());
-      }
-    }
-    if (ctx->IsCancelled()) break;
-  } while (reader->Read(&msg));
-  resp->set_accepted(accepted);
-  std::uint64_t total = 0;
-  for (const auto& [why, n] : rejected) {
-    auto* r = resp->add_rejections();
-    r->set_reason(why);
-    r->set_count(n);
-    total += n;
-  }
-  resp->set_rejected(total);
-  return grpc::Status::OK;
+  // Reading on while the ingest queue is full is what pushes back: push() waits, the ingest
+  // stops reading, and HTTP/2 flow control reaches the client.
+  SensorIngest ingest({[&](sensors::SensorPacket p, std::string* why) {
+                         return s->pipeline->push(std::move(p), why);
+                       },
+                       [&](const std::string& why) { s->pipeline->count_rejection(why); }});
+  return ingest.run(first, stream, [ctx] { return ctx->IsCancelled(); }, resp);
 }
 
 grpc::Status SlamService::WatchSession(grpc::ServerContext* ctx, const v1::WatchSessionRequest* req,
@@ -386,6 +358,9 @@ grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine
   nlohmann::json report = session;
   s.final_status = s.pipeline->status();
   try {
+    // The data dir is the server's own: a link planted in it must not redirect the writes.
+    if (fs::is_symlink(session_dir(s.id)))
+      throw core::InputError("sessions/" + s.id + " is a symbolic link; not following it");
     report =
         write_mapping_outputs(session_dir(s.id), d, r, heldout ? &*heldout : nullptr, 4, session);
     // The optimized Gaussians replace the checkpointed initial ones, segment by segment.
@@ -433,9 +408,10 @@ grpc::Status SlamService::FinishSession(grpc::ServerContext* ctx,
   const auto s = sessions_.find(req->session_id());
   if (!s) return not_found("session '" + req->session_id() + "'");
   mapping::RefineBudget refine;
-  if (req->refinement_iterations() > 0)
+  if (req->refinement_iterations() > 0) {
     refine.iterations = req->refinement_iterations();
-  else
+    refine.seconds = config_.max_refine_s;  // whichever ends first
+  } else
     refine.seconds = config_.finish_refine_s;
   if (auto st = finish(*s, refine, "client"); !st.ok()) return st;
   v1::SessionReport* rep = resp->mutable_report();
@@ -501,8 +477,8 @@ grpc::Status SlamService::ExportMap(grpc::ServerContext* ctx, const v1::ExportMa
       store_->export_ply(req->map_id(), file.string());
     else
       store_->export_tum(req->map_id(), file.string());
-  } catch (const storage::NotFoundError& e) {
-    return not_found(e.what());
+  } catch (const storage::NotFoundError&) {
+    return not_found("map '" + req->map_id() + "'");
   } catch (const std::exception& e) {
     return grpc::Status(grpc::StatusCode::INTERNAL, std::string("export: ") + e.what());
   }
@@ -516,7 +492,8 @@ grpc::Status SlamService::ExportMap(grpc::ServerContext* ctx, const v1::ExportMa
   std::ifstream f(file, std::ios::binary);
   if (!f) return grpc::Status(grpc::StatusCode::INTERNAL, "cannot read " + file.string());
   const std::uint64_t total = fs::file_size(file);
-  const std::size_t chunk = req->chunk_bytes() > 0 ? req->chunk_bytes() : (1u << 20);
+  // Bounded: the client's number sizes a server allocation.
+  const std::size_t chunk = req->chunk_bytes() > 0 ? std::min<std::size_t>(req->chunk_bytes(), kMaxExportChunk) : (1u << 20);
   std::string buf(chunk, '\0');
   std::uint64_t offset = 0;
   do {

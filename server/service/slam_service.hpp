@@ -1,6 +1,7 @@
 // The gRPC `Slam` service (proto/rmgs/v1/slam.proto): sessions over service::Pipeline,
 // streamed sensor packets with validation and backpressure, status, finishing with the
-// report, and the stored maps.
+// report, and the stored maps. Requests reach it parsed by SlamWire (slam_wire.hpp), and
+// the statuses it returns leave without server-side paths.
 //
 // Maps live in the map store (storage::MapStore, DATA_DIR/rmgs.db): every session is a
 // new map or extends a stored one, whose segments and keyframes are checkpointed every
@@ -29,14 +30,14 @@
 #include <string>
 #include <thread>
 
-#include "rmgs/v1/slam.grpc.pb.h"
 #include "service/server_config.hpp"
 #include "service/session_registry.hpp"
+#include "service/slam_wire.hpp"
 #include "storage/map_store.hpp"
 
 namespace rmgs::service {
 
-class SlamService final : public v1::Slam::Service {
+class SlamService final : public SlamWire {
  public:
   // `token` empty: no authentication. Opens (or creates) the store in DATA_DIR
   // (core::InputError if it cannot).
@@ -46,8 +47,7 @@ class SlamService final : public v1::Slam::Service {
 
   grpc::Status CreateSession(grpc::ServerContext* ctx, const v1::CreateSessionRequest* req,
                              v1::CreateSessionResponse* resp) override;
-  grpc::Status StreamSensors(grpc::ServerContext* ctx,
-                             grpc::ServerReader<v1::StreamSensorsRequest>* reader,
+  grpc::Status StreamSensors(grpc::ServerContext* ctx, SensorRequestStream& stream,
                              v1::StreamSensorsResponse* resp) override;
   grpc::Status WatchSession(grpc::ServerContext* ctx, const v1::WatchSessionRequest* req,
                             grpc::ServerWriter<v1::SessionUpdate>* writer) override;

@@ -344,7 +344,7 @@ void write_gaussian_ply(const std::string& path, const map::Gaussians& g) {
   static std::atomic<unsigned> counter{0};
   const std::string tmp =
       path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  std::FILE* f = std::fopen(tmp.c_str(), "wbx");  // x: O_EXCL, never through a planted link
   if (!f) throw error(path, std::string("cannot write: ") + std::strerror(errno));
   const auto fail = [&](const char* what) {
     const int err = errno;

@@ -195,7 +195,7 @@ void write_tum_trajectory(const std::string& path, const TumTrajectory& poses) {
   static std::atomic<unsigned> counter{0};
   const std::string tmp =
       path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  std::FILE* f = std::fopen(tmp.c_str(), "wbx");  // x: O_EXCL, never through a planted link
   if (!f) throw core::InputError(path + ": cannot write TUM trajectory");
   const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size() &&
                   std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;

@@ -2,6 +2,9 @@
 
 #include <exception>
 
+#include "core/log.hpp"
+#include "core/remote_text.hpp"
+#include "core/secret.hpp"
 #include "viewer/web_files.hpp"
 
 namespace rmgs::viewer {
@@ -14,11 +17,12 @@ int hex_digit(char c) {
   return -1;
 }
 
-std::string percent_decode(const std::string& s) {
+// `plus_is_space`: a query's form encoding; in a path '+' is itself.
+std::string percent_decode(const std::string& s, bool plus_is_space) {
   std::string out;
   out.reserve(s.size());
   for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '+') {
+    if (s[i] == '+' && plus_is_space) {
       out += ' ';
     } else if (s[i] == '%' && i + 2 < s.size() && hex_digit(s[i + 1]) >= 0 &&
                hex_digit(s[i + 2]) >= 0) {
@@ -31,19 +35,13 @@ std::string percent_decode(const std::string& s) {
   return out;
 }
 
-bool equal_constant_time(const std::string& a, const std::string& b) {
-  unsigned char diff = a.size() == b.size() ? 0 : 1;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    diff |= std::uint8_t(a[i]) ^ std::uint8_t(i < b.size() ? b[i] : 0);
-  return diff == 0;
-}
-
 HttpResponse text_response(const HttpRequest& req, http::status status, std::string body,
                            const std::string& type) {
   HttpResponse res{status, req.version()};
   res.set(http::field::server, "rmgs-server");
   res.set(http::field::content_type, type);
   res.set(http::field::cache_control, "no-store");
+  res.set("X-Content-Type-Options", "nosniff");
   res.keep_alive(req.keep_alive());
   res.body() = std::move(body);
   res.prepare_payload();
@@ -81,7 +79,7 @@ HttpResponse answer_api(const HttpRequest& req, const std::string& path, Catalog
 SplitTarget split_target(const std::string& target) {
   SplitTarget t;
   const auto q = target.find('?');
-  t.path = percent_decode(target.substr(0, q));
+  t.path = percent_decode(target.substr(0, q), false);
   if (q == std::string::npos) return t;
   const std::string query = target.substr(q + 1);
   std::size_t at = 0;
@@ -90,8 +88,8 @@ SplitTarget split_target(const std::string& target) {
     const std::string part = query.substr(at, amp == std::string::npos ? amp : amp - at);
     if (!part.empty()) {
       const auto eq = part.find('=');
-      t.query[percent_decode(part.substr(0, eq))] =
-          eq == std::string::npos ? "" : percent_decode(part.substr(eq + 1));
+      t.query[percent_decode(part.substr(0, eq), true)] =
+          eq == std::string::npos ? "" : percent_decode(part.substr(eq + 1), true);
     }
     if (amp == std::string::npos) break;
     at = amp + 1;
@@ -106,12 +104,12 @@ bool authorized(const HttpRequest& req, const std::string& token) {
     const std::string v(auth->value());
     const std::string bearer = "Bearer ";
     if (v.compare(0, bearer.size(), bearer) == 0 &&
-        equal_constant_time(v.substr(bearer.size()), token))
+        core::equal_secret(v.substr(bearer.size()), token))
       return true;
   }
   const SplitTarget t = split_target(std::string(req.target()));
   const auto q = t.query.find("token");
-  return q != t.query.end() && equal_constant_time(q->second, token);
+  return q != t.query.end() && core::equal_secret(q->second, token);
 }
 
 HttpResponse json_response(const HttpRequest& req, http::status status,
@@ -132,18 +130,15 @@ HttpResponse answer_http(const HttpRequest& req, Catalog& catalog, const HttpOpt
     }
     const WebFileResult f = read_web_file(options.web_root, t.path);
     if (f.file) return text_response(req, http::status::ok, f.file->body, f.file->content_type);
-    switch (f.error) {
-      case WebFileError::kBadPath:
-        return text_response(req, http::status::bad_request, "bad path\n", "text/plain");
-      case WebFileError::kNotBuilt:
-        return text_response(req, http::status::service_unavailable,
-                             not_built_page(options.web_root), "text/html; charset=utf-8");
-      case WebFileError::kNotFound:
-        break;
-    }
-    return text_response(req, http::status::not_found, "not found: " + t.path + "\n", "text/plain");
+    if (f.error == WebFileError::kNotBuilt)
+      return text_response(req, http::status::service_unavailable, not_built_page(),
+                           "text/html; charset=utf-8");
+    // The same answer for a missing file and a refused path: nothing to learn from it.
+    return text_response(req, http::status::not_found, "not found\n", "text/plain");
   } catch (const std::exception& e) {
-    return error_json(req, http::status::internal_server_error, e.what());
+    spdlog::warn("viewer: {} {}: {}", std::string(req.method_string()), std::string(req.target()),
+                 e.what());
+    return error_json(req, http::status::internal_server_error, core::without_paths(e.what()));
   }
 }
 

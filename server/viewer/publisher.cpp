@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/log.hpp"
+#include "core/remote_text.hpp"
 #include "viewer/frames.hpp"
 
 namespace rmgs::viewer {
@@ -141,7 +142,7 @@ void Publisher::tick_topic(Topic& t, Clock::time_point now) {
   nlohmann::json status = snap.status.is_object() ? snap.status : nlohmann::json::object();
   status["live"] = snap.live;
   status["tiles"] = state->live_tiles;
-  if (!error.empty()) status["error"] = error;
+  if (!error.empty()) status["error"] = core::without_paths(error);
   std::string text = status.dump();
   if (text != t.last_status_ || t.status_generation_ == 0) {
     ++t.status_generation_;

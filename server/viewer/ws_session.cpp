@@ -4,30 +4,15 @@
 #include <sys/ioctl.h>
 
 #include <chrono>
-#include <limits>
 
 #include "core/log.hpp"
+#include "core/remote_text.hpp"
+#include "viewer/client_message.hpp"
 
 namespace rmgs::viewer {
 namespace {
 
 constexpr int kProtocolVersion = 1;
-
-// An integer JSON value in [lo, hi], else nullopt.
-std::optional<std::int64_t> integer_in(const nlohmann::json& v, std::int64_t lo, std::int64_t hi) {
-  std::int64_t x = 0;
-  if (v.is_number_unsigned()) {
-    const auto u = v.get<std::uint64_t>();
-    if (u > std::uint64_t(hi)) return std::nullopt;
-    x = std::int64_t(u);
-  } else if (v.is_number_integer()) {
-    x = v.get<std::int64_t>();
-  } else {
-    return std::nullopt;
-  }
-  if (x < lo || x > hi) return std::nullopt;
-  return x;
-}
 
 }  // namespace
 
@@ -74,26 +59,14 @@ void WsSession::on_read(beast::error_code ec, std::size_t) {
 }
 
 void WsSession::handle_text(const std::string& text) {
-  nlohmann::json msg;
-  try {
-    msg = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception&) {
-    send_error("message is not JSON");
+  const ClientMessage msg = parse_client_message(text);
+  if (const auto* bad = std::get_if<BadMessage>(&msg)) {
+    send_error(bad->error);
     return;
   }
-  if (!msg.is_object() || !msg.contains("type") || !msg["type"].is_string()) {
-    send_error("message is not a JSON object with a string \"type\"");
-    return;
-  }
-  const std::string type = msg["type"];
-  if (type == "hello") {
-    const auto v = msg.contains("version") ? integer_in(msg["version"], 0, 1 << 30) : std::nullopt;
-    if (!v) {
-      send_error("hello needs an integer \"version\"");
-      return;
-    }
-    if (*v != kProtocolVersion) {
-      send_error("protocol version " + std::to_string(*v) +
+  if (const auto* hello = std::get_if<HelloMessage>(&msg)) {
+    if (hello->version != kProtocolVersion) {
+      send_error("protocol version " + std::to_string(hello->version) +
                  " is not supported (server: " + std::to_string(kProtocolVersion) + ")");
       close_after_write_ = true;
       return;
@@ -109,34 +82,21 @@ void WsSession::handle_text(const std::string& text) {
     send_error("send hello first");
     return;
   }
-  if (type == "subscribe")
-    handle_subscribe(msg);
-  else if (type == "ack")
-    handle_ack(msg);
-  else
-    send_error("unknown message type \"" + type + "\"");
-}
-
-void WsSession::handle_subscribe(const nlohmann::json& msg) {
-  const bool by_session = msg.contains("session"), by_map = msg.contains("map");
-  if (by_session && by_map) {
-    send_error("subscribe names a session or a map, not both");
+  if (const auto* sub = std::get_if<SubscribeMessage>(&msg)) {
+    subscribe(sub->target);
     return;
   }
-  std::optional<Target> target;
-  if (by_session || by_map) {
-    const nlohmann::json& id = msg[by_session ? "session" : "map"];
-    if (!id.is_string() || id.get<std::string>().empty()) {
-      send_error(std::string("subscribe: \"") + (by_session ? "session" : "map") +
-                 "\" must be a non-empty string");
-      return;
-    }
-    target = Target{by_session ? Target::Kind::kSession : Target::Kind::kMap, id};
-  } else {
+  const auto now = Clock::now();
+  for (const auto& [key, version] : std::get<AckMessage>(msg).tiles)
+    schedule_.ack(key, version, now);
+}
+
+void WsSession::subscribe(std::optional<Target> target) {
+  if (!target) {
     try {
       target = ctx_.catalog.default_target();
     } catch (const std::exception& e) {
-      send_error(std::string("cannot list sessions and maps: ") + e.what());
+      send_error(std::string("cannot list sessions and maps: ") + core::without_paths(e.what()));
       return;
     }
     if (!target) {
@@ -147,39 +107,15 @@ void WsSession::handle_subscribe(const nlohmann::json& msg) {
   try {
     topic_ = ctx_.publisher.subscribe(*target);
   } catch (const UnknownTarget& e) {
-    send_error(e.what());
+    send_error(core::without_paths(e.what()));
     return;
   } catch (const std::exception& e) {
-    send_error(std::string("cannot open ") + target->key() + ": " + e.what());
+    send_error(std::string("cannot open ") + target->key() + ": " + core::without_paths(e.what()));
     return;
   }
   schedule_.reset();
   subscribed_sent_ = false;  // sent with the first published state (live, sh_degree)
   pump();
-}
-
-void WsSession::handle_ack(const nlohmann::json& msg) {
-  if (!msg.contains("tiles") || !msg["tiles"].is_array()) {
-    send_error("ack needs \"tiles\": [[kx, ky, kz, version], ...]");
-    return;
-  }
-  const auto now = Clock::now();
-  const std::int64_t i32lo = std::numeric_limits<std::int32_t>::min();
-  const std::int64_t i32hi = std::numeric_limits<std::int32_t>::max();
-  for (const nlohmann::json& t : msg["tiles"]) {
-    std::optional<std::int64_t> k[3], v;
-    if (t.is_array() && t.size() == 4) {
-      for (int a = 0; a < 3; ++a)
-        k[a] = integer_in(t[a], i32lo, i32hi);
-      v = integer_in(t[3], 0, std::numeric_limits<std::uint32_t>::max());
-    }
-    if (!k[0] || !k[1] || !k[2] || !v) {
-      send_error("ack: each tile is [kx, ky, kz, version] of integers (int32, uint32)");
-      return;
-    }
-    schedule_.ack({std::int32_t(*k[0]), std::int32_t(*k[1]), std::int32_t(*k[2])},
-                  std::uint32_t(*v), now);
-  }
 }
 
 void WsSession::send_control(const nlohmann::json& msg) {

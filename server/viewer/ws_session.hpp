@@ -12,6 +12,7 @@
 #include <boost/beast/websocket.hpp>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,8 +65,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void read();
   void on_read(beast::error_code ec, std::size_t bytes);
   void handle_text(const std::string& text);
-  void handle_subscribe(const nlohmann::json& msg);
-  void handle_ack(const nlohmann::json& msg);
+  void subscribe(std::optional<Target> target);  // nullopt: the default target
   void send_control(const nlohmann::json& msg);
   void send_error(const std::string& message) {
     send_control({{"type", "error"}, {"message", message}});

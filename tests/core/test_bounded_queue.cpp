@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <string>
 #include <thread>
 
 #include "core/bounded_queue.hpp"
@@ -91,4 +92,43 @@ TEST(BoundedQueue, ManyProducersConsumersLoseNothing) {
 
 TEST(BoundedQueue, ZeroCapacityIsAnError) {
   EXPECT_THROW(BoundedQueue<int>(0), std::invalid_argument);
+}
+
+// Issue 18: a count alone does not bound memory when a client sizes the items.
+TEST(BoundedQueue, AByteBudgetBoundsWhatIsQueued) {
+  using Blob = std::string;
+  BoundedQueue<Blob> q(100, /*byte_capacity=*/10, [](const Blob& b) { return b.size(); });
+  Blob a(6, 'a'), b(4, 'b'), c(1, 'c');
+  EXPECT_TRUE(q.try_push(a));
+  EXPECT_TRUE(q.try_push(b));  // exactly 10
+  EXPECT_FALSE(q.try_push(c)) << "over the byte budget";
+  EXPECT_EQ(q.bytes(), 10u);
+  EXPECT_EQ(q.pop().value(), "aaaaaa");
+  EXPECT_EQ(q.bytes(), 4u);
+  EXPECT_TRUE(q.try_push(c));
+  // An item larger than the whole budget still enters an empty queue, alone.
+  while (q.try_pop()) {
+  }
+  Blob huge(50, 'h'), tiny(1, 't');
+  EXPECT_TRUE(q.try_push(huge));
+  EXPECT_FALSE(q.try_push(tiny));
+  EXPECT_EQ(q.pop().value().size(), 50u);
+  EXPECT_EQ(q.bytes(), 0u);
+}
+
+TEST(BoundedQueue, ProducersWaitOnTheByteBudgetAndAllResumeWhenItFrees) {
+  BoundedQueue<std::string> q(100, 8, [](const std::string& s) { return s.size(); });
+  q.push(std::string(8, 'x'));
+  std::atomic<int> pushed{0};
+  std::thread p1([&] { q.push("ab"), ++pushed; });
+  std::thread p2([&] { q.push("cd"), ++pushed; });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(pushed.load(), 0) << "pushes must wait while the bytes are spent";
+  EXPECT_EQ(q.pop().value().size(), 8u);  // frees room for both
+  p1.join();
+  p2.join();
+  EXPECT_EQ(pushed.load(), 2);
+  EXPECT_EQ(q.bytes(), 4u);
+  EXPECT_THROW(BoundedQueue<int>(1, 0, [](const int&) { return std::size_t{1}; }),
+               std::invalid_argument);
 }

@@ -1,25 +1,34 @@
-# Fuzzing the proto -> sensors decoder (fuzz_sensor_packets.cpp; issue 6).
-#   fuzz.sensor_packets_corpus  replays corpus/ through the target built with the main
-#                               compiler and the real rmgs_sensors (always).
-#   fuzz.sensor_packets_run     a short libFuzzer run (ASan + UBSan) from a copy of corpus/,
-#                               when clang++ with libFuzzer is found; the binary is built by
-#                               the standalone project in clang/ because one CMake project
-#                               has one C++ compiler.
+# Fuzz targets (issues 6 and 18), each over what a network client sends:
+#   sensor_packets   the proto -> sensors decoder and the stream-order check
+#   sensor_stream    the gRPC layer of StreamSensors: raw stream messages -> SensorIngest
+#   viewer_requests  the viewer's HTTP router, WebSocket frames and control messages
+# For each, fuzz.<target>_corpus replays corpus/<target>/ through the target built with the
+# main compiler and the real sources (always); fuzz.<target>_run is a short libFuzzer run
+# (ASan + UBSan) from a copy of the corpus, when clang++ with libFuzzer is found. Those
+# binaries come from the standalone project in clang/ because one CMake project has one C++
+# compiler.
 set(RMGS_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
+set(RMGS_FUZZ_TARGETS sensor_packets sensor_stream viewer_requests)
+set(fuzz_libs_sensor_packets rmgs_sensors)
+set(fuzz_libs_sensor_stream rmgs_service)
+set(fuzz_libs_viewer_requests rmgs_viewer)
 
-add_executable(rmgs_fuzz_replay fuzz_sensor_packets.cpp replay_main.cpp)
-target_compile_options(rmgs_fuzz_replay PRIVATE ${RMGS_WARNINGS})
-target_link_libraries(rmgs_fuzz_replay PRIVATE rmgs_sensors)
-set_target_properties(rmgs_fuzz_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-add_test(NAME fuzz.sensor_packets_corpus COMMAND rmgs_fuzz_replay ${RMGS_FUZZ_CORPUS})
-set_tests_properties(fuzz.sensor_packets_corpus PROPERTIES TIMEOUT 60 LABELS fuzz)
+foreach(target ${RMGS_FUZZ_TARGETS})
+  set(exe rmgs_fuzz_replay_${target})
+  add_executable(${exe} fuzz_${target}.cpp replay_main.cpp)
+  target_compile_options(${exe} PRIVATE ${RMGS_WARNINGS})
+  target_link_libraries(${exe} PRIVATE ${fuzz_libs_${target}})
+  set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  add_test(NAME fuzz.${target}_corpus COMMAND ${exe} ${RMGS_FUZZ_CORPUS}/${target})
+  set_tests_properties(fuzz.${target}_corpus PROPERTIES TIMEOUT 60 LABELS fuzz)
+endforeach()
 
-# Writes corpus/ (run by hand; the seeds are committed).
+# Writes corpus/sensor_packets/ (run by hand; the seeds are committed). The other corpora
+# come from make_stream_seeds.py and make_viewer_seeds.py.
 add_executable(rmgs_fuzz_make_seeds EXCLUDE_FROM_ALL make_seeds.cpp)
 target_compile_options(rmgs_fuzz_make_seeds PRIVATE ${RMGS_WARNINGS})
 target_link_libraries(rmgs_fuzz_make_seeds PRIVATE rmgs_sensors)
 set_target_properties(rmgs_fuzz_make_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-
 option(RMGS_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz when clang++ is found" ON)
 set(RMGS_FUZZ_CLANG "" CACHE FILEPATH "clang++ for the libFuzzer targets (empty: search PATH)")
 if(RMGS_BUILD_FUZZERS AND NOT RMGS_FUZZ_CLANG)
@@ -49,7 +58,10 @@ endif()
 if(RMGS_BUILD_FUZZERS AND RMGS_FUZZ_CLANG)
   message(STATUS "RMGS: libFuzzer targets with ${RMGS_FUZZ_CLANG}")
   include(ExternalProject)
-  set(fuzz_bin ${PROJECT_BINARY_DIR}/tests/fuzz_sensor_packets)
+  set(fuzz_bins)
+  foreach(target ${RMGS_FUZZ_TARGETS})
+    list(APPEND fuzz_bins ${PROJECT_BINARY_DIR}/tests/fuzz_${target})
+  endforeach()
   set(fuzz_launcher)
   if(CCACHE_PROGRAM)
     set(fuzz_launcher -DCMAKE_CXX_COMPILER_LAUNCHER=${CCACHE_PROGRAM})
@@ -65,11 +77,13 @@ if(RMGS_BUILD_FUZZERS AND RMGS_FUZZ_CLANG)
       -DRMGS_FUZZ_OUTPUT_DIR=${PROJECT_BINARY_DIR}/tests
     INSTALL_COMMAND ""
     BUILD_ALWAYS ON  # the sources live outside the sub-build's view of the tree
-    BUILD_BYPRODUCTS ${fuzz_bin})
-  add_test(NAME fuzz.sensor_packets_run
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${fuzz_bin} ${RMGS_FUZZ_CORPUS}
-      ${CMAKE_CURRENT_BINARY_DIR}/run 20)
-  set_tests_properties(fuzz.sensor_packets_run PROPERTIES TIMEOUT 120 LABELS fuzz)
+    BUILD_BYPRODUCTS ${fuzz_bins})
+  foreach(target ${RMGS_FUZZ_TARGETS})
+    add_test(NAME fuzz.${target}_run
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${PROJECT_BINARY_DIR}/tests/fuzz_${target}
+        ${RMGS_FUZZ_CORPUS}/${target} ${CMAKE_CURRENT_BINARY_DIR}/run_${target} 20)
+    set_tests_properties(fuzz.${target}_run PROPERTIES TIMEOUT 120 LABELS fuzz)
+  endforeach()
 else()
-  message(STATUS "RMGS: no libFuzzer (RMGS_BUILD_FUZZERS off or no usable clang++): fuzz.sensor_packets_run skipped")
+  message(STATUS "RMGS: no libFuzzer (RMGS_BUILD_FUZZERS off or no usable clang++): fuzz.*_run skipped")
 endif()

@@ -44,12 +44,11 @@ class ServiceFixture : public ::testing::Test {
     if (adjust) adjust(cfg);
     service_ = std::make_unique<service::SlamService>(cfg, token);
     grpc::ServerBuilder b;
-    int port = 0;
-    b.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+    b.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port_);
     b.RegisterService(service_.get());
     server_ = b.BuildAndStart();
-    ASSERT_TRUE(server_ && port > 0);
-    stub_ = v1::Slam::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+    ASSERT_TRUE(server_ && port_ > 0);
+    stub_ = v1::Slam::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(port_),
                                                   grpc::InsecureChannelCredentials()));
   }
   void TearDown() override {
@@ -85,6 +84,7 @@ class ServiceFixture : public ::testing::Test {
 
   static inline int n_ = 0;
   std::filesystem::path dir_;
+  int port_ = 0;  // the server's, on 127.0.0.1
   std::unique_ptr<service::SlamService> service_;
   std::unique_ptr<grpc::Server> server_;
   std::unique_ptr<v1::Slam::Stub> stub_;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <vector>
 
 #include "fake_catalog.hpp"
 #include "loopback_client.hpp"
@@ -123,8 +124,40 @@ TEST_F(ViewerServerTest, ServesTheWebAppWithoutToken) {
   ASSERT_EQ(r.result(), http::status::ok);
   EXPECT_EQ(r[http::field::content_type], "text/javascript; charset=utf-8");
   EXPECT_EQ(http_get(port, "/assets/missing.js").result(), http::status::not_found);
-  EXPECT_EQ(http_get(port, "/assets/../index.html").result(), http::status::bad_request);
-  EXPECT_EQ(http_get(port, "/assets/%2e%2e/index.html").result(), http::status::bad_request);
+  EXPECT_EQ(http_get(port, "/assets/../index.html").result(), http::status::not_found);
+  EXPECT_EQ(http_get(port, "/assets/%2e%2e/index.html").result(), http::status::not_found);
+  EXPECT_EQ(r["X-Content-Type-Options"], "nosniff");
+}
+
+// Issue 18: "GET //etc/hostname" served the machine's file, and "//<token file>" the token.
+// Every spelling of a path outside the web root is 404, with or without the token, and the
+// answer is the same as for a missing file.
+TEST_F(ViewerServerTest, NoSpellingOfAPathReadsAFileOutsideTheWebRoot) {
+  const fs::path token_file = web_.parent_path() / (web_.filename().string() + ".token");
+  std::ofstream(token_file) << kToken << "\n";
+  const int port = start(web_.string());
+  const std::string abs = token_file.string();  // starts with '/'
+  std::string encoded;
+  for (const char c : abs)
+    encoded += c == '/' ? std::string("%2F") : std::string(1, c);
+  const std::string up = "/../" + token_file.filename().string();
+  const std::vector<std::string> targets = {
+      "/" + abs, "//" + abs, "///" + abs, "/" + encoded, "/%2F" + abs.substr(1),
+      "/%2f%2e%2e/" + token_file.filename().string(), up, "/assets/.." + up,
+      "/assets/%2e%2e/%2E%2E/" + token_file.filename().string(),
+      "/assets/..%2F..%2F" + token_file.filename().string(),
+      "/assets\\..\\..\\" + token_file.filename().string(),
+      "/assets%5C..%5C..%5C" + token_file.filename().string(), "/index.html%00.js",
+      "/%00" + abs, "/assets/%252e%252e/index.html", "/.." + abs, "//etc/hostname",
+      "/%2Fetc%2Fhostname"};
+  for (const std::string& target : targets) {
+    for (const bool with_token : {false, true}) {
+      const auto r = http_get(port, with_token ? target + "?token=" + kToken : target);
+      EXPECT_EQ(r.result(), http::status::not_found) << target;
+      EXPECT_EQ(r.body(), "not found\n") << target;
+    }
+  }
+  fs::remove(token_file);
 }
 
 TEST_F(ViewerServerTest, MissingBuildAnswers503SayingHowToBuild) {

@@ -1,8 +1,8 @@
-# Standalone project that builds the libFuzzer binary for fuzz_sensor_packets.cpp with clang
-# (tests/fuzz/CMakeLists.txt adds it with ExternalProject_Add). The decoder sources and the
-# protobuf messages are compiled here, instrumented, so coverage guides the fuzzer through
-# both the wire parsing and the checks; libprotobuf, yaml-cpp and the C++ runtime are the
-# system's, shared with the GCC build (same libstdc++ ABI).
+# Standalone project that builds the libFuzzer binaries of tests/fuzz with clang
+# (tests/fuzz/CMakeLists.txt adds it with ExternalProject_Add). The project's sources each
+# target exercises and the protobuf messages are compiled here, instrumented, so coverage
+# guides the fuzzer through both the wire parsing and the checks; libprotobuf, gRPC, spdlog
+# and the C++ runtime are the system's, shared with the GCC build (same libstdc++ ABI).
 cmake_minimum_required(VERSION 3.22)
 project(rmgs_fuzzers LANGUAGES CXX)
 
@@ -16,8 +16,12 @@ endif()
 find_package(Protobuf REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)  # headers only: sensor_config.hpp includes config_node.hpp
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Boost 1.70 REQUIRED)  # Beast, Asio: header-only
+find_package(gRPC CONFIG REQUIRED)
 
-# Messages only (no gRPC plugin): the target parses requests, it does not serve them.
+# Messages only (no gRPC plugin): the targets parse requests, they do not serve them.
 set(proto_root ${RMGS_SOURCE_DIR}/proto)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${gen_dir})
@@ -40,18 +44,34 @@ set(fuzz_flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
   -fno-omit-frame-pointer -O1 -gline-tables-only)
 
 set(server ${RMGS_SOURCE_DIR}/server)
-add_executable(fuzz_sensor_packets
-  ${RMGS_SOURCE_DIR}/tests/fuzz/fuzz_sensor_packets.cpp
+set(decoder_srcs
   ${server}/sensors/proto_conversion.cpp
   ${server}/sensors/stream_order.cpp
   ${server}/sensors/types.cpp
   ${server}/core/so3.cpp
-  ${server}/core/se3.cpp
-  ${gen_srcs})
-target_include_directories(fuzz_sensor_packets PRIVATE ${server})
-target_include_directories(fuzz_sensor_packets SYSTEM PRIVATE ${gen_dir}
-  $<TARGET_PROPERTY:yaml-cpp,INTERFACE_INCLUDE_DIRECTORIES>)
-target_compile_options(fuzz_sensor_packets PRIVATE ${fuzz_flags})
-target_link_options(fuzz_sensor_packets PRIVATE ${fuzz_flags})
-target_link_libraries(fuzz_sensor_packets PRIVATE protobuf::libprotobuf Eigen3::Eigen)
-set_target_properties(fuzz_sensor_packets PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${RMGS_FUZZ_OUTPUT_DIR})
+  ${server}/core/se3.cpp)
+
+# One instrumented binary per target in tests/fuzz; the project's sources it exercises are
+# compiled in (instrumented), the libraries below are the system's.
+function(rmgs_fuzzer target)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(fuzz_${target} ${RMGS_SOURCE_DIR}/tests/fuzz/fuzz_${target}.cpp ${F_SOURCES})
+  target_include_directories(fuzz_${target} PRIVATE ${server})
+  target_include_directories(fuzz_${target} SYSTEM PRIVATE ${gen_dir}
+    $<TARGET_PROPERTY:yaml-cpp,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_compile_options(fuzz_${target} PRIVATE ${fuzz_flags})
+  target_link_options(fuzz_${target} PRIVATE ${fuzz_flags})
+  target_link_libraries(fuzz_${target} PRIVATE ${F_LIBS})
+  set_target_properties(fuzz_${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${RMGS_FUZZ_OUTPUT_DIR})
+endfunction()
+
+rmgs_fuzzer(sensor_packets SOURCES ${decoder_srcs} ${gen_srcs}
+  LIBS protobuf::libprotobuf Eigen3::Eigen)
+rmgs_fuzzer(sensor_stream
+  SOURCES ${decoder_srcs} ${gen_srcs} ${server}/service/raw_request.cpp
+    ${server}/service/sensor_ingest.cpp
+  LIBS protobuf::libprotobuf Eigen3::Eigen gRPC::grpc++ spdlog::spdlog)
+rmgs_fuzzer(viewer_requests
+  SOURCES ${server}/viewer/http_routes.cpp ${server}/viewer/web_files.cpp
+    ${server}/viewer/client_message.cpp ${server}/core/remote_text.cpp
+  LIBS Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog Boost::boost)
