@@ -12,9 +12,9 @@ grpc::Status parse_request(const grpc::ByteBuffer& raw, google::protobuf::Messag
   if (raw.Valid() &&
       grpc::SerializationTraits<google::protobuf::Message>::Deserialize(&copy, msg).ok())
     return grpc::Status::OK;
-  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                      "the message (" + std::to_string(bytes) + " bytes) does not parse as " +
-                          msg->GetDescriptor()->full_name());
+  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "the message (" + std::to_string(bytes) +
+                                                              " bytes) does not parse as " +
+                                                              msg->GetDescriptor()->full_name());
 }
 
 SensorRequestStream::Next SensorRequestStream::next(v1::StreamSensorsRequest* msg) {

@@ -10,13 +10,14 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/process_memory.hpp"
+#include "core/remote_text.hpp"
 #include "core/secret.hpp"
 #include "sensors/proto_conversion.hpp"
 #include "sensors/sensor_config.hpp"
 #include "service/map_seed.hpp"
 #include "service/mapping_report.hpp"
-#include "service/session_checkpoints.hpp"
 #include "service/sensor_ingest.hpp"
+#include "service/session_checkpoints.hpp"
 #include "service/session_status_proto.hpp"
 
 namespace rmgs::service {
@@ -294,7 +295,8 @@ grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx, SensorRequestS
                          return s->pipeline->push(std::move(p), why);
                        },
                        [&](const std::string& why) { s->pipeline->count_rejection(why); }});
-  return ingest.run(first, stream, [ctx] { return ctx->IsCancelled(); }, resp);
+  return ingest.run(
+      first, stream, [ctx] { return ctx->IsCancelled(); }, resp);
 }
 
 grpc::Status SlamService::WatchSession(grpc::ServerContext* ctx, const v1::WatchSessionRequest* req,
@@ -419,7 +421,7 @@ grpc::Status SlamService::FinishSession(grpc::ServerContext* ctx,
   rep->set_duration_s(s->duration_s);
   rep->set_processing_s(s->processing_s);
   rep->set_final_psnr_db(s->final_psnr_db);
-  rep->set_report_json(s->report_json);
+  rep->set_report_json(core::without_paths(s->report_json));  // it quotes internal errors
   return grpc::Status::OK;
 }
 
@@ -493,7 +495,9 @@ grpc::Status SlamService::ExportMap(grpc::ServerContext* ctx, const v1::ExportMa
   if (!f) return grpc::Status(grpc::StatusCode::INTERNAL, "cannot read " + file.string());
   const std::uint64_t total = fs::file_size(file);
   // Bounded: the client's number sizes a server allocation.
-  const std::size_t chunk = req->chunk_bytes() > 0 ? std::min<std::size_t>(req->chunk_bytes(), kMaxExportChunk) : (1u << 20);
+  const std::size_t chunk = req->chunk_bytes() > 0
+                                ? std::min<std::size_t>(req->chunk_bytes(), kMaxExportChunk)
+                                : (1u << 20);
   std::string buf(chunk, '\0');
   std::uint64_t offset = 0;
   do {

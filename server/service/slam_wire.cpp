@@ -1,6 +1,7 @@
 #include "service/slam_wire.hpp"
 
 #include <grpcpp/impl/codegen/method_handler.h>
+#include <grpcpp/impl/codegen/proto_utils.h>
 #include <grpcpp/impl/codegen/rpc_service_method.h>
 
 #include <google/protobuf/descriptor.h>
@@ -61,9 +62,9 @@ SlamWire::SlamWire() {
 }
 
 template <class Request, class Response>
-void SlamWire::add_unary(const char* name, grpc::Status (SlamWire::*method)(grpc::ServerContext*,
-                                                                            const Request*,
-                                                                            Response*)) {
+void SlamWire::add_unary(const char* name,
+                         grpc::Status (SlamWire::*method)(grpc::ServerContext*, const Request*,
+                                                          Response*)) {
   AddMethod(new grpc::internal::RpcServiceMethod(
       method_path(name, RpcMethod::NORMAL_RPC), RpcMethod::NORMAL_RPC,
       new grpc::internal::RpcMethodHandler<SlamWire, grpc::ByteBuffer, Response>(
@@ -77,10 +78,9 @@ void SlamWire::add_unary(const char* name, grpc::Status (SlamWire::*method)(grpc
 }
 
 template <class Request, class Response>
-void SlamWire::add_server_streaming(const char* name,
-                                    grpc::Status (SlamWire::*method)(
-                                        grpc::ServerContext*, const Request*,
-                                        grpc::ServerWriter<Response>*)) {
+void SlamWire::add_server_streaming(
+    const char* name, grpc::Status (SlamWire::*method)(grpc::ServerContext*, const Request*,
+                                                       grpc::ServerWriter<Response>*)) {
   AddMethod(new grpc::internal::RpcServiceMethod(
       method_path(name, RpcMethod::SERVER_STREAMING), RpcMethod::SERVER_STREAMING,
       new grpc::internal::ServerStreamingHandler<SlamWire, grpc::ByteBuffer, Response>(
@@ -95,12 +95,11 @@ void SlamWire::add_server_streaming(const char* name,
 
 void SlamWire::add_stream_sensors() {
   AddMethod(new grpc::internal::RpcServiceMethod(
-      method_path("StreamSensors", RpcMethod::CLIENT_STREAMING),
-      RpcMethod::CLIENT_STREAMING,
+      method_path("StreamSensors", RpcMethod::CLIENT_STREAMING), RpcMethod::CLIENT_STREAMING,
       new grpc::internal::ClientStreamingHandler<SlamWire, grpc::ByteBuffer,
                                                  v1::StreamSensorsResponse>(
-          [](SlamWire* self, grpc::ServerContext* ctx,
-             grpc::ServerReader<grpc::ByteBuffer>* reader, v1::StreamSensorsResponse* resp) {
+          [](SlamWire* self, grpc::ServerContext* ctx, grpc::ServerReader<grpc::ByteBuffer>* reader,
+             v1::StreamSensorsResponse* resp) {
             SensorRequestStream stream(reader);
             return for_remote(self->StreamSensors(ctx, stream, resp));
           },

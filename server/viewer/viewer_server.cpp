@@ -5,6 +5,7 @@
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/http.hpp>
 #include <chrono>
+#include <filesystem>
 #include <optional>
 
 #include "core/error.hpp"
@@ -133,6 +134,13 @@ int ViewerServer::start() {
     ioc_->run();
   });
   spdlog::info("viewer: http://{}:{}/ (web app {})", options_.host, port_, ctx_.http.web_root);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(std::filesystem::path(ctx_.http.web_root) / "index.html",
+                                        ec))
+    spdlog::warn(
+        "viewer: no index.html in the web root '{}': pages answer 503 until the app is "
+        "built (npm run build in web/) or --web-root names it",
+        ctx_.http.web_root);
   return port_;
 }
 

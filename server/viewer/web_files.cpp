@@ -104,7 +104,8 @@ WebFileResult read_web_file(const std::string& web_root, const std::string& path
 std::string not_built_page() {
   return "<!doctype html><html><head><meta charset=\"utf-8\"><title>RMGS viewer not built"
          "</title></head><body><h1>The RMGS web viewer is not built</h1><p>The server's web "
-         "root holds no <code>index.html</code> (its log names the folder). Run <code>npm ci &amp;&amp; npm run build</code> in <code>web/</code> "
+         "root holds no <code>index.html</code> (its log names the folder). Run <code>npm ci "
+         "&amp;&amp; npm run build</code> in <code>web/</code> "
          "(or pass <code>--web-root</code> to rmgs-server). The JSON API under "
          "<code>/api/v1/</code> and the WebSocket <code>/ws</code> work without it.</p>"
          "</body></html>\n";

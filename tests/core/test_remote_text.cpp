@@ -22,9 +22,9 @@ TEST(WithoutPaths, AbsolutePathsAreReplaced) {
 }
 
 TEST(WithoutPaths, OrdinaryTextStays) {
-  for (const char* s : {"lidar: stamp went backwards", "accel 9.8 m/s^2", "3/4 of the scans",
-                        "a lone / slash", "imu: rate 1/200 s", "session 'ses-1' is finished",
-                        "/", "ratio 1/2."})
+  for (const char* s :
+       {"lidar: stamp went backwards", "accel 9.8 m/s^2", "3/4 of the scans", "a lone / slash",
+        "imu: rate 1/200 s", "session 'ses-1' is finished", "/", "ratio 1/2."})
     EXPECT_EQ(without_paths(s), s);
 }
 

@@ -24,7 +24,7 @@ foreach(target ${RMGS_FUZZ_TARGETS})
 endforeach()
 
 # Writes corpus/sensor_packets/ (run by hand; the seeds are committed). The other corpora
-# come from make_stream_seeds.py and make_viewer_seeds.py.
+# come from make_network_seeds.py.
 add_executable(rmgs_fuzz_make_seeds EXCLUDE_FROM_ALL make_seeds.cpp)
 target_compile_options(rmgs_fuzz_make_seeds PRIVATE ${RMGS_WARNINGS})
 target_link_libraries(rmgs_fuzz_make_seeds PRIVATE rmgs_sensors)

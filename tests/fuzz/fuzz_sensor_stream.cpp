@@ -12,13 +12,12 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include <google/protobuf/stubs/logging.h>
 
+#include "fuzz_check.hpp"
 #include "sensors/packet_error.hpp"
 #include "sensors/stream_order.hpp"
 #include "service/raw_request.hpp"
@@ -27,17 +26,6 @@
 namespace {
 
 using namespace rmgs;
-
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_sensor_stream: %s: %s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
-
-#define FUZZ_CHECK(cond, detail)                          \
-  do {                                                    \
-    if (!(cond)) fail("postcondition failed: " #cond, detail); \
-  } while (false)
 
 std::vector<std::string> split_messages(const std::uint8_t* data, std::size_t size) {
   std::vector<std::string> out;
@@ -94,17 +82,17 @@ void run(const std::vector<std::string>& messages) {
   const grpc::Status first_status = service::read_first_message(stream, &first);
   const std::size_t bad = first_undecodable(messages);
   if (messages.empty() || bad == 0) {
-    FUZZ_CHECK(first_status.error_code() == grpc::StatusCode::INVALID_ARGUMENT,
-               first_status.error_message());
-    FUZZ_CHECK(reader.read() == std::min<std::size_t>(1, messages.size()), "read on");
+    FUZZ_REQUIRE(first_status.error_code() == grpc::StatusCode::INVALID_ARGUMENT,
+                 first_status.error_message());
+    FUZZ_REQUIRE(reader.read() == std::min<std::size_t>(1, messages.size()), "read on");
     return;
   }
   if (first.session_id().empty()) {
-    FUZZ_CHECK(first_status.error_code() == grpc::StatusCode::INVALID_ARGUMENT,
-               first_status.error_message());
+    FUZZ_REQUIRE(first_status.error_code() == grpc::StatusCode::INVALID_ARGUMENT,
+                 first_status.error_message());
     return;
   }
-  FUZZ_CHECK(first_status.ok(), first_status.error_message());
+  FUZZ_REQUIRE(first_status.ok(), first_status.error_message());
 
   sensors::StreamOrderCheck order;
   std::uint64_t pushed = 0, refused = 0, decode_rejections = 0;
@@ -120,30 +108,31 @@ void run(const std::vector<std::string>& messages) {
                                   return true;
                                 },
                                 [&](const std::string& why) {
-                                  FUZZ_CHECK(!why.empty(), "a rejection without a reason");
+                                  FUZZ_REQUIRE(!why.empty(), "a rejection without a reason");
                                   ++decode_rejections;
                                 }});
   v1::StreamSensorsResponse resp;
-  const grpc::Status st = ingest.run(first, stream, [] { return false; }, &resp);
-  FUZZ_CHECK(ingest.accepted() == pushed, "accepted != pushed");
-  FUZZ_CHECK(ingest.rejected() == refused + decode_rejections, "rejected != refusals");
+  const grpc::Status st = ingest.run(
+      first, stream, [] { return false; }, &resp);
+  FUZZ_REQUIRE(ingest.accepted() == pushed, "accepted != pushed");
+  FUZZ_REQUIRE(ingest.rejected() == refused + decode_rejections, "rejected != refusals");
   if (bad < messages.size()) {
-    FUZZ_CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT, st.error_message());
+    FUZZ_REQUIRE(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT, st.error_message());
     const std::string index = "message " + std::to_string(bad) + " ";
-    FUZZ_CHECK(st.error_message().find(index) != std::string::npos, st.error_message());
-    FUZZ_CHECK(reader.read() == bad + 1, "read past the undecodable message");
+    FUZZ_REQUIRE(st.error_message().find(index) != std::string::npos, st.error_message());
+    FUZZ_REQUIRE(reader.read() == bad + 1, "read past the undecodable message");
     return;
   }
-  FUZZ_CHECK(st.ok(), st.error_message());
-  FUZZ_CHECK(reader.read() == messages.size(), "stopped before the end");
+  FUZZ_REQUIRE(st.ok(), st.error_message());
+  FUZZ_REQUIRE(reader.read() == messages.size(), "stopped before the end");
   std::uint64_t listed = 0;
   for (const auto& r : resp.rejections()) {
-    FUZZ_CHECK(!r.reason().empty() && r.count() > 0, "an empty rejection entry");
+    FUZZ_REQUIRE(!r.reason().empty() && r.count() > 0, "an empty rejection entry");
     listed += r.count();
   }
-  FUZZ_CHECK(resp.accepted() == pushed && resp.rejected() == listed &&
-                 listed == refused + decode_rejections,
-             "the response's counts");
+  FUZZ_REQUIRE(resp.accepted() == pushed && resp.rejected() == listed &&
+                   listed == refused + decode_rejections,
+               "the response's counts");
 }
 
 }  // namespace
@@ -159,7 +148,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     run(split_messages(data, size));
   } catch (const std::exception& e) {
-    fail("unexpected exception", e.what());
+    fuzz_fail("unexpected exception", e.what());
   }
   return 0;
 }

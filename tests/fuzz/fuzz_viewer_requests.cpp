@@ -17,13 +17,12 @@
 #include <unistd.h>
 
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
 
+#include "fuzz_check.hpp"
 #include "viewer/client_message.hpp"
 #include "viewer/http_routes.hpp"
 
@@ -33,17 +32,6 @@ using namespace rmgs::viewer;
 namespace beast = boost::beast;
 namespace net = boost::asio;
 namespace fs = std::filesystem;
-
-[[noreturn]] void fail(const char* what, const std::string& detail) {
-  std::fprintf(stderr, "fuzz_viewer_requests: %s: %s\n", what, detail.c_str());
-  std::fflush(stderr);
-  std::abort();
-}
-
-#define FUZZ_CHECK(cond, detail)                                \
-  do {                                                          \
-    if (!(cond)) fail("postcondition failed: " #cond, detail); \
-  } while (false)
 
 constexpr const char* kToken = "fuzz-token-5e2a";
 constexpr const char* kSecret = "SECRET-0b7d41";
@@ -99,18 +87,19 @@ void check_http(const std::string& bytes, const HttpOptions& options,
   static EmptyCatalog catalog;
   const HttpResponse res = answer_http(req, catalog, options);  // documented never to throw
   const std::string& body = res.body();
-  FUZZ_CHECK(body.find(kSecret) == std::string::npos, std::string(req.target()));
+  FUZZ_REQUIRE(body.find(kSecret) == std::string::npos, std::string(req.target()));
   const int code = res.result_int();
-  FUZZ_CHECK(code == 200 || code == 401 || code == 404 || code == 405 || code == 503,
-             std::to_string(code));
+  FUZZ_REQUIRE(code == 200 || code == 401 || code == 404 || code == 405 || code == 503,
+               std::to_string(code));
   const SplitTarget t = split_target(std::string(req.target()));
   const bool api = t.path.compare(0, 5, "/api/") == 0;
-  if (code == 200 && api) FUZZ_CHECK(authorized(req, options.token), "API answered without token");
+  if (code == 200 && api)
+    FUZZ_REQUIRE(authorized(req, options.token), "API answered without token");
   if (code == 200 && !api) {
     bool known = false;
     for (const auto& [name, content] : files)
       known = known || body == content;
-    FUZZ_CHECK(known, "served something that is not a file of the web root");
+    FUZZ_REQUIRE(known, "served something that is not a file of the web root");
   }
 }
 
@@ -127,14 +116,14 @@ void check_websocket(const std::string& bytes) {
   ws.read_message_max(kMaxMessage);
   beast::error_code ec;
   ws.accept(ec);
-  FUZZ_CHECK(!ec, ec.message());
+  FUZZ_REQUIRE(!ec, ec.message());
   client.write_some(net::buffer(bytes));
   client.close();  // the peer goes away after its bytes
   for (;;) {
     beast::flat_buffer in;
     ws.read(in, ec);
     if (ec) return;
-    FUZZ_CHECK(in.size() <= kMaxMessage, "a message over the limit");
+    FUZZ_REQUIRE(in.size() <= kMaxMessage, "a message over the limit");
     if (ws.got_text()) (void)parse_client_message(beast::buffers_to_string(in.data()));
   }
 }
@@ -161,11 +150,11 @@ bool same(const ClientMessage& a, const ClientMessage& b) {
 void check_client_message(const std::string& text) {
   const ClientMessage m = parse_client_message(text);
   if (const auto* bad = std::get_if<BadMessage>(&m)) {
-    FUZZ_CHECK(!bad->error.empty() && bad->error.size() < 200, bad->error);
+    FUZZ_REQUIRE(!bad->error.empty() && bad->error.size() < 200, bad->error);
     return;
   }
   const ClientMessage again = parse_client_message(unparse(m));
-  FUZZ_CHECK(!std::holds_alternative<BadMessage>(again) && same(m, again), text);
+  FUZZ_REQUIRE(!std::holds_alternative<BadMessage>(again) && same(m, again), text);
 }
 
 }  // namespace
@@ -179,7 +168,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     check_websocket(bytes);
     check_client_message(bytes);
   } catch (const std::exception& e) {
-    fail("unexpected exception", e.what());
+    fuzz_fail("unexpected exception", e.what());
   }
   return 0;
 }

@@ -1,5 +1,5 @@
-// Writes the seed corpus of the sensor-packet fuzz target (tests/fuzz/corpus/sensor_packets/): valid
-// packets of each kind and of each config path, plus malformed ones near each check in
+// Writes the seed corpus of the sensor-packet fuzz target (tests/fuzz/corpus/sensor_packets/):
+// valid packets of each kind and of each config path, plus malformed ones near each check in
 // proto_conversion.cpp. Not part of the build: run by hand after changing the wire format,
 //   cmake --build build --target rmgs_fuzz_make_seeds && build/tests/rmgs_fuzz_make_seeds
 //   tests/fuzz/corpus/sensor_packets

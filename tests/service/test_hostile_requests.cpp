@@ -31,7 +31,7 @@ grpc::ByteBuffer bytes_of(const std::string& s) {
 }
 
 const std::string kGarbage("\xff\xff\xff\xff\x0f\x01\x02", 7);  // wire type 7: never parses
-const std::string kTruncated("\x0a\x40short", 7);  // a length that runs past the end
+const std::string kTruncated("\x0a\x40short", 7);               // a length that runs past the end
 
 class RawCallsTest : public ServiceFixture {
  protected:
@@ -47,8 +47,8 @@ class RawCallsTest : public ServiceFixture {
     grpc::ByteBuffer resp;
     const RpcMethod method("/rmgs.v1.Slam/StreamSensors", RpcMethod::CLIENT_STREAMING);
     std::unique_ptr<grpc::ClientWriter<grpc::ByteBuffer>> w(
-        grpc::internal::ClientWriterFactory<grpc::ByteBuffer>::Create(channel_.get(), method,
-                                                                       &ctx, &resp));
+        grpc::internal::ClientWriterFactory<grpc::ByteBuffer>::Create(channel_.get(), method, &ctx,
+                                                                      &resp));
     for (const std::string& m : messages)
       if (!w->Write(bytes_of(m))) break;  // the server ended the call
     w->WritesDone();
@@ -117,8 +117,7 @@ TEST_F(RawCallsTest, AMessageThatDoesNotParseMidStreamFailsTheCallNamingItsIndex
       stream({first_message(id), more_imu(kT0 + 5'000'000), kTruncated, more_imu(kT0 + 9'000'000)});
   ASSERT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << st.error_message();
   EXPECT_NE(st.error_message().find("message 2 "), std::string::npos) << st.error_message();
-  EXPECT_NE(st.error_message().find("2 packets accepted"), std::string::npos)
-      << st.error_message();
+  EXPECT_NE(st.error_message().find("2 packets accepted"), std::string::npos) << st.error_message();
   // What came before it was taken; nothing after it.
   EXPECT_EQ(get(id).packets_accepted(), 2u);
   // The session goes on: a new stream continues it.

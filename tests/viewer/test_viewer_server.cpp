@@ -142,13 +142,23 @@ TEST_F(ViewerServerTest, NoSpellingOfAPathReadsAFileOutsideTheWebRoot) {
     encoded += c == '/' ? std::string("%2F") : std::string(1, c);
   const std::string up = "/../" + token_file.filename().string();
   const std::vector<std::string> targets = {
-      "/" + abs, "//" + abs, "///" + abs, "/" + encoded, "/%2F" + abs.substr(1),
-      "/%2f%2e%2e/" + token_file.filename().string(), up, "/assets/.." + up,
+      "/" + abs,
+      "//" + abs,
+      "///" + abs,
+      "/" + encoded,
+      "/%2F" + abs.substr(1),
+      "/%2f%2e%2e/" + token_file.filename().string(),
+      up,
+      "/assets/.." + up,
       "/assets/%2e%2e/%2E%2E/" + token_file.filename().string(),
       "/assets/..%2F..%2F" + token_file.filename().string(),
       "/assets\\..\\..\\" + token_file.filename().string(),
-      "/assets%5C..%5C..%5C" + token_file.filename().string(), "/index.html%00.js",
-      "/%00" + abs, "/assets/%252e%252e/index.html", "/.." + abs, "//etc/hostname",
+      "/assets%5C..%5C..%5C" + token_file.filename().string(),
+      "/index.html%00.js",
+      "/%00" + abs,
+      "/assets/%252e%252e/index.html",
+      "/.." + abs,
+      "//etc/hostname",
       "/%2Fetc%2Fhostname"};
   for (const std::string& target : targets) {
     for (const bool with_token : {false, true}) {
@@ -174,6 +184,27 @@ TEST_F(ViewerServerTest, WebSocketNeedsTheToken) {
   EXPECT_THROW(WsClient(port, "/ws"), boost::system::system_error);
   EXPECT_THROW(WsClient(port, "/ws?token=wrong"), boost::system::system_error);
   EXPECT_THROW(WsClient(port, "/elsewhere?token=" + kToken), boost::system::system_error);
+}
+
+// The other routes with hostile paths: the API and the WebSocket take ids and one fixed
+// path, never a file; their answers are JSON errors, and without the token always 401.
+TEST_F(ViewerServerTest, TheApiAndTheWebSocketRefuseHostilePaths) {
+  const int port = start(web_.string());
+  for (const std::string& target : std::vector<std::string>{
+           "/api/v1/sessions/..%2F..%2Fetc%2Fhostname", "/api/v1/sessions/../../../etc/hostname",
+           "/api/v1/sessions/%00", "/api/v1/sessions/%2Fetc%2Fhostname", "/api/v1//sessions",
+           "/api/v1/../v1/maps", "/api/v1/maps/", "/api/v1/sessions\\x",
+           "/api/" + std::string(2000, 'a')}) {
+    const auto no_token = http_get(port, target);
+    EXPECT_EQ(no_token.result(), http::status::unauthorized) << target;
+    const auto r = http_get(port, target, {{http::field::authorization, "Bearer " + kToken}});
+    EXPECT_EQ(r.result(), http::status::not_found) << target;
+    EXPECT_EQ(r[http::field::content_type], "application/json") << target;
+    EXPECT_TRUE(nlohmann::json::parse(r.body()).contains("error")) << target;
+  }
+  for (const std::string& target : {"//ws", "/ws/..", "/ws/", "/./ws", "/ws%00"})
+    EXPECT_THROW(WsClient(port, target + "?token=" + kToken), boost::system::system_error)
+        << target;
 }
 
 TEST_F(ViewerServerTest, HelloSubscribeTilesTrajectoryStatusAcksAndChanges) {

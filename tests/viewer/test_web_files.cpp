@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "viewer/web_files.hpp"
 
@@ -21,11 +23,26 @@ TEST(WebRelativePath, PlainPathsMapInsideTheRoot) {
 }
 
 TEST(WebRelativePath, HostilePathsAreRefused) {
-  for (const std::string p :
-       {"", "index.html", "//etc/hostname", "///etc/hostname", "/assets//app.js", "/assets/",
-        "/..", "/../etc/passwd", "/assets/../index.html", "/assets/..", "/./index.html",
-        "/.env", "/assets/.git/config", "/assets\\..\\index.html", "/..\\etc",
-        std::string("/index.html\0.png", 16), "/a\nb", "/a\rb", "/a\x7f", "/a\tb"}) {
+  for (const std::string& p : std::vector<std::string>{"",
+                                                       "index.html",
+                                                       "//etc/hostname",
+                                                       "///etc/hostname",
+                                                       "/assets//app.js",
+                                                       "/assets/",
+                                                       "/..",
+                                                       "/../etc/passwd",
+                                                       "/assets/../index.html",
+                                                       "/assets/..",
+                                                       "/./index.html",
+                                                       "/.env",
+                                                       "/assets/.git/config",
+                                                       "/assets\\..\\index.html",
+                                                       "/..\\etc",
+                                                       std::string("/index.html\0.png", 16),
+                                                       "/a\nb",
+                                                       "/a\rb",
+                                                       "/a\x7f",
+                                                       "/a\tb"}) {
     EXPECT_FALSE(web_relative_path(p).has_value()) << "'" << p << "'";
   }
 }
@@ -58,8 +75,9 @@ TEST_F(WebFilesTest, ServesFilesInsideTheRoot) {
 
 TEST_F(WebFilesTest, AbsoluteAndTraversingPathsReadNothingOutside) {
   // The defect of issue 18: "//<absolute path>" joined onto the root replaced it.
-  for (const std::string p : {"/" + secret_.string(), "//" + secret_.string(), "/../secret.txt",
-                              "/assets/../../secret.txt", "/.hidden", "/assets", "/nope.js"}) {
+  for (const std::string& p :
+       std::vector<std::string>{"/" + secret_.string(), "//" + secret_.string(), "/../secret.txt",
+                                "/assets/../../secret.txt", "/.hidden", "/assets", "/nope.js"}) {
     const auto r = read_web_file(root_.string(), p);
     EXPECT_FALSE(r.file) << p;
     EXPECT_EQ(r.error, WebFileError::kNotFound) << p;

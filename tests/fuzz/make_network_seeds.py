@@ -1,18 +1,46 @@
 #!/usr/bin/env python3
-"""Writes the seed corpus of the viewer_requests fuzz target (tests/fuzz/corpus/viewer_requests/).
+"""Writes the seed corpora of the two network fuzz targets (tests/fuzz/fuzz_sensor_stream.cpp
+and fuzz_viewer_requests.cpp) into CORPUS/sensor_stream/ and CORPUS/viewer_requests/.
 
-Each input is read three ways (fuzz_viewer_requests.cpp): as an HTTP request, as WebSocket
-frames from a client, and as a control message's text. The seeds: the requests a browser
-and the hostile ones of issue 18 item 0 make (absolute, "//", "..", encoded, backslashes,
-NUL, the API with and without the token, an upgrade), masked client frames carrying each
-control message (also fragmented, a ping, a close, a binary frame, an unmasked one), and
-the control messages as text. Run by hand:
-  tests/fuzz/make_viewer_seeds.py tests/fuzz/corpus/viewer_requests
+sensor_stream: an input is a stream of messages, each a little-endian uint16 length and that
+many bytes. The seeds: every CORPUS/sensor_packets seed streamed after a first message that
+names a session (so the fuzzer starts past the session check), and the shapes of issue 18
+item 1: an empty stream, a first message that does not parse, one without session_id, valid
+messages followed by garbage or by a length that runs past the end.
+
+viewer_requests: each input is read three ways: as an HTTP request, as WebSocket frames from
+a client, and as a control message's text. The seeds: the requests a browser and the
+hostile ones of issue 18 item 0 make (absolute, "//", "..", encoded, backslashes, NUL, the
+API with and without the token, an upgrade), masked client frames carrying each control
+message (also fragmented, a ping, a close, a binary frame, an unmasked one), and the control
+messages as text.
+
+Run by hand after a wire change:  tests/fuzz/make_network_seeds.py tests/fuzz/corpus
 """
 import json
 import pathlib
 import struct
 import sys
+
+
+class Corpus:
+    """A seed folder, counted."""
+
+    def __init__(self, path: pathlib.Path):
+        self.path, self.count = path, 0
+        path.mkdir(parents=True, exist_ok=True)
+
+    def write(self, name: str, data: bytes) -> None:
+        (self.path / name).write_bytes(data)
+        self.count += 1
+
+
+FIRST = b"\x0a\x05ses-1"  # StreamSensorsRequest{session_id: "ses-1"}
+
+
+def stream(*messages: bytes) -> bytes:
+    return b"".join(struct.pack("<H", len(m)) + m for m in messages)
+
 
 TOKEN = "fuzz-token-5e2a"  # fuzz_viewer_requests.cpp's kToken
 
@@ -50,19 +78,21 @@ CONTROL = {
 }
 
 
-def main() -> int:
-    if len(sys.argv) != 2:
-        print(__doc__, file=sys.stderr)
-        return 2
-    out = pathlib.Path(sys.argv[1])
-    out.mkdir(parents=True, exist_ok=True)
-    count = 0
+def stream_seeds(packets: pathlib.Path, out: Corpus) -> None:
+    write = out.write
+    for seed in sorted(packets.iterdir()):
+        if seed.is_file() and seed.stat().st_size < 65536:
+            write("after_first_" + seed.name, stream(FIRST, seed.read_bytes()))
+    write("empty_stream", b"")
+    write("first_only", stream(FIRST))
+    write("first_undecodable", stream(b"\x0a\xff\x01"))
+    write("first_without_session", stream(b"\x12\x00"))
+    write("garbage_after_valid", stream(FIRST, FIRST, b"\xff\xff\xff\xff\x0f"))
+    write("length_past_the_end", stream(FIRST) + struct.pack("<H", 500) + b"\x12\x05abc")
 
-    def write(name: str, data: bytes) -> None:
-        nonlocal count
-        (out / name).write_bytes(data)
-        count += 1
 
+def viewer_seeds(out: Corpus) -> None:
+    write = out.write
     targets = {
         "root": "/", "index": "/index.html", "asset": "/assets/app.js", "query": "/?session=ses-1",
         "abs": "//etc/hostname", "abs3": "///etc/hostname", "abs_encoded": "/%2Fetc%2Fhostname",
@@ -97,7 +127,17 @@ def main() -> int:
     write("ws_long_length", frame(0x1, b"x" * 300))
     write("text_not_json", b"{\"type\": ")
     write("text_deep", b"[" * 40 + b"]" * 40)
-    print(f"wrote {count} seeds to {out}")
+
+
+def main() -> int:
+    if len(sys.argv) != 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    corpus = pathlib.Path(sys.argv[1])
+    stream, viewer = Corpus(corpus / "sensor_stream"), Corpus(corpus / "viewer_requests")
+    stream_seeds(corpus / "sensor_packets", stream)
+    viewer_seeds(viewer)
+    print(f"wrote {stream.count} seeds to {stream.path}, {viewer.count} to {viewer.path}")
     return 0
 
 
