@@ -7,6 +7,7 @@
 
 #include "core/command_line.hpp"
 #include "core/error.hpp"
+#include "core/log.hpp"
 #include "core/time.hpp"
 #include "eval/ate.hpp"
 #include "eval/ate_plot.hpp"
@@ -102,6 +103,7 @@ int main(int argc, char** argv) {
   if (est_path.empty()) fail("--est is required");
 
   try {
+    rmgs::core::init_logging("info");  // the readers' warnings go to stderr, not the report
     const rmgs::storage::TumTrajectory gt = rmgs::storage::read_tum_trajectory(gt_path);
     const rmgs::storage::TumTrajectory est = rmgs::storage::read_tum_trajectory(est_path);
     if (gt.empty()) throw rmgs::core::InputError(gt_path + ": no poses");

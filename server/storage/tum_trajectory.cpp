@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "core/error.hpp"
+#include "core/log.hpp"
 
 namespace rmgs::storage {
 namespace {
@@ -49,6 +50,36 @@ std::uint64_t push_digit(std::uint64_t value, int digit, std::uint64_t limit) {
   const auto d = static_cast<std::uint64_t>(digit);
   if (value > (limit - d) / 10) throw std::out_of_range("stamp does not fit int64 nanoseconds");
   return value * 10 + d;
+}
+
+// Byte order mark that Windows editors put at the start of a UTF-8 text file.
+constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
+
+// The pose of one 8-field line; `fail(what)` makes the error that names the line.
+template <class Fail>
+StampedPose parse_pose(const std::vector<std::string_view>& f, const Fail& fail) {
+  StampedPose p;
+  try {
+    p.stamp = parse_seconds_to_ns(f[0]);
+  } catch (const std::out_of_range&) {
+    throw fail("timestamp '" + std::string(f[0]) +
+               "' is out of range for seconds (TUM stamps are seconds; is it in ns?)");
+  } catch (const std::logic_error&) {
+    throw fail("bad timestamp '" + std::string(f[0]) + "' (seconds expected)");
+  }
+  static const char* const kNames[8] = {"t", "tx", "ty", "tz", "qx", "qy", "qz", "qw"};
+  double v[8];
+  for (int k = 1; k < 8; ++k) {
+    try {
+      v[k] = parse_double(f[k]);
+    } catch (const std::logic_error&) {
+      throw fail(std::string("bad value for ") + kNames[k] + ": '" + std::string(f[k]) + "'");
+    }
+  }
+  const core::Quat q(v[7], v[4], v[5], v[6]);  // Eigen's constructor takes w, x, y, z
+  if (!(q.norm() > 1e-9)) throw fail("zero quaternion");
+  p.T_world_body = core::SE3(core::SO3(q), core::Vec3(v[1], v[2], v[3]));
+  return p;
 }
 
 }  // namespace
@@ -124,52 +155,48 @@ std::string format_ns_as_seconds(core::TimeNs t) {
   return buf;
 }
 
-TumTrajectory parse_tum_trajectory(std::istream& in, const std::string& source) {
+TumTrajectory parse_tum_trajectory(std::istream& in, const std::string& source,
+                                   std::size_t* duplicates_dropped) {
   TumTrajectory out;
   std::string line;
-  std::size_t line_no = 0;
+  std::size_t line_no = 0, previous_line = 0, duplicates = 0;
   const auto fail = [&](const std::string& what) {
     return core::InputError(source + ":" + std::to_string(line_no) + ": " + what);
   };
   while (std::getline(in, line)) {
     ++line_no;
-    const std::vector<std::string_view> f = split_fields(line);
-    if (f.empty() || f[0].front() == '#') continue;
+    if (line_no == 1 && line.rfind(kUtf8Bom, 0) == 0) line.erase(0, kUtf8Bom.size());
+    const std::vector<std::string_view> f =
+        split_fields(std::string_view(line).substr(0, line.find('#')));
+    if (f.empty()) continue;
     if (f.size() != 8)
       throw fail("expected 8 fields 't tx ty tz qx qy qz qw', found " + std::to_string(f.size()));
-    StampedPose p;
-    try {
-      p.stamp = parse_seconds_to_ns(f[0]);
-    } catch (const std::logic_error&) {
-      throw fail("bad timestamp '" + std::string(f[0]) + "' (seconds expected)");
+    const StampedPose p = parse_pose(f, fail);
+    if (!out.empty() && p.stamp < out.back().stamp)
+      throw fail("timestamp " + format_ns_as_seconds(p.stamp) + " s goes back in time from " +
+                 format_ns_as_seconds(out.back().stamp) + " s on line " +
+                 std::to_string(previous_line) + "; stamps must not decrease");
+    if (!out.empty() && p.stamp == out.back().stamp) {
+      ++duplicates;  // motion-capture files repeat stamps; the first pose of a run is kept
+      continue;
     }
-    static const char* const kNames[8] = {"t", "tx", "ty", "tz", "qx", "qy", "qz", "qw"};
-    double v[8];
-    for (int k = 1; k < 8; ++k) {
-      try {
-        v[k] = parse_double(f[k]);
-      } catch (const std::logic_error&) {
-        throw fail(std::string("bad value for ") + kNames[k] + ": '" + std::string(f[k]) + "'");
-      }
-    }
-    const core::Quat q(v[7], v[4], v[5], v[6]);  // Eigen's constructor takes w, x, y, z
-    const double norm = q.norm();
-    if (!(norm > 1e-9)) throw fail("zero quaternion");
-    p.T_world_body = core::SE3(core::SO3(q), core::Vec3(v[1], v[2], v[3]));
-    if (!out.empty() && p.stamp <= out.back().stamp)
-      throw fail("timestamp " + format_ns_as_seconds(p.stamp) +
-                 " s is not after the previous one (" + format_ns_as_seconds(out.back().stamp) +
-                 " s); stamps must increase");
     out.push_back(p);
+    previous_line = line_no;
   }
   if (in.bad()) throw core::InputError(source + ": read error");
+  if (duplicates > 0)
+    spdlog::warn(
+        "{}: dropped {} pose(s) with the same stamp as the pose before them (the "
+        "first pose of each stamp is kept)",
+        source, duplicates);
+  if (duplicates_dropped) *duplicates_dropped = duplicates;
   return out;
 }
 
-TumTrajectory read_tum_trajectory(const std::string& path) {
+TumTrajectory read_tum_trajectory(const std::string& path, std::size_t* duplicates_dropped) {
   std::ifstream in(path);
   if (!in) throw core::InputError(path + ": cannot open TUM trajectory");
-  return parse_tum_trajectory(in, path);
+  return parse_tum_trajectory(in, path, duplicates_dropped);
 }
 
 std::string format_tum_line(const StampedPose& pose) {

@@ -4,9 +4,13 @@
 // writes all nine ns digits), position in metres, quaternion in x y z w order (the TUM
 // order, the one exception to the w-first rule of DESIGN.md §4). Each pose is T_world_body:
 // it maps points from the body frame (the IMU for the simulator's ground truth) to the
-// world frame. Lines starting with '#' and blank lines are comments.
+// world frame. Fields are separated by spaces or tabs; '#' starts a comment (a whole line
+// or the end of one); blank lines, CRLF line ends and a UTF-8 byte order mark are accepted.
+// Consecutive poses with the same stamp (TUM RGB-D's motion-capture ground truth has them)
+// are read as one: the first is kept.
 #pragma once
 
+#include <cstddef>
 #include <istream>
 #include <string>
 #include <string_view>
@@ -36,13 +40,17 @@ core::TimeNs parse_seconds_to_ns(std::string_view text);
 std::string format_ns_as_seconds(core::TimeNs t);
 
 // Reads a TUM file. Throws core::InputError naming the file and the 1-based line number for
-// a line that is not 8 numbers, a non-finite value, a zero quaternion, or a stamp that is
-// not greater than the one before; and naming the file when it cannot be opened.
-// Quaternions that are not unit length are normalized.
-TumTrajectory read_tum_trajectory(const std::string& path);
+// a line that is not 8 numbers, a non-finite value, a zero quaternion, or a stamp earlier
+// than the one before; and naming the file when it cannot be opened. A pose whose stamp
+// equals the one before is dropped; when any were, one warning gives their count, which
+// also goes to `*duplicates_dropped` when given. Quaternions that are not unit length are
+// normalized.
+TumTrajectory read_tum_trajectory(const std::string& path,
+                                  std::size_t* duplicates_dropped = nullptr);
 
-// The same from a stream; `source` names it in error messages.
-TumTrajectory parse_tum_trajectory(std::istream& in, const std::string& source);
+// The same from a stream; `source` names it in error and warning messages.
+TumTrajectory parse_tum_trajectory(std::istream& in, const std::string& source,
+                                   std::size_t* duplicates_dropped = nullptr);
 
 // One line (with '\n'): the stamp with nine fractional digits, position with 9 decimals
 // (nanometres), quaternion x y z w with 9 decimals and w >= 0.

@@ -2,7 +2,6 @@
 // stamp or selects by the every-N rule.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -12,6 +11,7 @@
 #include <variant>
 #include <vector>
 
+#include "../core/log_capture_test_util.hpp"
 #include "bag/bag_reader.hpp"
 #include "bag/bag_writer.hpp"
 #include "bag/dataset_config.hpp"
@@ -82,20 +82,7 @@ ReadBack read_back(const fs::path& bag, const DatasetConfig& d) {
   return r;
 }
 
-// Captures what spdlog writes while it lives.
-class LogCapture {
- public:
-  LogCapture() : previous_(spdlog::default_logger()) {
-    auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(out_);
-    spdlog::set_default_logger(std::make_shared<spdlog::logger>("capture", sink));
-  }
-  ~LogCapture() { spdlog::set_default_logger(previous_); }
-  std::string text() const { return out_.str(); }
-
- private:
-  std::shared_ptr<spdlog::logger> previous_;
-  std::ostringstream out_;
-};
+using rmgs::test::LogCapture;
 
 TEST(BagHeldOut, NothingIsHeldOutByDefault) {
   const DatasetConfig d = camera_and_imu();

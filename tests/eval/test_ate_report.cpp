@@ -194,6 +194,35 @@ TEST_F(Tool, PrintsTableAndLastLine) {
   EXPECT_GT(std::stod(last_line(none.out).substr(11)), 1.0);
 }
 
+// TUM RGB-D's ground-truth shape (tests/fixtures/tum_rgbd_groundtruth.txt): repeated mocap
+// stamps are read as one pose, with a warning on stderr that leaves stdout to the report;
+// a stamp going backwards is an input error that names the file and the line.
+TEST_F(Tool, TumRgbdGroundTruthWithRepeatedStamps) {
+  const std::string gt = std::string(RMGS_SOURCE_DIR) + "/tests/fixtures/tum_rgbd_groundtruth.txt";
+  const TumTrajectory g = rmgs::storage::read_tum_trajectory(gt);
+  TumTrajectory e;
+  for (std::size_t i = 0; i < g.size(); i += 3)
+    e.push_back(g[i]);
+  const fs::path d = temp_dir();
+  const std::string est = (d / "est.tum").string();
+  rmgs::storage::write_tum_trajectory(est, transformed(e, kMotion, 1.0));
+  const ToolRun r = run_command(kTool + " ate --gt " + gt + " --est " + est + " --max-dt 0.001");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.err.find("dropped 4 pose(s) with the same stamp"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("dropped"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("12 of 12"), std::string::npos) << r.out;
+  EXPECT_LT(std::stod(last_line(r.out).substr(11)), 1e-6);
+
+  const std::string back = (d / "back.tum").string();
+  std::ofstream(back) << "# ground truth trajectory\n1311867170.4521 0 0 0 0 0 0 1\n"
+                         "1311867170.4621 0 0 0 0 0 0 1\n1311867170.4600 0 0 0 0 0 0 1\n";
+  const ToolRun b = run_command(kTool + " ate --gt " + back + " --est " + est);
+  EXPECT_EQ(b.rc, 1);
+  EXPECT_NE(b.err.find(back + ":4: timestamp 1311867170.460000000 s goes back in time"),
+            std::string::npos)
+      << b.err;
+}
+
 // The simulator's own groundtruth.tum (200 Hz, ns stamps) against a 10 Hz copy of it moved
 // to another frame with 2 cm noise.
 TEST_F(Tool, SimulatorGroundTruth) {

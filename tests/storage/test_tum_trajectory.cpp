@@ -158,8 +158,7 @@ TEST(TumTrajectoryFile, ErrorsNameTheLine) {
            {"2.0 0 0 0 nan 0 0 1", "bad value for qx"},
            {"2.0 0 0 0 0 0 0 inf", "bad value for qw"},
            {"2.0 0 0 0 0 0 0 0", "zero quaternion"},
-           {"1.0 0 0 0 0 0 0 1", "not after the previous one (1.000000000 s)"},
-           {"0.5 0 0 0 0 0 0 1", "0.500000000 s is not after"},
+           {"0.5 0 0 0 0 0 0 1", "0.500000000 s goes back in time from 1.000000000 s on line 2"},
        }) {
     const std::string msg = parse_error(ok + "\n" + c.line + "\n");
     EXPECT_NE(msg.find("mem.tum:4: "), std::string::npos) << c.line << " -> " << msg;
