@@ -45,6 +45,11 @@ rmgs_test_folder(mapping LIBS rmgs_mapping)
 rmgs_test_folder(storage LIBS rmgs_storage rmgs_render nlohmann_json::nlohmann_json)  # json: the viewer fixture
 rmgs_test_folder(eval LIBS rmgs_eval)
 rmgs_test_folder(loop LIBS rmgs_loop rmgs_storage)  # storage: PLY readers for the real pair
+if(TARGET test_loop)  # PCL writes the PLY and PCD files that the point cloud reader is tested on
+  target_include_directories(test_loop SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(test_loop PRIVATE ${PCL_DEFINITIONS})
+  target_link_libraries(test_loop PRIVATE ${PCL_LIBRARIES})
+endif()
 rmgs_test_folder(viewer LIBS rmgs_viewer)  # a fake Catalog; loopback HTTP + WebSocket
 rmgs_test_folder(service LIBS rmgs_service rmgs_render_backends opencv_core opencv_imgcodecs)
 rmgs_test_folder(client LIBS rmgs_client rmgs_bag)  # against an in-process fake server

@@ -3,10 +3,7 @@
 // (the reference implementation), from an initial guess.
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <unordered_set>
 #include <vector>
 
 #include "core/command_line.hpp"
@@ -132,22 +129,6 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-// A PLY whose vertices carry scale_0 and rot_0 is a Gaussian map (INRIA 3DGS layout).
-bool is_gaussian_ply(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw core::InputError(path + ": cannot open the file");
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return false;
-  std::unordered_set<std::string> names;
-  for (int n = 0; n < 10000 && std::getline(in, line); ++n) {
-    if (line.rfind("end_header", 0) == 0) break;
-    std::istringstream words(line);
-    std::string keyword, type, name;
-    if (words >> keyword >> type >> name && keyword == "property") names.insert(name);
-  }
-  return names.count("scale_0") && names.count("rot_0");
-}
-
 // One input: its points (or Gaussian means) and its registration cloud, both thinned.
 struct Input {
   bool gaussians = false;
@@ -172,7 +153,7 @@ Input load(const std::string& path, const Options& o) {
   Input in;
   loop::CovarianceOptions cov;
   cov.k_neighbors = o.neighbors;
-  in.gaussians = is_gaussian_ply(path);
+  in.gaussians = storage::is_gaussian_ply(path);
   if (in.gaussians) {
     const map::Gaussians g = storage::read_gaussian_ply(path);
     if (g.size() == 0) throw core::InputError(path + ": no Gaussians");

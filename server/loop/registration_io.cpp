@@ -1,19 +1,21 @@
 #include "loop/registration_io.hpp"
 
 #include <pcl/PCLPointCloud2.h>
-#include <pcl/conversions.h>
+#include <pcl/common/io.h>
 #include <pcl/io/pcd_io.h>
-#include <pcl/io/ply_io.h>
-#include <pcl/point_types.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "storage/ply_points.hpp"
 
 namespace rmgs::loop {
 namespace {
@@ -32,35 +34,117 @@ std::string lower_extension(const std::string& path) {
   return ext;
 }
 
+// A coordinate stored as PCL datatype `type` (PCLPointField::INT8 .. FLOAT64) at p.
+double coordinate_at(const std::uint8_t* p, std::uint8_t type) {
+  const auto load = [p](auto v) {
+    std::memcpy(&v, p, sizeof v);
+    return static_cast<double>(v);
+  };
+  switch (type) {
+    case pcl::PCLPointField::INT8:
+      return load(std::int8_t{});
+    case pcl::PCLPointField::UINT8:
+      return load(std::uint8_t{});
+    case pcl::PCLPointField::INT16:
+      return load(std::int16_t{});
+    case pcl::PCLPointField::UINT16:
+      return load(std::uint16_t{});
+    case pcl::PCLPointField::INT32:
+      return load(std::int32_t{});
+    case pcl::PCLPointField::UINT32:
+      return load(std::uint32_t{});
+    case pcl::PCLPointField::FLOAT32:
+      return load(float{});
+    default:
+      return load(double{});
+  }
+}
+
+// Why PCL could not load a PCD file, as far as its header tells (PCL prints its own reason
+// to stderr as well).
+std::string pcd_failure(const std::string& path) {
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_start = 0;
+  if (pcl::PCDReader().readHeader(path, header, origin, orientation, version, data_type,
+                                  data_start) < 0)
+    return "not a PCD file, or a malformed PCD header";
+  const std::uint64_t need = std::uint64_t{header.point_step} * header.width * header.height;
+  std::error_code ec;
+  const std::uint64_t size = std::filesystem::file_size(path, ec);
+  if (data_type == 1 && !ec && size < data_start + need)
+    return "truncated: binary data of " + std::to_string(header.width * header.height) +
+           " points need " + std::to_string(need) + " bytes after the header, the file has " +
+           std::to_string(size - data_start);
+  return std::string("the ") +
+         (data_type == 0   ? "ascii"
+          : data_type == 1 ? "binary"
+                           : "compressed") +
+         " data do not match the header (too few points, or corrupt)";
+}
+
+// x y z of every point of a PCD file, of any numeric type, as stored (NaN included).
+std::vector<Eigen::Vector3d> read_pcd_points(const std::string& path) {
+  if (!std::ifstream(path)) input_error(path, "cannot open the file");
+  pcl::PCLPointCloud2 blob;
+  if (pcl::io::loadPCDFile(path, blob) < 0) input_error(path, pcd_failure(path));
+  if (std::uint64_t{blob.width} * blob.height == 0)
+    input_error(path, "the header declares no points (WIDTH " + std::to_string(blob.width) +
+                          ", HEIGHT " + std::to_string(blob.height) + ")");
+  const pcl::PCLPointField* axes[3] = {};
+  std::string names;
+  for (const pcl::PCLPointField& f : blob.fields) {
+    names += (names.empty() ? "" : " ") + f.name;
+    for (int a = 0; a < 3; ++a)
+      if (f.name == std::string(1, "xyz"[a])) axes[a] = &f;
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!axes[a])
+      input_error(path, std::string("no '") + "xyz"[a] + "' field (fields: " + names + ")");
+    const std::size_t size = pcl::getFieldSize(axes[a]->datatype);
+    if (size == 0 || axes[a]->offset + size > blob.point_step)
+      input_error(path, "field '" + axes[a]->name + "' (type " +
+                            std::to_string(axes[a]->datatype) + ", offset " +
+                            std::to_string(axes[a]->offset) + ") does not fit a point of " +
+                            std::to_string(blob.point_step) + " bytes");
+  }
+  if (blob.row_step < std::uint64_t{blob.width} * blob.point_step ||
+      blob.data.size() < std::uint64_t{blob.row_step} * blob.height)
+    input_error(path, "the data are shorter than WIDTH x HEIGHT points");
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(std::size_t{blob.width} * blob.height);
+  for (std::uint32_t row = 0; row < blob.height; ++row) {
+    const std::uint8_t* p = blob.data.data() + std::size_t{row} * blob.row_step;
+    for (std::uint32_t col = 0; col < blob.width; ++col, p += blob.point_step) {
+      Eigen::Vector3d v;
+      for (int a = 0; a < 3; ++a)
+        v[a] = coordinate_at(p + axes[a]->offset, axes[a]->datatype);
+      points.push_back(v);
+    }
+  }
+  return points;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> read_point_cloud(const std::string& path) {
-  if (!std::ifstream(path)) input_error(path, "cannot open the file");
   const std::string ext = lower_extension(path);
-  pcl::PCLPointCloud2 blob;
-  int rc = -1;
+  std::vector<Eigen::Vector3d> stored;
   if (ext == "ply") {
-    rc = pcl::io::loadPLYFile(path, blob);
+    stored = storage::read_ply_points(path);
   } else if (ext == "pcd") {
-    rc = pcl::io::loadPCDFile(path, blob);
+    stored = read_pcd_points(path);
   } else {
+    if (!std::ifstream(path)) input_error(path, "cannot open the file");
     input_error(path, "unknown point cloud extension '" + ext + "' (expected .ply or .pcd)");
   }
-  if (rc < 0) input_error(path, "not a readable " + ext + " file");
-  for (const char* axis : {"x", "y", "z"}) {
-    const bool present = std::any_of(blob.fields.begin(), blob.fields.end(),
-                                     [&](const pcl::PCLPointField& f) { return f.name == axis; });
-    if (!present) input_error(path, std::string("no '") + axis + "' field");
-  }
-  pcl::PointCloud<pcl::PointXYZ> cloud;
-  pcl::fromPCLPointCloud2(blob, cloud);
   std::vector<Eigen::Vector3d> points;
-  points.reserve(cloud.size());
-  for (const auto& p : cloud) {
-    const Eigen::Vector3d v(p.x, p.y, p.z);
+  points.reserve(stored.size());
+  for (const Eigen::Vector3d& v : stored)
     // (0, 0, 0) is how LiDAR drivers mark a missing return, not a point on a surface.
     if (v.allFinite() && !v.isZero(0.0)) points.push_back(v);
-  }
   if (points.empty()) input_error(path, "no point with finite coordinates");
   return points;
 }

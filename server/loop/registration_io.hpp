@@ -9,11 +9,15 @@
 
 namespace rmgs::loop {
 
-// The x y z of every point of a .ply (ascii or binary, any vertex properties besides x y z)
-// or .pcd file (by extension, case-insensitive), in the file's frame (metres). Points with
-// a non-finite coordinate (PCD's NaN padding of organized clouds) are dropped. Throws
-// core::InputError("<path>: ...") for an unreadable file, an unknown extension, missing
-// x/y/z fields or no finite point.
+// The x y z of every point of a .ply or .pcd file (by extension, case-insensitive), in the
+// file's frame (metres). PLY: storage::read_ply_points (ascii or binary of either byte
+// order, coordinates of any scalar type, other properties and elements such as faces
+// skipped). PCD: PCL's reader (ascii, binary, binary_compressed), coordinates of any field
+// type, other fields (normals, packed rgb, `_` padding) skipped. Points with a non-finite
+// coordinate (the NaN points of organized clouds) and points at exactly (0, 0, 0) (a driver's
+// missing return) are dropped. Throws core::InputError("<path>: ...") for an unreadable
+// file, an unknown extension, a malformed header (PLY: its line), missing x/y/z, data that
+// do not parse or end early (PLY: the element and row), or no point left.
 std::vector<Eigen::Vector3d> read_point_cloud(const std::string& path);
 
 // A rigid transform as text: 16 numbers (4x4, row-major; the last row must be 0 0 0 1) or

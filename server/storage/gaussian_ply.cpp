@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -17,10 +16,6 @@
 #include "core/error.hpp"
 #include "storage/ply_header.hpp"
 
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
-#error "gaussian_ply.cpp memcpys little-endian PLY data and assumes a little-endian host"
-#endif
-
 namespace rmgs::storage {
 namespace {
 
@@ -28,6 +23,9 @@ using detail::PlyElement;
 using detail::PlyFormat;
 using detail::PlyHeader;
 using detail::PlyType;
+
+// Enough of a file for its header: a header is far shorter.
+constexpr std::size_t kHeaderBytes = std::size_t{1} << 20;
 
 // The reader writes straight into the Eigen arrays as flat float arrays.
 static_assert(sizeof(map::Gaussians::Vec3) == 3 * sizeof(float));
@@ -86,6 +84,10 @@ Layout make_layout(const PlyHeader& h, const std::string& path) {
   if (!v) throw error(path, "no 'vertex' element");
   if (h.format != PlyFormat::kAscii && v->has_list)
     throw error(path, "binary vertex element with a list property is not supported");
+  if (v->find("packed_position") >= 0)
+    throw error(path,
+                "a compressed splat PLY (packed_position, packed_rotation, ...: the "
+                "SuperSplat / PlayCanvas layout); decompress it to the INRIA layout first");
   std::size_t n_rest = 0;
   for (const auto& p : v->properties)
     if (p.name.rfind("f_rest_", 0) == 0) ++n_rest;
@@ -204,44 +206,20 @@ void read_binary(const char* body, std::size_t body_size, const PlyElement& v, c
   }
 }
 
-// Whitespace-separated tokens of an ascii body (NUL-terminated).
-class Tokens {
- public:
-  explicit Tokens(const char* p) : p_(p) {}
-  bool next(std::string_view& tok) {
-    while (*p_ == ' ' || *p_ == '\t' || *p_ == '\n' || *p_ == '\r')
-      ++p_;
-    if (*p_ == '\0') return false;
-    const char* s = p_;
-    while (*p_ != '\0' && *p_ != ' ' && *p_ != '\t' && *p_ != '\n' && *p_ != '\r')
-      ++p_;
-    tok = std::string_view(s, p_ - s);
-    return true;
-  }
-
- private:
-  const char* p_;
-};
-
-bool parse_number(std::string_view tok, double& out) {
-  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), out);
-  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
-}
-
 void read_ascii(const char* body, std::size_t body_size, const PlyHeader& h, const Layout& l,
                 map::Gaussians& g, const std::string& path) {
   const PlyElement& v = h.elements[l.vertex_element];
   // A row of P values has at least P tokens, so at least 2P - 1 characters: a bound on the
   // rows present, so that a bogus count cannot ask for terabytes.
   allocate(g, std::min(v.count, (body_size + 1) / (2 * v.properties.size())));
-  Tokens tokens(body);
+  detail::PlyTokens tokens(body);
   std::string_view tok;
   // Consumes one element row; returns false at end of data. Numbers go to values[p].
   const auto row = [&](const PlyElement& e, std::vector<double>* values, std::size_t i) {
     for (std::size_t p = 0; p < e.properties.size(); ++p) {
       if (!tokens.next(tok)) return false;
       double x = 0;
-      if (!parse_number(tok, x))
+      if (!detail::parse_ply_number(tok, x))
         throw error(path, "element '" + e.name + "' row " + std::to_string(i) + ", property '" +
                               e.properties[p].name + "': cannot parse '" + std::string(tok) + "'");
       if (e.properties[p].is_list) {
@@ -297,8 +275,20 @@ map::Gaussians read_gaussian_ply(const std::string& path) {
   return g;
 }
 
+bool is_gaussian_ply(const std::string& path) {
+  const detail::FileBytes b(path, kHeaderBytes);
+  try {
+    const PlyHeader h = detail::parse_ply_header(b.view(), path);
+    for (const PlyElement& e : h.elements)
+      if (e.name == "vertex") return e.find("scale_0") >= 0 && e.find("rot_0") >= 0;
+  } catch (const core::InputError&) {
+    // Not a PLY header: not a Gaussian map either.
+  }
+  return false;
+}
+
 PlyInfo inspect_gaussian_ply(const std::string& path) {
-  const detail::FileBytes b(path, std::size_t{1} << 20);  // a header is far shorter
+  const detail::FileBytes b(path, kHeaderBytes);
   const PlyHeader h = detail::parse_ply_header(b.view(), path);
   const Layout l = make_layout(h, path);
   const PlyElement& v = h.elements[l.vertex_element];

@@ -42,6 +42,12 @@ struct PlyInfo {
   std::string format;                   // "binary_little_endian" or "ascii"
 };
 
+// Whether `path` is a PLY whose vertex element carries scale_0 and rot_0, the marks of the
+// INRIA layout, rather than a plain point cloud. Reads only the header (any format, CRLF
+// line ends included); false for a file that is not PLY or whose header does not parse (a
+// point cloud reader then says why). Throws core::InputError when the file cannot be read.
+bool is_gaussian_ply(const std::string& path);
+
 // Reads and checks only the header (and, for binary files, that the file is long enough);
 // throws core::InputError for the same header problems as read_gaussian_ply.
 PlyInfo inspect_gaussian_ply(const std::string& path);

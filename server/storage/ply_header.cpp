@@ -139,6 +139,23 @@ FileBytes::~FileBytes() {
   if (data_) ::munmap(data_, mapped_);
 }
 
+bool PlyTokens::next(std::string_view& tok) {
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (space(*p_))
+    ++p_;
+  if (*p_ == '\0') return false;
+  const char* s = p_;
+  while (*p_ != '\0' && !space(*p_))
+    ++p_;
+  tok = std::string_view(s, static_cast<std::size_t>(p_ - s));
+  return true;
+}
+
+bool parse_ply_number(std::string_view tok, double& out) {
+  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), out);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
 int PlyElement::find(std::string_view n) const {
   for (std::size_t i = 0; i < properties.size(); ++i)
     if (properties[i].name == n) return static_cast<int>(i);

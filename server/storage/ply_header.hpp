@@ -7,6 +7,12 @@
 #include <string_view>
 #include <vector>
 
+// The readers copy binary PLY data straight into host numbers: little-endian data as they
+// are, big-endian data byte-reversed.
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "the PLY readers assume a little-endian host"
+#endif
+
 namespace rmgs::storage::detail {
 
 enum class PlyType { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
@@ -65,6 +71,20 @@ class FileBytes {
 // Asks the kernel to back [p, p + bytes) with huge pages (a hint; page-aligned inward; a
 // no-op where unsupported). Call it on untouched memory, e.g. right after vector::reserve.
 void advise_huge_pages(void* p, std::size_t bytes);
+
+// Whitespace-separated tokens of an ascii body (NUL-terminated, as FileBytes gives it).
+class PlyTokens {
+ public:
+  explicit PlyTokens(const char* p) : p_(p) {}
+  // The next token in `tok`; false at the end of the data.
+  bool next(std::string_view& tok);
+
+ private:
+  const char* p_;
+};
+
+// A number of an ascii body (integer or floating point, the whole token), into `out`.
+bool parse_ply_number(std::string_view tok, double& out);
 
 // Parses the header at the start of `data`, which must hold the whole header (the body may
 // follow). Throws core::InputError("<path>: <problem>") for anything malformed.
