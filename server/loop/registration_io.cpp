@@ -105,10 +105,10 @@ std::vector<Eigen::Vector3d> read_pcd_points(const std::string& path) {
       input_error(path, std::string("no '") + "xyz"[a] + "' field (fields: " + names + ")");
     const std::size_t size = pcl::getFieldSize(axes[a]->datatype);
     if (size == 0 || axes[a]->offset + size > blob.point_step)
-      input_error(path, "field '" + axes[a]->name + "' (type " +
-                            std::to_string(axes[a]->datatype) + ", offset " +
-                            std::to_string(axes[a]->offset) + ") does not fit a point of " +
-                            std::to_string(blob.point_step) + " bytes");
+      input_error(path, "field '" + axes[a]->name + "' (type " + std::to_string(axes[a]->datatype) +
+                            ", offset " + std::to_string(axes[a]->offset) +
+                            ") does not fit a point of " + std::to_string(blob.point_step) +
+                            " bytes");
   }
   if (blob.row_step < std::uint64_t{blob.width} * blob.point_step ||
       blob.data.size() < std::uint64_t{blob.row_step} * blob.height)
