@@ -22,6 +22,8 @@ PACKAGES=(
   # ROS1 bags (C++ reading/writing; Python for the interop test)
   librosbag-dev libsensor-msgs-dev pluginlib-dev libclass-loader-dev
   python3-rosbag python3-sensor-msgs
+  # the config tests' PyYAML-written YAML
+  python3-yaml
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the browser viewer's end-to-end test (headless, SwiftShader WebGL2)

@@ -40,10 +40,16 @@ TypeSpec spec() {
   return {ros::message_traits::DataType<M>::value(), ros::message_traits::MD5Sum<M>::value()};
 }
 
+// Livox ROS Driver 2 publishes the same CustomMsg under its own package name.
+TypeSpec driver2_spec() {
+  return {kCustomMsg2Type, ros::message_traits::MD5Sum<livox_ros_driver::CustomMsg>::value()};
+}
+
 std::vector<TypeSpec> supported_types(Sensor s) {
   switch (s) {
     case Sensor::kLidar:
-      return {spec<livox_ros_driver::CustomMsg>(), spec<sensor_msgs::PointCloud2>()};
+      return {spec<livox_ros_driver::CustomMsg>(), driver2_spec(),
+              spec<sensor_msgs::PointCloud2>()};
     case Sensor::kImu:
       return {spec<sensor_msgs::Imu>()};
     case Sensor::kCamera:
@@ -164,7 +170,7 @@ struct BagReader::Impl {
   sensors::SensorPacket decode(const rosbag::MessageInstance& m, Sensor sensor) const {
     switch (sensor) {
       case Sensor::kLidar:
-        if (m.getDataType() == kCustomMsgType)
+        if (m.getDataType() == kCustomMsgType || m.getDataType() == kCustomMsg2Type)
           return detail::scan_from_ros(*instantiate<livox_ros_driver::CustomMsg>(m));
         return detail::scan_from_ros(*instantiate<sensor_msgs::PointCloud2>(m),
                                      dataset.pointcloud_time_field, dataset.pointcloud_time_unit);

@@ -18,7 +18,8 @@ namespace rmgs::bag {
 // consumer's per-stream order check then rejects it if it goes back in time.
 // Units: IMU acceleration in the dataset's accel unit (ImuSample::unit), gyro rad/s;
 // LiDAR points in metres, LiDAR frame; images as stored (compressed bytes or packed pixels).
-// Supported types: livox_ros_driver/CustomMsg and sensor_msgs/PointCloud2 (time field rules
+// Supported types: livox_ros_driver/CustomMsg (also as livox_ros_driver2/CustomMsg, Livox
+// ROS Driver 2's name for it) and sensor_msgs/PointCloud2 (time field rules
 // in bag/pointcloud2_decoding.hpp), sensor_msgs/Imu, sensor_msgs/Image (rgb8, bgr8, mono8),
 // sensor_msgs/CompressedImage (jpeg, png).
 //

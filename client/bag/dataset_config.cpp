@@ -4,6 +4,7 @@
 #include <charconv>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 
 namespace rmgs::bag {
 namespace {
@@ -15,6 +16,19 @@ std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(ws);
   if (b == std::string::npos) return "";
   return s.substr(b, s.find_last_not_of(ws) - b + 1);
+}
+
+// Byte order mark that Windows editors put at the start of a UTF-8 text file.
+constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
+
+// "1305031102.175304": digits, one '.', digits (a TUM-style stamp in seconds).
+bool looks_like_seconds(const std::string& s) {
+  const auto dot = s.find('.');
+  const auto digits = [&](std::size_t b, std::size_t e) {
+    return e > b &&
+           std::all_of(s.begin() + b, s.begin() + e, [](char c) { return c >= '0' && c <= '9'; });
+  };
+  return dot != std::string::npos && digits(0, dot) && digits(dot + 1, s.size());
 }
 
 std::string parse_topic(const core::ConfigNode& n) {
@@ -44,7 +58,8 @@ DatasetConfig parse_dataset_config(const core::ConfigNode& root) {
   c.reorder_window_s = root.get_in_range<double>("reorder_window_s", 0.2, 0.0, 10.0);
   if (auto n = root.optional_child("lidar")) {
     c.lidar_topic = parse_topic(*n);
-    c.lidar_type = n->get_choice("type", "auto", {"auto", kCustomMsgType, kPointCloud2Type});
+    c.lidar_type =
+        n->get_choice("type", "auto", {"auto", kCustomMsgType, kCustomMsg2Type, kPointCloud2Type});
     c.pointcloud_time_field = n->get_or<std::string>("time_field", "auto");
     c.pointcloud_time_unit = n->get_choice("time_unit", "auto", {"auto", "s", "ms", "us", "ns"});
   }
@@ -102,6 +117,7 @@ std::vector<core::TimeNs> load_held_out_stamps(const std::string& path) {
   std::vector<core::TimeNs> stamps;
   std::string line;
   for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (number == 1 && line.rfind(kUtf8Bom, 0) == 0) line.erase(0, kUtf8Bom.size());
     const std::string text = trim(line.substr(0, line.find('#')));
     if (text.empty()) continue;
     core::TimeNs v = 0;
@@ -109,7 +125,8 @@ std::vector<core::TimeNs> load_held_out_stamps(const std::string& path) {
     const auto r = std::from_chars(text.data(), end, v);
     if (r.ec != std::errc() || r.ptr != end || v < 0)
       throw core::InputError(what + " line " + std::to_string(number) + ": '" + text +
-                             "' is not an image stamp (a non-negative integer, ns)");
+                             "' is not an image stamp (a non-negative integer, ns)" +
+                             (looks_like_seconds(text) ? "; it looks like seconds" : ""));
     stamps.push_back(v);
   }
   if (in.bad()) throw core::InputError(what + ": read error");

@@ -4,7 +4,8 @@
 // is not in the bag; at least one topic is required; unknown keys are errors):
 //   name: text
 //   reorder_window_s: 0.2   (seconds of bag time packets are held to sort them by stamp)
-//   lidar:  {topic: /livox/lidar, type: auto|livox_ros_driver/CustomMsg|sensor_msgs/PointCloud2,
+//   lidar:  {topic: /livox/lidar, type: auto|livox_ros_driver/CustomMsg|
+//            livox_ros_driver2/CustomMsg|sensor_msgs/PointCloud2,
 //            time_field: auto|<field name>, time_unit: auto|s|ms|us|ns}
 //   imu:    {topic: /livox/imu, type: auto|sensor_msgs/Imu, accel_unit: auto|mps2|g}
 //   camera: {topic: /cam, type: auto|sensor_msgs/Image|sensor_msgs/CompressedImage}
@@ -60,6 +61,8 @@ struct DatasetConfig {
 
 // ROS type names.
 inline constexpr const char* kCustomMsgType = "livox_ros_driver/CustomMsg";
+// Livox ROS Driver 2's name for the same message (same definition, same MD5).
+inline constexpr const char* kCustomMsg2Type = "livox_ros_driver2/CustomMsg";
 inline constexpr const char* kPointCloud2Type = "sensor_msgs/PointCloud2";
 inline constexpr const char* kImuType = "sensor_msgs/Imu";
 inline constexpr const char* kImageType = "sensor_msgs/Image";

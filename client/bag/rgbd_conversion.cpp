@@ -23,6 +23,10 @@ namespace {
   throw core::InputError("rgbd: " + what);
 }
 
+// Depth values that are no measurement: 0 (3DMatch, TUM RGB-D) and 65535 (7-Scenes).
+constexpr std::uint16_t kNoDepth = 0;
+constexpr std::uint16_t kInvalidDepth = 65535;
+
 // All whitespace-separated numbers of a small text file; fails naming the file on a
 // missing file or a token that is not a finite number.
 std::vector<double> read_numbers(const std::string& path, const char* what) {
@@ -418,7 +422,7 @@ RgbdConversionResult convert_rgbd_folder(const std::string& dir, const std::stri
         const std::uint16_t* drow = depth.ptr<std::uint16_t>(v);
         const std::uint8_t* crow = img.data.data() + static_cast<std::size_t>(v) * res.width * 3;
         for (int u = 0; u < depth.cols; u += o.stride) {
-          if (drow[u] == 0) continue;
+          if (drow[u] == kNoDepth || drow[u] == kInvalidDepth) continue;
           const double z = drow[u] * inv_scale;
           if (o.max_depth_m > 0 && z > o.max_depth_m) continue;
           sensors::LidarPoint p;

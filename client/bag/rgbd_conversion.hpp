@@ -4,7 +4,8 @@
 //
 // Input layout:
 //   DIR/frame-NNNNNN.color.png   8-bit RGB (or RGBA: alpha dropped)
-//   DIR/frame-NNNNNN.depth.png   16-bit depth, `depth_scale` units per metre, 0 = no depth
+//   DIR/frame-NNNNNN.depth.png   16-bit depth, `depth_scale` units per metre; 0 and 65535
+//                                (7-Scenes' mark for invalid pixels) are no depth
 //   DIR/frame-NNNNNN.pose.txt    4x4 camera-to-world (T_world_camera), row-major
 //   camera-intrinsics.txt        3x3 K, in DIR or its parent (3DMatch: beside seq-XX/)
 // DIR may also be a dataset root holding exactly one seq-*/ folder with the frames.

@@ -14,6 +14,8 @@
 #include "bag/bag_reader.hpp"
 #include "bag/bag_writer.hpp"
 #include "bag/dataset_config.hpp"
+#include "bag/livox_custom_msg.hpp"
+#include "core/error.hpp"
 
 namespace rmgs::bag {
 namespace {
@@ -51,6 +53,31 @@ class PythonInterop : public ::testing::Test {
     dir_ = fs::temp_directory_path() / "rmgs_test_bag";
     fs::create_directories(dir_);
   }
+
+  // Runs tests/bag/SCRIPT ARGS with Debian's Python; its output.
+  std::string python(const std::string& script, const std::string& args) const {
+    return run(std::string(kPython) + " " + (kScripts / script).string() + " " + args);
+  }
+
+  // Writes `scan` with our BagWriter as CustomMsg on /livox/lidar to dir_/`name`, lets SCRIPT
+  // rewrite that bag into dir_/`name`.out.bag, and returns the rewritten bag's path.
+  fs::path rewritten_scan_bag(const std::string& name, const sensors::LidarScan& scan,
+                              const std::string& script) const {
+    const fs::path src = dir_ / name, dst = dir_ / (name + ".out.bag");
+    {
+      BagWriter w(src.string(), lidar_only());
+      w.write(scan);
+    }
+    python(script, src.string() + " " + dst.string());
+    return dst;
+  }
+
+  static DatasetConfig lidar_only() {
+    DatasetConfig d;
+    d.lidar_topic = "/livox/lidar";
+    return d;
+  }
+
   fs::path dir_;
 };
 
@@ -85,8 +112,7 @@ TEST_F(PythonInterop, PythonRosbagReadsOurFastLivo2Bag) {
     img.data = {0xFF, 0xD8, 0xFF, 0xD9};
     w.write(img);
   }
-  const std::string out = run(std::string(kPython) + " " + (kScripts / "inspect_bag.py").string() +
-                              " " + path.string());
+  const std::string out = python("inspect_bag.py", path.string());
   EXPECT_THAT(out, HasSubstr("topic /livox/lidar livox_ros_driver/CustomMsg 1\n"));
   EXPECT_THAT(out, HasSubstr("topic /livox/imu sensor_msgs/Imu 1\n"));
   EXPECT_THAT(out,
@@ -109,20 +135,12 @@ TEST_F(PythonInterop, PythonRosbagReadsOurFastLivo2Bag) {
 }
 
 TEST_F(PythonInterop, CustomMsgWrittenByPythonWithZeroTimebaseUsesTheHeaderStamp) {
-  const auto src = dir_ / "python_custom_src.bag";
-  const auto dst = dir_ / "python_custom_dst.bag";
-  DatasetConfig d;
-  d.lidar_topic = "/livox/lidar";
   sensors::LidarScan scan;
   scan.stamp = kT0;
   scan.points.resize(7);
   scan.points[6].offset_ns = 123;
-  {
-    BagWriter w(src.string(), d);
-    w.write(scan);
-  }
-  run(std::string(kPython) + " " + (kScripts / "rewrite_custom_msg.py").string() + " " +
-      src.string() + " " + dst.string());
+  const fs::path dst = rewritten_scan_bag("python_custom.bag", scan, "rewrite_custom_msg.py");
+  const DatasetConfig d = lidar_only();
   BagReader r(dst.string(), d);
   auto p = r.next();
   ASSERT_TRUE(p && std::holds_alternative<sensors::LidarScan>(*p));
@@ -132,9 +150,45 @@ TEST_F(PythonInterop, CustomMsgWrittenByPythonWithZeroTimebaseUsesTheHeaderStamp
   EXPECT_EQ(got.points[6].offset_ns, 123u);
 }
 
+// Livox ROS Driver 2 records the same CustomMsg as livox_ros_driver2/CustomMsg.
+TEST_F(PythonInterop, CustomMsgUnderTheDriver2NameIsRead) {
+  sensors::LidarScan scan;
+  scan.stamp = kT0;
+  scan.points.resize(5);
+  scan.points[4].x = 2.5f;
+  scan.points[4].offset_ns = 4000;
+  const fs::path dst = rewritten_scan_bag("driver1.bag", scan, "rename_to_driver2.py");
+  DatasetConfig d = lidar_only();
+  // genpy's MD5 of the driver2-named definition is driver 1's: the package name is not hashed.
+  const std::string md5 = ros::message_traits::MD5Sum<livox_ros_driver::CustomMsg>::value();
+  const std::string seen = python("inspect_bag.py", dst.string());
+  EXPECT_THAT(seen, HasSubstr("topic /livox/lidar livox_ros_driver2/CustomMsg 1\n"));
+  EXPECT_THAT(seen, HasSubstr("md5 /livox/lidar livox_ros_driver2/CustomMsg " + md5 + " " + md5));
+  for (const char* type : {"auto", kCustomMsg2Type}) {
+    SCOPED_TRACE(type);
+    d.lidar_type = type;
+    BagReader r(dst.string(), d);
+    auto p = r.next();
+    ASSERT_TRUE(p && std::holds_alternative<sensors::LidarScan>(*p));
+    const auto& got = std::get<sensors::LidarScan>(*p);
+    EXPECT_EQ(got.stamp, kT0);
+    ASSERT_EQ(got.points.size(), 5u);
+    EXPECT_EQ(got.points[4].x, 2.5f);
+    EXPECT_EQ(got.points[4].offset_ns, 4000u);
+  }
+  d.lidar_type = kCustomMsgType;  // the config names the other package: a clear mismatch
+  try {
+    BagReader r(dst.string(), d);
+    ADD_FAILURE() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("has type livox_ros_driver2/CustomMsg but the dataset config "
+                                    "says livox_ros_driver/CustomMsg"));
+  }
+}
+
 TEST_F(PythonInterop, WeReadPointCloud2AndPaddedImagesWrittenByPython) {
   const auto path = dir_ / "python_written.bag";
-  run(std::string(kPython) + " " + (kScripts / "write_test_bag.py").string() + " " + path.string());
+  python("write_test_bag.py", path.string());
   DatasetConfig d;
   d.lidar_topic = "/points";
   d.imu_topic = "/imu";
@@ -170,6 +224,49 @@ TEST_F(PythonInterop, WeReadPointCloud2AndPaddedImagesWrittenByPython) {
   EXPECT_EQ(img.height, 2u);
   EXPECT_EQ(img.data, (std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6}));  // padding removed
   EXPECT_FALSE(r.next().has_value());
+}
+
+// A recording as Python rosbag writes one, chunks compressed (bz2, lz4) or not and spread
+// over a dozen chunks: Ouster-style clouds, 100 Hz IMU, image_transport's PNG format string.
+TEST_F(PythonInterop, WeReadCompressedRecordingsWrittenByPython) {
+  for (const char* compression : {"bz2", "lz4", "none"}) {
+    SCOPED_TRACE(compression);
+    const auto path = dir_ / (std::string("python_") + compression + ".bag");
+    python("write_compressed_bag.py", path.string() + " " + compression);
+    DatasetConfig d;
+    d.lidar_topic = "/os_cloud_node/points";
+    d.imu_topic = "/os_cloud_node/imu";
+    d.camera_topic = "/camera/image_raw/compressed";
+    d.imu_accel_unit = sensors::AccelUnit::kMetersPerSecond2;
+    BagReader r(path.string(), d);
+    ASSERT_EQ(r.message_count(), 120u);
+    std::size_t scans = 0, imus = 0, images = 0;
+    core::TimeNs last = 0;
+    while (auto p = r.next()) {
+      const core::TimeNs stamp = sensors::packet_stamp(*p);
+      EXPECT_GE(stamp, last);
+      last = stamp;
+      if (const auto* scan = std::get_if<sensors::LidarScan>(&*p)) {
+        EXPECT_EQ(scan->stamp, kT0 + 100'000'000 * static_cast<core::TimeNs>(scans));
+        ASSERT_EQ(scan->points.size(), 16u);  // zero points stay: the blind range drops them
+        EXPECT_EQ(scan->points[9].offset_ns, 1'000'000u);  // row 1, column 1: t = 1 ms
+        EXPECT_EQ(scan->points[9].ring, 1);
+        EXPECT_EQ(scan->points[9].x, 3.0f);
+        ++scans;
+      } else if (const auto* img = std::get_if<sensors::CameraImage>(&*p)) {
+        EXPECT_EQ(img->encoding, sensors::ImageEncoding::kPng);
+        EXPECT_EQ(img->width, 16u);
+        EXPECT_EQ(img->height, 12u);
+        ++images;
+      } else {
+        EXPECT_DOUBLE_EQ(std::get<sensors::ImuSample>(*p).gyro.x(), 0.001 * imus);
+        ++imus;
+      }
+    }
+    EXPECT_EQ(scans, 10u);
+    EXPECT_EQ(imus, 100u);
+    EXPECT_EQ(images, 10u);
+  }
 }
 
 }  // namespace

@@ -241,5 +241,24 @@ TEST(DatasetConfig, BadStampsFileIsAnErrorNamingFileAndLine) {
   EXPECT_THROW(load_held_out_stamps(dir.string()), core::InputError);  // a directory
 }
 
+// A stamps file saved by a Windows editor (byte order mark, CRLF, tabs), and the stamps of
+// a TUM-style list (seconds) named for what they are.
+TEST(DatasetConfig, HeldOutStampsFromOtherEditors) {
+  const fs::path stamps = temp_dir() / "held_out.txt";
+  write_text(stamps,
+             "\xEF\xBB\xBF"
+             "1700000000100000000\r\n\t# the second\r\n1700000000200000000\t\r\n");
+  EXPECT_EQ(load_held_out_stamps(stamps.string()),
+            (std::vector<core::TimeNs>{1700000000100000000, 1700000000200000000}));
+  write_text(stamps, "1305031102.175304\n");
+  try {
+    load_held_out_stamps(stamps.string());
+    ADD_FAILURE() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("line 1: '1305031102.175304' is not an image stamp"));
+    EXPECT_THAT(e.what(), HasSubstr("it looks like seconds"));
+  }
+}
+
 }  // namespace
 }  // namespace rmgs::bag
