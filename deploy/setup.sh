@@ -24,6 +24,8 @@ PACKAGES=(
   python3-rosbag python3-sensor-msgs
   # a gRPC client that is not ours (integration.server_foreign_clients); curl for the viewer
   python3-grpcio curl
+  # the config tests' PyYAML-written YAML
+  python3-yaml
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the browser viewer's end-to-end test (headless, SwiftShader WebGL2)
