@@ -117,7 +117,6 @@ grpc::Status SlamService::admit(const grpc::ServerContext* ctx) const {
 grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
                                         const v1::CreateSessionRequest* req,
                                         v1::CreateSessionResponse* resp) {
-  if (auto st = admit(ctx); !st.ok()) return st;
   if (!req->has_sensors())
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "sensors: required");
   if (req->name().size() > kMaxNameBytes)
@@ -273,7 +272,6 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
 
 grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx, SensorRequestStream& stream,
                                         v1::StreamSensorsResponse* resp) {
-  if (auto st = admit(ctx); !st.ok()) return st;
   v1::StreamSensorsRequest first;
   if (auto st = read_first_message(stream, &first); !st.ok()) return st;
   const auto s = sessions_.find(first.session_id());
@@ -301,7 +299,6 @@ grpc::Status SlamService::StreamSensors(grpc::ServerContext* ctx, SensorRequestS
 
 grpc::Status SlamService::WatchSession(grpc::ServerContext* ctx, const v1::WatchSessionRequest* req,
                                        grpc::ServerWriter<v1::SessionUpdate>* writer) {
-  if (auto st = admit(ctx); !st.ok()) return st;
   const auto s = sessions_.find(req->session_id());
   if (!s) return not_found("session '" + req->session_id() + "'");
   // Chosen: 2 updates per second by default, at most 50.
@@ -321,7 +318,6 @@ grpc::Status SlamService::WatchSession(grpc::ServerContext* ctx, const v1::Watch
 
 grpc::Status SlamService::GetSession(grpc::ServerContext* ctx, const v1::GetSessionRequest* req,
                                      v1::SessionStatus* resp) {
-  if (auto st = admit(ctx); !st.ok()) return st;
   const auto s = sessions_.find(req->session_id());
   if (!s) return not_found("session '" + req->session_id() + "'");
   *resp = s->finished ? session_status_to_proto(*s, s->final_status)
@@ -406,7 +402,6 @@ grpc::Status SlamService::finish(Session& s, const mapping::RefineBudget& refine
 grpc::Status SlamService::FinishSession(grpc::ServerContext* ctx,
                                         const v1::FinishSessionRequest* req,
                                         v1::FinishSessionResponse* resp) {
-  if (auto st = admit(ctx); !st.ok()) return st;
   const auto s = sessions_.find(req->session_id());
   if (!s) return not_found("session '" + req->session_id() + "'");
   mapping::RefineBudget refine;
@@ -437,7 +432,6 @@ int SlamService::checkpoint_running_sessions() {
 
 grpc::Status SlamService::ListMaps(grpc::ServerContext* ctx, const v1::ListMapsRequest*,
                                    v1::ListMapsResponse* resp) {
-  if (auto st = admit(ctx); !st.ok()) return st;
   try {
     for (const storage::MapInfo& i : store_->list_maps()) {
       v1::MapInfo* m = resp->add_maps();
@@ -467,7 +461,6 @@ grpc::Status SlamService::ListMaps(grpc::ServerContext* ctx, const v1::ListMapsR
 
 grpc::Status SlamService::ExportMap(grpc::ServerContext* ctx, const v1::ExportMapRequest* req,
                                     grpc::ServerWriter<v1::ExportChunk>* writer) {
-  if (auto st = admit(ctx); !st.ok()) return st;
   if (req->format() != v1::EXPORT_FORMAT_PLY && req->format() != v1::EXPORT_FORMAT_TUM)
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "format: PLY or TUM");
   // Written by the store to a private temporary file, then streamed and removed.

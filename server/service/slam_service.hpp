@@ -76,7 +76,8 @@ class SlamService final : public SlamWire {
   storage::MapStore& store() { return *store_; }
 
  private:
-  grpc::Status admit(const grpc::ServerContext* ctx) const;  // auth + shutdown
+  // Auth and shutdown; SlamWire asks before it parses a request.
+  grpc::Status admit(const grpc::ServerContext* ctx) const override;
   // Finishes `s` (once; later calls return the stored outcome) with `refine`.
   // `by` goes to the report (Session::finished_by).
   grpc::Status finish(Session& s, const mapping::RefineBudget& refine, const char* by);

@@ -70,6 +70,7 @@ void SlamWire::add_unary(const char* name,
       new grpc::internal::RpcMethodHandler<SlamWire, grpc::ByteBuffer, Response>(
           [method](SlamWire* self, grpc::ServerContext* ctx, const grpc::ByteBuffer* raw,
                    Response* resp) {
+            if (grpc::Status st = self->admit(ctx); !st.ok()) return st;
             Request req;
             if (grpc::Status st = parse_request(*raw, &req); !st.ok()) return st;
             return for_remote((self->*method)(ctx, &req, resp));
@@ -86,6 +87,7 @@ void SlamWire::add_server_streaming(
       new grpc::internal::ServerStreamingHandler<SlamWire, grpc::ByteBuffer, Response>(
           [method](SlamWire* self, grpc::ServerContext* ctx, const grpc::ByteBuffer* raw,
                    grpc::ServerWriter<Response>* writer) {
+            if (grpc::Status st = self->admit(ctx); !st.ok()) return st;
             Request req;
             if (grpc::Status st = parse_request(*raw, &req); !st.ok()) return st;
             return for_remote((self->*method)(ctx, &req, writer));
@@ -100,6 +102,7 @@ void SlamWire::add_stream_sensors() {
                                                  v1::StreamSensorsResponse>(
           [](SlamWire* self, grpc::ServerContext* ctx, grpc::ServerReader<grpc::ByteBuffer>* reader,
              v1::StreamSensorsResponse* resp) {
+            if (grpc::Status st = self->admit(ctx); !st.ok()) return st;
             SensorRequestStream stream(reader);
             return for_remote(self->StreamSensors(ctx, stream, resp));
           },

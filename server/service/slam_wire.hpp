@@ -32,6 +32,9 @@ class SlamWire : public grpc::Service {
   ~SlamWire() override = default;
 
  protected:
+  // Whether the call may go on (e.g. its token); asked before the request is parsed, so a
+  // caller that may not call learns nothing from how its bytes are read.
+  virtual grpc::Status admit(const grpc::ServerContext* ctx) const = 0;
   virtual grpc::Status CreateSession(grpc::ServerContext* ctx, const v1::CreateSessionRequest* req,
                                      v1::CreateSessionResponse* resp) = 0;
   virtual grpc::Status StreamSensors(grpc::ServerContext* ctx, SensorRequestStream& stream,

@@ -114,7 +114,11 @@ bool authorized(const HttpRequest& req, const std::string& token) {
 
 HttpResponse json_response(const HttpRequest& req, http::status status,
                            const nlohmann::json& body) {
-  return text_response(req, status, body.dump() + "\n", "application/json");
+  // replace: a request path that is not UTF-8 is echoed in errors; it must not make the
+  // answer itself fail (the fuzz target found that as a 500).
+  return text_response(req, status,
+                       body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                       "application/json");
 }
 
 HttpResponse answer_http(const HttpRequest& req, Catalog& catalog, const HttpOptions& options) {

@@ -124,7 +124,8 @@ void WsSession::send_control(const nlohmann::json& msg) {
     fail();
     return;
   }
-  control_.push_back(msg.dump());
+  // replace: an id echoed from the client must never make dump() throw on the I/O thread.
+  control_.push_back(msg.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   pump();
 }
 

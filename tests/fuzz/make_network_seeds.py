@@ -109,6 +109,9 @@ def viewer_seeds(out: Corpus) -> None:
         write("http_" + name, request(target))
     write("http_bearer", request("/api/v1/maps", headers=f"Authorization: Bearer {TOKEN}\r\n"))
     write("http_post", request("/api/v1/maps", "POST", "Content-Length: 2\r\n") + b"{}")
+    # Found by the fuzzer: a path that is not UTF-8 made the API's JSON error a 500.
+    write("http_api_not_utf8",
+          b"GET /api/\x8a\xce/x?token=" + TOKEN.encode() + b" HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
     write("http_keepalive_two", request("/") + request("//etc/hostname"))
     write("http_upgrade", request("/ws", headers="Upgrade: websocket\r\nConnection: upgrade\r\n"
                                   "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"

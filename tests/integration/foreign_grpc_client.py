@@ -65,10 +65,14 @@ def main() -> int:
     export_404 = field_bytes(1, b"map-404") + b"\x10\x01"
     expect(server_streaming("ExportMap", export_404), grpc.StatusCode.NOT_FOUND, "map-404",
            paths, "ExportMap, unknown map")
-    # And without the token: refused before anything is parsed.
-    call = channel.unary_unary("/rmgs.v1.Slam/ListMaps")
-    expect(lambda: call(b"", timeout=10), grpc.StatusCode.UNAUTHENTICATED, "", paths,
-           "ListMaps, no token")
+    # And without the token: refused before anything is parsed, garbage or not.
+    for request in (b"", GARBAGE):
+        call = channel.unary_unary("/rmgs.v1.Slam/ListMaps")
+        expect(lambda: call(request, timeout=10), grpc.StatusCode.UNAUTHENTICATED, "", paths,
+               "ListMaps, no token")
+    call = channel.stream_unary("/rmgs.v1.Slam/StreamSensors")
+    expect(lambda: call(iter([GARBAGE]), timeout=10), grpc.StatusCode.UNAUTHENTICATED, "",
+           paths, "StreamSensors, no token")
     return 0
 
 

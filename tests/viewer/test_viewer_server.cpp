@@ -193,7 +193,7 @@ TEST_F(ViewerServerTest, TheApiAndTheWebSocketRefuseHostilePaths) {
   for (const std::string& target : std::vector<std::string>{
            "/api/v1/sessions/..%2F..%2Fetc%2Fhostname", "/api/v1/sessions/../../../etc/hostname",
            "/api/v1/sessions/%00", "/api/v1/sessions/%2Fetc%2Fhostname", "/api/v1//sessions",
-           "/api/v1/../v1/maps", "/api/v1/maps/", "/api/v1/sessions\\x",
+           "/api/v1/../v1/maps", "/api/v1/maps/", "/api/v1/sessions\\x", "/api/v1/sessions/%8A%CE",
            "/api/" + std::string(2000, 'a')}) {
     const auto no_token = http_get(port, target);
     EXPECT_EQ(no_token.result(), http::status::unauthorized) << target;
