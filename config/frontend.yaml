@@ -18,10 +18,14 @@ frontend:
     max_gravity_deviation: 0.5
     timeout_s: 5.0           # then initialize from the quietest window, with a warning
   propagation:
-    acc_cov: 0.5             # FAST-LIVO2 Avia imu/acc_cov
-    gyr_cov: 0.3
-    b_acc_cov: 0.0001
-    b_gyr_cov: 0.0001
+    # The IMU noise is the rig's (sensors.yaml imu: densities, converted to per-sample
+    # variances at its rate_hz). Each of these four, when given, overrides the rig's value,
+    # in FAST-LIVO2's per-sample units (FAST-LIVO2 Avia's values shown; the avia_livo2 rig
+    # gives the same):
+    # acc_cov: 0.5           # (m/s²)²: accel white noise, enters as acc_cov · dt² per step
+    # gyr_cov: 0.3           # (rad/s)²: gyro white noise
+    # b_acc_cov: 0.0001      # (m/s³)²: accel bias random walk
+    # b_gyr_cov: 0.0001      # (rad/s²)²: gyro bias random walk
     inv_expo_cov: 0.2
     max_gap_s: 0.1
   voxel_map:

@@ -43,7 +43,8 @@ struct EstimatorStatus {
 class Estimator {
  public:
   // Throws core::ConfigError when the config is invalid for the rig (e.g. livo without a
-  // camera falls back to lio with a warning instead).
+  // camera falls back to lio with a warning instead). The IMU noise comes from the rig's
+  // densities, overridden by the keys set in config.propagation (resolve_propagation).
   Estimator(const FrontendConfig& config, const sensors::SensorConfig& rig);
   ~Estimator();
 
@@ -54,6 +55,10 @@ class Estimator {
 
   const EstimatorStatus& status() const { return status_; }
   FrontendMode mode() const { return config_.mode; }
+  // The configuration in effect: `config` as adjusted for the rig, and the propagation's
+  // noise as resolved from the rig and the overrides.
+  const FrontendConfig& config() const { return config_; }
+  const PropagationConfig& propagation_config() const { return propagation_; }
   // The latest state estimate (valid once initialized).
   const Belief& belief() const { return belief_; }
 
@@ -75,6 +80,7 @@ class Estimator {
 
   FrontendConfig config_;
   sensors::SensorConfig rig_;
+  PropagationConfig propagation_;
   ImuInitializer init_;
   std::unique_ptr<ImuPropagator> propagator_;
   UndistortionConfig undistortion_;

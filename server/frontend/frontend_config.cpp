@@ -29,7 +29,7 @@ FrontendConfig parse_frontend_config(const core::ConfigNode& s) {
   c.color_occlusion_m =
       s.get_in_range<double>("color_occlusion_m", c.color_occlusion_m, 0.0, 100.0);
   if (auto n = s.optional_child("imu_init")) c.imu_init = parse_imu_init_config(*n);
-  if (auto n = s.optional_child("propagation")) c.propagation = parse_propagation_config(*n);
+  if (auto n = s.optional_child("propagation")) c.propagation = parse_propagation_settings(*n);
   if (auto n = s.optional_child("voxel_map")) c.voxel_map = parse_voxel_map_config(*n);
   if (auto n = s.optional_child("lio")) c.lio = parse_lio_update_config(*n);
   if (auto n = s.optional_child("visual")) c.visual = parse_visual_config(*n);

@@ -23,7 +23,8 @@ const char* to_string(FrontendMode m);
 struct FrontendConfig {
   FrontendMode mode = FrontendMode::kLivo;
   ImuInitConfig imu_init;
-  PropagationConfig propagation;
+  // IMU noise: the rig's densities unless overridden here (PropagationSettings).
+  PropagationSettings propagation;
   VoxelMapConfig voxel_map;
   LioUpdateConfig lio;
   VisualConfig visual;

@@ -262,28 +262,78 @@ TEST(ImuPropagation, RejectsTargetBeforeState) {
   EXPECT_THROW(ImuPropagator().propagate(b, {}, kT0 - 1), std::invalid_argument);
 }
 
-TEST(ImuPropagation, ConfigParsesAndValidates) {
+TEST(ImuPropagation, SettingsParseAndValidate) {
   const auto node = core::ConfigNode::from_string("acc_cov: 0.1\ninv_expo_cov: 0.01\n", "<t>");
-  const PropagationConfig c = parse_propagation_config(node);
-  EXPECT_DOUBLE_EQ(c.acc_cov, 0.1);
+  const PropagationSettings c = parse_propagation_settings(node);
+  ASSERT_TRUE(c.acc_cov.has_value());
+  EXPECT_DOUBLE_EQ(*c.acc_cov, 0.1);
   EXPECT_DOUBLE_EQ(c.inv_expo_cov, 0.01);
-  EXPECT_DOUBLE_EQ(c.gyr_cov, 0.3);  // default kept
-  EXPECT_THROW(parse_propagation_config(core::ConfigNode::from_string("acc_covv: 1\n", "<t>")),
+  EXPECT_FALSE(c.gyr_cov.has_value());  // absent: the rig's value applies
+  EXPECT_DOUBLE_EQ(c.max_gap_s, PropagationConfig{}.max_gap_s);
+  EXPECT_THROW(parse_propagation_settings(core::ConfigNode::from_string("acc_covv: 1\n", "<t>")),
                core::ConfigError);
-  EXPECT_THROW(parse_propagation_config(core::ConfigNode::from_string("gyr_cov: -1\n", "<t>")),
+  EXPECT_THROW(parse_propagation_settings(core::ConfigNode::from_string("gyr_cov: -1\n", "<t>")),
                core::ConfigError);
+}
 
+sensors::ImuNoise test_noise() {
   sensors::ImuNoise noise;
   noise.accel_noise_density = 0.02;
   noise.gyro_noise_density = 0.001;
   noise.accel_bias_random_walk = 1e-3;
   noise.gyro_bias_random_walk = 1e-4;
   noise.rate_hz = 200;
-  const PropagationConfig k = propagation_config_from_noise(noise);
+  return noise;
+}
+
+TEST(ImuPropagation, VariancesFromDensities) {
+  const PropagationConfig k = propagation_config_from_noise(test_noise());
   EXPECT_DOUBLE_EQ(k.acc_cov, 0.02 * 0.02 * 200);
   EXPECT_DOUBLE_EQ(k.gyr_cov, 1e-6 * 200);
   EXPECT_DOUBLE_EQ(k.b_acc_cov, 1e-6 * 200);
   EXPECT_DOUBLE_EQ(k.b_gyr_cov, 1e-8 * 200);
+  // The default rig noise is FAST-LIVO2 Avia's filter values written as densities at 200 Hz.
+  const PropagationConfig avia = propagation_config_from_noise(sensors::ImuNoise{});
+  const PropagationConfig fast_livo2;
+  EXPECT_NEAR(avia.acc_cov, fast_livo2.acc_cov, 1e-6);
+  EXPECT_NEAR(avia.gyr_cov, fast_livo2.gyr_cov, 1e-6);
+  EXPECT_NEAR(avia.b_acc_cov, fast_livo2.b_acc_cov, 1e-9);
+  EXPECT_NEAR(avia.b_gyr_cov, fast_livo2.b_gyr_cov, 1e-9);
+}
+
+// Per step at the nominal rate the variance grows by σ² dt, as the continuous model's white
+// noise integrates (velocity for the accelerometer, a bias for its random walk).
+TEST(ImuPropagation, NoiseFromDensitiesGrowsAsTheContinuousModel) {
+  const sensors::ImuNoise n = test_noise();
+  const PropagationConfig c = propagation_config_from_noise(n);
+  const double dt = 1.0 / n.rate_hz;
+  NavState x;
+  const StateCov Q = propagation_noise(c, x, ImuInput{}, dt);
+  const double acc_var = n.accel_noise_density * n.accel_noise_density * dt;
+  EXPECT_NEAR(Q(kVel, kVel), acc_var, 1e-12 * acc_var);
+  const double walk_var = n.accel_bias_random_walk * n.accel_bias_random_walk * dt;
+  EXPECT_NEAR(Q(kBa, kBa), walk_var, 1e-12 * walk_var);
+}
+
+TEST(ImuPropagation, TheRigsNoiseUnlessOverridden) {
+  PropagationSettings s;
+  s.inv_expo_cov = 0.05;
+  s.max_gap_s = 0.2;
+  const PropagationConfig rig = resolve_propagation(s, test_noise());
+  const PropagationConfig want = propagation_config_from_noise(test_noise());
+  EXPECT_DOUBLE_EQ(rig.acc_cov, want.acc_cov);
+  EXPECT_DOUBLE_EQ(rig.gyr_cov, want.gyr_cov);
+  EXPECT_DOUBLE_EQ(rig.b_acc_cov, want.b_acc_cov);
+  EXPECT_DOUBLE_EQ(rig.b_gyr_cov, want.b_gyr_cov);
+  EXPECT_DOUBLE_EQ(rig.inv_expo_cov, 0.05);
+  EXPECT_DOUBLE_EQ(rig.max_gap_s, 0.2);
+  s.gyr_cov = 0.7;
+  s.b_acc_cov = 0.0;
+  const PropagationConfig over = resolve_propagation(s, test_noise());
+  EXPECT_DOUBLE_EQ(over.gyr_cov, 0.7);
+  EXPECT_DOUBLE_EQ(over.b_acc_cov, 0.0);
+  EXPECT_DOUBLE_EQ(over.acc_cov, want.acc_cov);  // not overridden
+  EXPECT_DOUBLE_EQ(over.b_gyr_cov, want.b_gyr_cov);
 }
 
 }  // namespace

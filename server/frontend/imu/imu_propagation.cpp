@@ -49,12 +49,15 @@ ImuInput hold_input(const NavState& x) {
 
 }  // namespace
 
-PropagationConfig parse_propagation_config(const core::ConfigNode& n) {
-  PropagationConfig c;
-  c.acc_cov = n.get_in_range<double>("acc_cov", c.acc_cov, 0.0, 1e3);
-  c.gyr_cov = n.get_in_range<double>("gyr_cov", c.gyr_cov, 0.0, 1e3);
-  c.b_acc_cov = n.get_in_range<double>("b_acc_cov", c.b_acc_cov, 0.0, 1e3);
-  c.b_gyr_cov = n.get_in_range<double>("b_gyr_cov", c.b_gyr_cov, 0.0, 1e3);
+PropagationSettings parse_propagation_settings(const core::ConfigNode& n) {
+  PropagationSettings c;
+  const auto noise = [&n](const char* key, std::optional<double>& v) {
+    if (n.has(key)) v = n.get_in_range<double>(key, 0.0, 0.0, 1e3);
+  };
+  noise("acc_cov", c.acc_cov);
+  noise("gyr_cov", c.gyr_cov);
+  noise("b_acc_cov", c.b_acc_cov);
+  noise("b_gyr_cov", c.b_gyr_cov);
   c.inv_expo_cov = n.get_in_range<double>("inv_expo_cov", c.inv_expo_cov, 0.0, 1e3);
   c.max_gap_s = n.get_in_range<double>("max_gap_s", c.max_gap_s, 1e-4, 10.0);
   n.check_no_unknown_keys();
@@ -69,6 +72,17 @@ PropagationConfig propagation_config_from_noise(const sensors::ImuNoise& noise) 
   c.gyr_cov = noise.gyro_noise_density * noise.gyro_noise_density * f;
   c.b_acc_cov = noise.accel_bias_random_walk * noise.accel_bias_random_walk * f;
   c.b_gyr_cov = noise.gyro_bias_random_walk * noise.gyro_bias_random_walk * f;
+  return c;
+}
+
+PropagationConfig resolve_propagation(const PropagationSettings& s, const sensors::ImuNoise& rig) {
+  PropagationConfig c = propagation_config_from_noise(rig);
+  c.acc_cov = s.acc_cov.value_or(c.acc_cov);
+  c.gyr_cov = s.gyr_cov.value_or(c.gyr_cov);
+  c.b_acc_cov = s.b_acc_cov.value_or(c.b_acc_cov);
+  c.b_gyr_cov = s.b_gyr_cov.value_or(c.b_gyr_cov);
+  c.inv_expo_cov = s.inv_expo_cov;
+  c.max_gap_s = s.max_gap_s;
   return c;
 }
 

@@ -9,9 +9,11 @@
 //   R' = R Exp(ω dt),  p' = p + v dt + ½ a_W dt²,  v' = v + a_W dt,  bg, ba, g, τ constant.
 // FAST-LIVO2 rotates a by the end-of-step R; the half-step rotation here makes the scheme
 // second-order accurate in dt. The noise follows FAST-LIVO2's discrete convention: each
-// *_cov is a per-sample variance and enters the covariance multiplied by dt².
+// *_cov is a per-sample variance and enters the covariance multiplied by dt²; the rig's
+// continuous densities are converted to it by propagation_config_from_noise.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "core/config_node.hpp"
@@ -23,26 +25,47 @@
 
 namespace rmgs::frontend {
 
+// What the propagator uses. The four noise terms are FAST-LIVO2's per-sample variances (its
+// imu/acc_cov, gyr_cov, b_acc_cov, b_gyr_cov): each enters the covariance as cov · dt² per
+// step. The filter takes them from the rig's densities (resolve_propagation); the defaults
+// here are FAST-LIVO2's Avia values, what propagation_config_from_noise gives for the
+// default sensors::ImuNoise.
 struct PropagationConfig {
   double acc_cov = 0.5;       // (m/s²)²: FAST-LIVO2 Avia imu/acc_cov
   double gyr_cov = 0.3;       // (rad/s)²: FAST-LIVO2 Avia imu/gyr_cov
-  double b_acc_cov = 1e-4;    // accel bias random walk: FAST-LIVO2 Avia imu/b_acc_cov
-  double b_gyr_cov = 1e-4;    // gyro bias random walk: FAST-LIVO2 Avia imu/b_gyr_cov
+  double b_acc_cov = 1e-4;    // (m/s³)², accel bias random walk: FAST-LIVO2 Avia imu/b_acc_cov
+  double b_gyr_cov = 1e-4;    // (rad/s²)², gyro bias random walk: FAST-LIVO2 Avia imu/b_gyr_cov
   double inv_expo_cov = 0.2;  // inverse-exposure random walk: FAST-LIVO2 cov_inv_expo default
   // A gap between consecutive samples above this is integrated anyway but counted in
   // PropagationResult::long_gaps (FAST-LIVO2 has no such check; 0.1 s = 20 samples at 200 Hz).
   double max_gap_s = 0.1;
 };
 
-// Reads the keys above from `node` (all optional, each defaulting to the value above);
-// throws ConfigError on an unknown key or a value out of range.
-PropagationConfig parse_propagation_config(const core::ConfigNode& node);
+// The `frontend.propagation` section. The rig's calibration (sensors.yaml `imu:` densities)
+// sets the IMU noise; each of the four noise keys here, when present, overrides the value
+// the rig gives (a tuning knob in FAST-LIVO2's per-sample units, e.g. to inflate the noise
+// of a vibrating mount). inv_expo_cov and max_gap_s are the filter's own.
+struct PropagationSettings {
+  std::optional<double> acc_cov, gyr_cov, b_acc_cov, b_gyr_cov;  // units as PropagationConfig
+  double inv_expo_cov = PropagationConfig{}.inv_expo_cov;
+  double max_gap_s = PropagationConfig{}.max_gap_s;
+};
+
+// Reads the keys above from `node` (all optional); throws ConfigError on an unknown key or a
+// value out of range.
+PropagationSettings parse_propagation_settings(const core::ConfigNode& node);
 
 // FAST-LIVO2-convention variances from continuous noise densities (Kalibr convention):
-// a white-noise density σ (unit/√Hz) sampled at rate f gives a per-sample variance σ² f, and
-// a bias random walk density σ_b gives σ_b² f in the cov·dt² convention. inv_expo_cov and
-// max_gap_s keep their defaults.
+// white noise of density σ (unit/√Hz) sampled at rate f has a per-sample variance σ² f, so
+// that σ² f · dt² = σ² dt, the continuous model's growth over one step at the nominal rate;
+// a bias random walk density σ_b gives σ_b² f the same way. inv_expo_cov and max_gap_s keep
+// their defaults.
 PropagationConfig propagation_config_from_noise(const sensors::ImuNoise& noise);
+
+// The filter's configuration: propagation_config_from_noise(rig), then each override set in
+// `settings`, and its inv_expo_cov and max_gap_s.
+PropagationConfig resolve_propagation(const PropagationSettings& settings,
+                                      const sensors::ImuNoise& rig);
 
 // The raw measurement over one step: angular rate (rad/s) and specific force (m/s²), in I,
 // biases not removed.
