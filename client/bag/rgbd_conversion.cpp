@@ -150,8 +150,8 @@ std::string sensors_yaml(const std::string& name, const sensors::SensorConfig& c
        "  T_imu_lidar: {translation: [0, 0, 0], rotation_wxyz: [1, 0, 0, 0]}\n"
        "  T_imu_camera: {translation: [0, 0, 0], rotation_wxyz: [1, 0, 0, 0]}\n";
   y += "imu:\n"
-       "  # There is no IMU in this dataset (no imu topic): these are placeholders that the\n"
-       "  # schema requires (the loader's defaults, FAST-LIVO2 Avia); run with --poses.\n";
+       "  # There is no IMU in this dataset (no imu topic): these are placeholders, the\n"
+       "  # loader's defaults (FAST-LIVO2 Avia as densities); run with --poses.\n";
   y += "  accel_unit: mps2\n  rate_hz: " + num(c.imu_noise.rate_hz) +
        "\n  gyro_noise_density: " + num(c.imu_noise.gyro_noise_density) +
        "\n  accel_noise_density: " + num(c.imu_noise.accel_noise_density) +
@@ -272,12 +272,8 @@ sensors::SensorConfig rgbd_sensor_config(const sensors::CameraIntrinsics& K) {
   c.T_imu_lidar = core::SE3();
   c.T_imu_camera = core::SE3();
   c.accel_unit = sensors::AccelUnit::kMetersPerSecond2;
-  // Placeholders: the loader's defaults (FAST-LIVO2 Avia); there is no IMU.
-  c.imu_noise.rate_hz = 200;
-  c.imu_noise.gyro_noise_density = 0.3;
-  c.imu_noise.accel_noise_density = 0.5;
-  c.imu_noise.gyro_bias_random_walk = 1e-4;
-  c.imu_noise.accel_bias_random_walk = 1e-4;
+  // Placeholders: there is no IMU; the loader's defaults (FAST-LIVO2 Avia as densities).
+  c.imu_noise = sensors::ImuNoise{};
   c.lidar_blind_range_m = 0.1;  // Kinect-class depth starts at ~0.3-0.5 m
   return c;
 }

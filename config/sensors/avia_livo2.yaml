@@ -23,11 +23,13 @@ extrinsics:
 imu:
   accel_unit: g                 # Livox IMUs report acceleration in g
   rate_hz: 200
-  # FAST-LIVO2 Avia: acc noise 0.5, gyro noise 0.3, bias noise 1e-4 (its filter's values).
-  gyro_noise_density: 0.3
-  accel_noise_density: 0.5
-  gyro_bias_random_walk: 0.0001
-  accel_bias_random_walk: 0.0001
+  # Continuous densities (Kalibr convention), the filter's IMU noise. FAST-LIVO2's Avia filter
+  # values (acc_cov 0.5, gyr_cov 0.3, b_acc_cov = b_gyr_cov = 1e-4) are per-sample variances
+  # (they enter its covariance as cov * dt^2); at 200 Hz a density is sqrt(cov / 200).
+  gyro_noise_density: 0.0387298       # rad/s/sqrt(Hz): sqrt(0.3 / 200)
+  accel_noise_density: 0.05           # m/s^2/sqrt(Hz): sqrt(0.5 / 200)
+  gyro_bias_random_walk: 0.000707107  # rad/s^2/sqrt(Hz): sqrt(1e-4 / 200)
+  accel_bias_random_walk: 0.000707107 # m/s^3/sqrt(Hz): sqrt(1e-4 / 200)
 time_offsets:
   lidar_ns: 0
   camera_ns: 0

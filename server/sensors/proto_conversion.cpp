@@ -75,6 +75,19 @@ void require(bool ok, const char* field, const std::string& what) {
   if (!ok) throw core::InputError(std::string("sensor config: ") + field + ": " + what);
 }
 
+// The densities reach the filter as its process noise: white noise must be positive (zero
+// would claim a perfect IMU), bias random walks may be zero. rate_hz 0 (unset) is 200 Hz.
+ImuNoise imu_noise_from_proto(const v1::ImuNoise& n) {
+  for (double v : {n.gyro_noise_density(), n.accel_noise_density()})
+    require(std::isfinite(v) && v > 0, "imu_noise", "noise densities must be finite and > 0");
+  for (double v : {n.gyro_bias_random_walk(), n.accel_bias_random_walk()})
+    require(std::isfinite(v) && v >= 0, "imu_noise", "bias random walks must be finite and >= 0");
+  require(std::isfinite(n.rate_hz()) && n.rate_hz() >= 0 && n.rate_hz() <= 10000,
+          "imu_noise.rate_hz", "out of range [0, 10000]");
+  return {n.gyro_noise_density(), n.accel_noise_density(), n.gyro_bias_random_walk(),
+          n.accel_bias_random_walk(), n.rate_hz() > 0 ? n.rate_hz() : ImuNoise{}.rate_hz};
+}
+
 }  // namespace
 
 std::vector<ImuSample> from_proto(const v1::ImuBatch& batch) {
@@ -237,14 +250,7 @@ SensorConfig from_proto(const v1::SensorConfig& in) {
     c.T_imu_camera = from_proto(in.t_imu_camera(), "T_imu_camera");
   }
   c.T_imu_lidar = from_proto(in.t_imu_lidar(), "T_imu_lidar");
-  const auto& n = in.imu_noise();
-  for (double v : {n.gyro_noise_density(), n.accel_noise_density(), n.gyro_bias_random_walk(),
-                   n.accel_bias_random_walk()})
-    require(std::isfinite(v) && v >= 0, "imu_noise", "densities must be finite and >= 0");
-  require(std::isfinite(n.rate_hz()) && n.rate_hz() >= 0 && n.rate_hz() <= 10000,
-          "imu_noise.rate_hz", "out of range [0, 10000]");
-  c.imu_noise = {n.gyro_noise_density(), n.accel_noise_density(), n.gyro_bias_random_walk(),
-                 n.accel_bias_random_walk(), n.rate_hz() > 0 ? n.rate_hz() : 200.0};
+  if (in.has_imu_noise()) c.imu_noise = imu_noise_from_proto(in.imu_noise());
   c.accel_unit = unit_from_proto(in.accel_unit());
   // Compared both ways, not through std::abs: abs(INT64_MIN) overflows (to INT64_MIN, which
   // passed as "within 1 s").

@@ -108,14 +108,17 @@ SensorConfig parse_sensor_config(const core::ConfigNode& root) {
 
   const core::ConfigNode imu = root.child("imu");
   c.accel_unit = parse_accel_unit(imu);
-  auto& N = c.imu_noise;
-  // Defaults: FAST-LIVO2 Avia (acc noise 0.5, gyro noise 0.3, bias noise 1e-4); those are
-  // its discrete per-sample values, kept here as densities at its 200 Hz rate.
-  N.rate_hz = imu.get_in_range<double>("rate_hz", 200.0, 1.0, 10000.0);
-  N.gyro_noise_density = imu.get_in_range<double>("gyro_noise_density", 0.3, 0.0, 100.0);
-  N.accel_noise_density = imu.get_in_range<double>("accel_noise_density", 0.5, 0.0, 100.0);
-  N.gyro_bias_random_walk = imu.get_in_range<double>("gyro_bias_random_walk", 1e-4, 0.0, 10.0);
-  N.accel_bias_random_walk = imu.get_in_range<double>("accel_bias_random_walk", 1e-4, 0.0, 10.0);
+  auto& N = c.imu_noise;  // defaults: FAST-LIVO2 Avia as densities (ImuNoise)
+  N.rate_hz = imu.get_in_range<double>("rate_hz", N.rate_hz, 1.0, 10000.0);
+  // The white-noise densities are the filter's process noise: zero would claim a perfect IMU.
+  N.gyro_noise_density =
+      imu.get_in_range<double>("gyro_noise_density", N.gyro_noise_density, 1e-9, 100.0);
+  N.accel_noise_density =
+      imu.get_in_range<double>("accel_noise_density", N.accel_noise_density, 1e-9, 100.0);
+  N.gyro_bias_random_walk =
+      imu.get_in_range<double>("gyro_bias_random_walk", N.gyro_bias_random_walk, 0.0, 10.0);
+  N.accel_bias_random_walk =
+      imu.get_in_range<double>("accel_bias_random_walk", N.accel_bias_random_walk, 0.0, 10.0);
   imu.check_no_unknown_keys();
 
   if (auto t = root.optional_child("time_offsets")) {

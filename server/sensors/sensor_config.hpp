@@ -20,13 +20,17 @@ struct CameraIntrinsics {
   std::array<double, 5> distortion{};     // k1 k2 p1 p2 k3
 };
 
-// Continuous-time noise densities (Kalibr convention).
+// Continuous-time noise densities (Kalibr convention), the filter's IMU noise (the front-end
+// converts them to per-sample variances at rate_hz, frontend/imu/imu_propagation.hpp).
+// Defaults: FAST-LIVO2's Avia filter values (imu/acc_cov 0.5, gyr_cov 0.3, b_acc_cov and
+// b_gyr_cov 1e-4) are per-sample variances at 200 Hz; a density is sqrt(variance / rate):
+// accel sqrt(0.5 / 200) = 0.05, gyro sqrt(0.3 / 200) = 0.0387, bias sqrt(1e-4 / 200) = 7.07e-4.
 struct ImuNoise {
-  double gyro_noise_density = 0;      // rad/s/√Hz
-  double accel_noise_density = 0;     // m/s²/√Hz
-  double gyro_bias_random_walk = 0;   // rad/s²/√Hz
-  double accel_bias_random_walk = 0;  // m/s³/√Hz
-  double rate_hz = 200;
+  double gyro_noise_density = 0.0387298335;      // rad/s/√Hz
+  double accel_noise_density = 0.05;             // m/s²/√Hz
+  double gyro_bias_random_walk = 7.0710678e-4;   // rad/s²/√Hz
+  double accel_bias_random_walk = 7.0710678e-4;  // m/s³/√Hz
+  double rate_hz = 200;  // the IMU's sample rate (FAST-LIVO2 Avia: 200 Hz), Hz
 };
 
 struct SensorConfig {

@@ -137,6 +137,9 @@ void check_config(const sensors::SensorConfig& c) {
   FUZZ_CHECK(c.camera_time_offset_ns >= -kSecond && c.camera_time_offset_ns <= kSecond);
   FUZZ_CHECK(std::isfinite(c.lidar_blind_range_m) && c.lidar_blind_range_m >= 0);
   FUZZ_CHECK(std::isfinite(c.imu_noise.rate_hz) && c.imu_noise.rate_hz > 0);
+  // The densities are the filter's process noise (propagation_config_from_noise).
+  FUZZ_CHECK(c.imu_noise.gyro_noise_density > 0 && c.imu_noise.accel_noise_density > 0);
+  FUZZ_CHECK(c.imu_noise.gyro_bias_random_walk >= 0 && c.imu_noise.accel_bias_random_walk >= 0);
   FUZZ_CHECK(c.T_imu_lidar.matrix().allFinite());
   if (c.has_camera) {
     FUZZ_CHECK(c.camera.fx > 0 && c.camera.fy > 0 && c.camera.width > 0 && c.camera.height > 0);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "sensors/proto_conversion.hpp"
@@ -113,6 +114,32 @@ TEST(SensorConfig, ProtoValidationNamesTheField) {
   auto q = sensors::to_proto(sample_config());
   q.mutable_camera()->set_fx(-1);
   EXPECT_THROW(sensors::from_proto(q), core::InputError);
+}
+
+// The IMU noise keys are densities: a file without them gets FAST-LIVO2 Avia's filter values
+// (per-sample variances at 200 Hz) as densities, sqrt(variance / 200); a zero white-noise
+// density (a perfect IMU) is refused, in YAML and on the wire.
+TEST(SensorConfig, ImuNoiseIsDensities) {
+  const SensorConfig c =
+      sensors::parse_sensor_config(core::ConfigNode::from_string(kMinimal, "m.yaml"));
+  EXPECT_NEAR(c.imu_noise.accel_noise_density, std::sqrt(0.5 / 200), 1e-9);
+  EXPECT_NEAR(c.imu_noise.gyro_noise_density, std::sqrt(0.3 / 200), 1e-9);
+  EXPECT_NEAR(c.imu_noise.accel_bias_random_walk, std::sqrt(1e-4 / 200), 1e-9);
+  EXPECT_NEAR(c.imu_noise.gyro_bias_random_walk, std::sqrt(1e-4 / 200), 1e-9);
+  const std::string avia = std::string(RMGS_SOURCE_DIR) + "/config/sensors/avia_livo2.yaml";
+  const SensorConfig a = sensors::load_sensor_config(avia);
+  EXPECT_NEAR(a.imu_noise.accel_noise_density, 0.05, 1e-6);
+  EXPECT_NEAR(a.imu_noise.gyro_noise_density, 0.0387, 1e-4);
+  std::string zero = kMinimal;
+  zero.replace(zero.find("accel_unit: g"), 13, "accel_unit: g, accel_noise_density: 0");
+  EXPECT_NE(error_of(zero).find("'imu.accel_noise_density'"), std::string::npos);
+
+  auto p = sensors::to_proto(sample_config());
+  p.clear_imu_noise();  // a client that sends no noise gets the loader's defaults, not zeros
+  EXPECT_DOUBLE_EQ(sensors::from_proto(p).imu_noise.accel_noise_density,
+                   sensors::ImuNoise{}.accel_noise_density);
+  p.mutable_imu_noise()->set_gyro_noise_density(0.01);  // accel density left at 0
+  EXPECT_THROW(sensors::from_proto(p), core::InputError);
 }
 
 TEST(SensorConfig, ShippedConfigsLoad) {
