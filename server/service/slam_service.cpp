@@ -15,6 +15,7 @@
 #include "service/map_seed.hpp"
 #include "service/mapping_report.hpp"
 #include "service/session_checkpoints.hpp"
+#include "service/session_mode.hpp"
 #include "service/session_status_proto.hpp"
 
 namespace rmgs::service {
@@ -118,19 +119,10 @@ grpc::Status SlamService::CreateSession(grpc::ServerContext* ctx,
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, std::string("sensors: ") + e.what());
   }
   PipelineConfig pc = config_.pipeline;
-  switch (req->mode()) {
-    case v1::TRACKING_MODE_LIO:
-      pc.frontend.mode = frontend::FrontendMode::kLio;
-      break;
-    case v1::TRACKING_MODE_LIVO:
-      if (!rig.has_camera)
-        return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                            "mode: LIVO needs a camera in the sensor config");
-      pc.frontend.mode = frontend::FrontendMode::kLivo;
-      break;
-    default:
-      pc.frontend.mode =
-          rig.has_camera ? frontend::FrontendMode::kLivo : frontend::FrontendMode::kLio;
+  try {
+    pc.frontend.mode = session_mode(req->mode(), pc.frontend.mode, rig.has_camera);
+  } catch (const core::InputError& e) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what());
   }
   const auto exhausted = [&] {
     return grpc::Status(
