@@ -6,6 +6,7 @@
 
 #include "core/log.hpp"
 #include "frontend/frame_assembly.hpp"
+#include "frontend/imu/rig_imu.hpp"
 #include "frontend/lidar/point_covariance.hpp"
 #include "frontend/lio/lio_update.hpp"
 
@@ -21,22 +22,6 @@ FrontendConfig effective(FrontendConfig c, const sensors::SensorConfig& rig) {
   return c;
 }
 
-// The rig's IMU noise in the filter's units, with frontend.yaml's overrides; logged, because
-// the noise decides how far the filter trusts the IMU against the LiDAR and the camera.
-PropagationConfig rig_propagation(const PropagationSettings& s, const sensors::SensorConfig& rig) {
-  const PropagationConfig c = resolve_propagation(s, rig.imu_noise);
-  const auto& n = rig.imu_noise;
-  const auto from = [](const std::optional<double>& o) { return o ? " (frontend override)" : ""; };
-  spdlog::info(
-      "front-end: rig '{}' IMU noise at {} Hz: accel {:.3g} m/s²/√Hz, gyro {:.3g} rad/s/√Hz",
-      rig.name, n.rate_hz, n.accel_noise_density, n.gyro_noise_density);
-  spdlog::info(
-      "front-end: per-sample acc_cov {:.3g}{}, gyr_cov {:.3g}{}, b_acc_cov {:.3g}{}, "
-      "b_gyr_cov {:.3g}{}",
-      c.acc_cov, from(s.acc_cov), c.gyr_cov, from(s.gyr_cov), c.b_acc_cov, from(s.b_acc_cov),
-      c.b_gyr_cov, from(s.b_gyr_cov));
-  return c;
-}
 }  // namespace
 
 Estimator::Estimator(const FrontendConfig& config, const sensors::SensorConfig& rig)
@@ -88,6 +73,7 @@ void Estimator::on_imu(const sensors::ImuSample& s) {
     const ImuInitResult& r = init_.result();
     belief_ = last_good_ = r.belief;
     propagator_ = std::make_unique<ImuPropagator>(propagation_, r.accel_scale);
+    check_imu_stream(imu_, rig_);
     have_belief_ = true;
     status_.initialized = true;
     status_.init_message = init_.status().message;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "frontend/estimator.hpp"
+#include "frontend/imu/rig_imu.hpp"
 
 namespace rmgs::frontend {
 namespace {
@@ -112,6 +113,24 @@ TEST(EstimatorImuNoise, FrontendKeysOverrideTheRig) {
   EXPECT_DOUBLE_EQ(est.propagation_config().gyr_cov, 0.3);
   EXPECT_DOUBLE_EQ(est.propagation_config().acc_cov, q.acc_cov);
   EXPECT_DOUBLE_EQ(est.propagation_config().b_gyr_cov, q.b_gyr_cov);
+}
+
+// The densities are converted at rate_hz and a sample's own unit wins: a stream that
+// contradicts the rig is reported.
+TEST(EstimatorImuNoise, AStreamThatContradictsTheRigIsReported) {
+  const sensors::SensorConfig rig = lidar_rig(2e-3, 3e-4);  // 200 Hz, m/s²
+  const auto stream = [](core::TimeNs step, sensors::AccelUnit unit) {
+    std::deque<sensors::ImuSample> imu(100);
+    for (std::size_t i = 0; i < imu.size(); ++i) {
+      imu[i].stamp = kT0 + core::TimeNs(i) * step;
+      imu[i].unit = unit;
+    }
+    return imu;
+  };
+  EXPECT_EQ(check_imu_stream(stream(kImuStep, sensors::AccelUnit::kMetersPerSecond2), rig), 0);
+  EXPECT_EQ(check_imu_stream(stream(kImuStep, sensors::AccelUnit::kUnknown), rig), 0);
+  EXPECT_EQ(check_imu_stream(stream(2 * kImuStep, sensors::AccelUnit::kMetersPerSecond2), rig), 1);
+  EXPECT_EQ(check_imu_stream(stream(kImuStep, sensors::AccelUnit::kG), rig), 1);
 }
 
 }  // namespace
