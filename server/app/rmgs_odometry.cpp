@@ -161,10 +161,12 @@ int main(int argc, char** argv) {
         stage_sum.visual / nf, stage_sum.map / nf, stage_sum.image / nf, stage_sum.output / nf);
     std::printf(
         "LiDAR updates rejected %llu, recoveries %llu, visual updates %llu, images "
-        "dropped %llu, LiDAR-only updates (camera timeout) %llu\n",
+        "dropped %llu, LiDAR-only updates (camera timeout) %llu, IMU gaps over max_gap_s "
+        "%llu, IMU samples skipped %llu\n",
         (unsigned long long)st.lio_rejected, (unsigned long long)st.recoveries,
         (unsigned long long)st.visual_applied, (unsigned long long)st.images_dropped,
-        (unsigned long long)st.lidar_only_updates);
+        (unsigned long long)st.lidar_only_updates, (unsigned long long)st.imu_long_gaps,
+        (unsigned long long)st.imu_skipped);
     std::printf("trajectory: %s (%zu poses)\n", o.out.c_str(), traj.size());
   } catch (const core::ConfigError& e) {
     std::fprintf(stderr, "rmgs-odometry: %s\n", e.what());

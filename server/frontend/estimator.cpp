@@ -142,6 +142,15 @@ void Estimator::recover(FrontendFrame& f, const char* why) {
                double(t) * 1e-9);
 }
 
+void Estimator::count_imu_trouble(const PropagationResult& prop, core::TimeNs t) {
+  status_.imu_skipped += std::uint64_t(prop.skipped_samples);
+  if (prop.long_gaps == 0) return;
+  status_.imu_long_gaps += std::uint64_t(prop.long_gaps);
+  // Integrated anyway, but a gap this long makes the prior as uncertain as the noise allows.
+  spdlog::warn("front-end: {} IMU gap(s) longer than max_gap_s {} s before t = {:.3f} s",
+               prop.long_gaps, propagation_.max_gap_s, double(t) * 1e-9);
+}
+
 void Estimator::check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t) {
   const double pos_std = std::sqrt(std::max(0.0, belief_.P.block<3, 3>(kPos, kPos).trace()));
   const double since_good_s = double(t - last_good_.x.stamp) * 1e-9;
@@ -180,6 +189,7 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   // 1. Forward propagation to the update time, recording the IMU poses.
   const std::vector<sensors::ImuSample> imu(imu_.begin(), imu_.end());
   const PropagationResult prop = propagator_->propagate(belief_, imu, r.t);
+  count_imu_trouble(prop, r.t);
   while (imu_.size() > 1 && imu_[1].stamp <= r.t)
     imu_.pop_front();  // keep the last sample at or before t: the next step starts from it
   f.timing.propagate = lap();

@@ -35,6 +35,8 @@ struct EstimatorStatus {
   std::uint64_t recoveries = 0;          // divergences reset to the last good state
   std::uint64_t images_dropped = 0;      // before initialization or older than the state
   std::uint64_t lidar_only_updates = 0;  // livo: camera timeouts
+  std::uint64_t imu_long_gaps = 0;       // propagation steps longer than propagation.max_gap_s
+  std::uint64_t imu_skipped = 0;         // IMU samples skipped: non-finite or not later
   std::size_t map_voxels = 0;
   std::size_t map_bytes = 0;
   std::string last_note;
@@ -74,6 +76,7 @@ class Estimator {
   bool ready(const Request& r) const;
   void process(const Request& r, std::vector<FrontendFrame>* out);
   void recover(FrontendFrame& f, const char* why);
+  void count_imu_trouble(const PropagationResult& prop, core::TimeNs t);
   // Resets to the last good state (recover) when an update or the state looks diverged.
   void check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t);
   void join_map_update();

@@ -25,9 +25,12 @@ sensors::SensorConfig lidar_rig(double accel_density, double gyro_density) {
 // 1 s of a sensor at rest (the IMU initializes on the first 0.5 s) and one 100 ms LiDAR scan
 // of a wall 5 m ahead from 0.6 s: the first frame carries the covariance propagated from
 // the initialization to the scan end (the first scan only starts the map, no update).
-std::vector<sensors::SensorPacket> rest_and_one_scan() {
+// `hole_s`: IMU samples strictly inside (from, to) (s after kT0) are left out.
+std::vector<sensors::SensorPacket> rest_and_one_scan(std::pair<double, double> hole_s = {0, 0}) {
   std::vector<sensors::SensorPacket> stream;
   const core::TimeNs scan_at = kT0 + 600'000'000;
+  const core::TimeNs hole_from = kT0 + core::from_seconds(hole_s.first);
+  const core::TimeNs hole_to = kT0 + core::from_seconds(hole_s.second);
   for (core::TimeNs t = kT0; t <= kT0 + 1'000'000'000; t += kImuStep) {
     if (t == scan_at) {
       sensors::LidarScan scan;
@@ -42,6 +45,7 @@ std::vector<sensors::SensorPacket> rest_and_one_scan() {
       }
       stream.emplace_back(std::move(scan));
     }
+    if (t > hole_from && t < hole_to) continue;
     sensors::ImuSample s;
     s.stamp = t;
     s.accel = Eigen::Vector3d(0, 0, sensors::kStandardGravity);
@@ -113,6 +117,23 @@ TEST(EstimatorImuNoise, FrontendKeysOverrideTheRig) {
   EXPECT_DOUBLE_EQ(est.propagation_config().gyr_cov, 0.3);
   EXPECT_DOUBLE_EQ(est.propagation_config().acc_cov, q.acc_cov);
   EXPECT_DOUBLE_EQ(est.propagation_config().b_gyr_cov, q.b_gyr_cov);
+}
+
+// propagation.max_gap_s decides which IMU holes the estimator reports.
+TEST(EstimatorImuNoise, ImuGapsBeyondMaxGapAreCounted) {
+  const auto gaps = [](double max_gap_s) {
+    FrontendConfig c = lio();
+    c.propagation.max_gap_s = max_gap_s;
+    Estimator est(c, lidar_rig(2e-3, 3e-4));
+    std::vector<FrontendFrame> frames;
+    for (const auto& p : rest_and_one_scan({0.55, 0.68}))  // 130 ms without samples
+      est.push(p, &frames);
+    est.finish(&frames);
+    EXPECT_EQ(frames.size(), 1u);
+    return est.status().imu_long_gaps;
+  };
+  EXPECT_EQ(gaps(0.1), 1u);
+  EXPECT_EQ(gaps(0.2), 0u);
 }
 
 // The densities are converted at rate_hz and a sample's own unit wins: a stream that

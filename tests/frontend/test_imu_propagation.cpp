@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <limits>
 #include <random>
 
@@ -240,6 +241,34 @@ TEST(ImuPropagation, SkipsNonFiniteAndRepeatedSamples) {
   EXPECT_EQ(r.skipped_samples, 2);
   EXPECT_TRUE(b.x.p_world_imu.allFinite());
   EXPECT_LT(a.x.boxminus(b.x).norm(), 1e-15);
+}
+
+// A 150 ms hole in a 200 Hz stream is one gap beyond max_gap_s (0.1 s), counted once even
+// when an update time splits it into steps shorter than that; with max_gap_s 0.2 s, none.
+TEST(ImuPropagation, CountsEachGapBeyondMaxGapOnce) {
+  ConstantTwistMotion m;
+  m.t0 = kT0;
+  m.v_body = Vec3(1, 0, 0);
+  auto imu = m.imu(kT0, kT0 + kNsPerSecond / 2, kPeriod);
+  const core::TimeNs hole_from = kT0 + kNsPerSecond / 5, hole_to = hole_from + 150'000'000;
+  imu.erase(std::remove_if(imu.begin(), imu.end(),
+                           [&](const sensors::ImuSample& s) {
+                             return s.stamp > hole_from && s.stamp < hole_to;
+                           }),
+            imu.end());
+  const auto gaps = [&](double max_gap_s) {
+    PropagationConfig c;
+    c.max_gap_s = max_gap_s;
+    const ImuPropagator prop(c);
+    Belief b;
+    b.x = m.state(kT0);
+    int n = 0;
+    for (core::TimeNs t : {hole_from + 50'000'000, hole_from + 100'000'000, kT0 + kNsPerSecond / 2})
+      n += prop.propagate(b, imu, t).long_gaps;  // two updates inside the hole
+    return n;
+  };
+  EXPECT_EQ(gaps(0.1), 1);
+  EXPECT_EQ(gaps(0.2), 0);
 }
 
 TEST(ImuPropagation, WithoutSamplesKeepsVelocity) {

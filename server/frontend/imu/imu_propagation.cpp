@@ -196,7 +196,6 @@ PropagationResult ImuPropagator::propagate(Belief& b, const std::vector<sensors:
   };
   const auto step = [&](const ImuInput& u, core::TimeNs t_end) {
     const double dt = core::to_seconds(t_end - b.x.stamp);
-    if (dt > config_.max_gap_s) ++r.long_gaps;
     record(b.x, u, dt);
     const StateCov F = propagation_transition(b.x, u, dt);
     const StateCov Q = propagation_noise(config_, b.x, u, dt);
@@ -210,6 +209,10 @@ PropagationResult ImuPropagator::propagate(Belief& b, const std::vector<sensors:
     const sensors::ImuSample& s = *ordered[k];
     if (s.stamp <= start) continue;  // the head itself
     if (s.stamp > target) break;
+    // A gap ends at the first sample after it, which one propagation alone uses: counted once
+    // however the update times split it.
+    if (k > 0 && core::to_seconds(s.stamp - ordered[k - 1]->stamp) > config_.max_gap_s)
+      ++r.long_gaps;
     const ImuInput u = input_of(s);
     step(mid(last, u), s.stamp);
     last = u;

@@ -37,7 +37,8 @@ struct PropagationConfig {
   double b_gyr_cov = 1e-4;    // (rad/s²)², gyro bias random walk: FAST-LIVO2 Avia imu/b_gyr_cov
   double inv_expo_cov = 0.2;  // inverse-exposure random walk: FAST-LIVO2 cov_inv_expo default
   // A gap between consecutive samples above this is integrated anyway but counted in
-  // PropagationResult::long_gaps (FAST-LIVO2 has no such check; 0.1 s = 20 samples at 200 Hz).
+  // PropagationResult::long_gaps, and the estimator reports it (FAST-LIVO2 has no such
+  // check; 0.1 s = 20 samples at 200 Hz).
   double max_gap_s = 0.1;
 };
 
@@ -100,7 +101,7 @@ struct PropagationResult {
   // target, in time order; the last one holds the last sample's input for extrapolation.
   std::vector<ImuPose> poses;
   int samples_used = 0;     // samples with stamp in (start, target]
-  int long_gaps = 0;        // steps longer than max_gap_s
+  int long_gaps = 0;        // sample-to-sample gaps > max_gap_s ending in (start, target]
   int skipped_samples = 0;  // non-finite, or not later than their predecessor
 };
 
