@@ -2,19 +2,22 @@
 # Front-end accuracy, speed and memory on the simulator presets, both modes, as a markdown
 # table; then the robustness runs (IMU in m/s², 20% LiDAR dropout, a 2 s camera blackout).
 # usage: bench/bench_odometry.sh [--presets a,b,c] (default: all four presets) [--data DIR] [--bin DIR] [--no-robustness]
+#        [--config F.yaml] (a `frontend:` section for every run, e.g. config/bench/fast_livo2_imu_noise.yaml)
 # Datasets are generated into DATA/<preset> when missing (rmgs-sim; minutes for long_drive).
 set -euo pipefail
 presets=small_loop,campus_loop,long_drive,corridor
 data=data
 bin=build/bin
 robustness=1
+config=()
 while [ $# -gt 0 ]; do
   case $1 in
     --presets) presets=$2; shift 2 ;;
     --data) data=$2; shift 2 ;;
     --bin) bin=$2; shift 2 ;;
     --no-robustness) robustness=0; shift ;;
-    -h|--help) sed -n 2,5p "$0"; exit 0 ;;
+    --config) config=(--config "$2"); shift 2 ;;
+    -h|--help) sed -n 2,6p "$0"; exit 0 ;;
     *) echo "bench_odometry.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -30,7 +33,7 @@ run() {
   local dir=$1 name=$2 mode=$3 label=$4 log row ate
   log=$(mktemp)
   "$bin/rmgs-odometry" "$dir/$name.bag" --dataset "$dir/dataset.yaml" --sensors "$dir/sensors.yaml" \
-    --mode "$mode" --out "$dir/est_$mode.tum" --log-level warn > "$log" 2>/dev/null
+    --mode "$mode" --out "$dir/est_$mode.tum" --log-level warn "${config[@]}" > "$log" 2>/dev/null
   ate=$("$bin/rmgs-eval" ate --gt "$dir/groundtruth.tum" --est "$dir/est_$mode.tum" | tail -1 | sed 's/^ate_rmse_m=//')
   # rmgs-odometry's row: | frames | mean | median | p99 | max | RSS | voxels | x real time |
   row=$(grep -E '^\| [0-9]+ \|' "$log" | head -1)
