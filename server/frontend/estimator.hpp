@@ -35,6 +35,8 @@ struct EstimatorStatus {
   std::uint64_t recoveries = 0;          // divergences reset to the last good state
   std::uint64_t images_dropped = 0;      // before initialization or older than the state
   std::uint64_t lidar_only_updates = 0;  // livo: camera timeouts
+  std::uint64_t imu_long_gaps = 0;       // propagation steps longer than propagation.max_gap_s
+  std::uint64_t imu_skipped = 0;         // IMU samples skipped: non-finite or not later
   std::size_t map_voxels = 0;
   std::size_t map_bytes = 0;
   std::string last_note;
@@ -43,7 +45,8 @@ struct EstimatorStatus {
 class Estimator {
  public:
   // Throws core::ConfigError when the config is invalid for the rig (e.g. livo without a
-  // camera falls back to lio with a warning instead).
+  // camera falls back to lio with a warning instead). The IMU noise comes from the rig's
+  // densities, overridden by the keys set in config.propagation (resolve_propagation).
   Estimator(const FrontendConfig& config, const sensors::SensorConfig& rig);
   ~Estimator();
 
@@ -54,6 +57,10 @@ class Estimator {
 
   const EstimatorStatus& status() const { return status_; }
   FrontendMode mode() const { return config_.mode; }
+  // The configuration in effect: `config` as adjusted for the rig, and the propagation's
+  // noise as resolved from the rig and the overrides.
+  const FrontendConfig& config() const { return config_; }
+  const PropagationConfig& propagation_config() const { return propagation_; }
   // The latest state estimate (valid once initialized).
   const Belief& belief() const { return belief_; }
 
@@ -69,12 +76,14 @@ class Estimator {
   bool ready(const Request& r) const;
   void process(const Request& r, std::vector<FrontendFrame>* out);
   void recover(FrontendFrame& f, const char* why);
+  void count_imu_trouble(const PropagationResult& prop, core::TimeNs t);
   // Resets to the last good state (recover) when an update or the state looks diverged.
   void check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t);
   void join_map_update();
 
   FrontendConfig config_;
   sensors::SensorConfig rig_;
+  PropagationConfig propagation_;
   ImuInitializer init_;
   std::unique_ptr<ImuPropagator> propagator_;
   UndistortionConfig undistortion_;
