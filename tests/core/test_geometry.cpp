@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
+#include "core/angle_between.hpp"
 #include "core/se3.hpp"
 
 using namespace rmgs::core;
@@ -76,6 +78,38 @@ TEST(SO3, FromMatrixProjectsNoisyRotation) {
   const SO3 P = SO3::from_matrix(R);
   EXPECT_LT((P.matrix() * P.matrix().transpose() - Mat3::Identity()).norm(), 1e-14);
   EXPECT_LT((P.matrix() - R).norm(), 2e-4);
+}
+
+TEST(SO3, AngleBetweenResolvesTinyAngles) {
+  // 1e-9 rad: acos((trace - 1) / 2) returns 0 there (its argument rounds to 1).
+  const SO3 a = SO3::exp(Vec3(0.3, -1.2, 0.8));
+  for (const double angle : {1e-9, 1e-6, 1e-3, 1.0, 3.0}) {
+    const SO3 b = a * SO3::exp(Vec3(0.6, 0.0, 0.8) * angle);
+    EXPECT_NEAR(angle_between(a, b), angle, 1e-15 + 1e-9 * angle) << angle;
+    EXPECT_NEAR(angle_between(b, a), angle, 1e-15 + 1e-9 * angle) << angle;
+  }
+  EXPECT_EQ(angle_between(a, a), 0.0);
+}
+
+TEST(SO3, AngleBetweenAReferencePrintedToSixDigits) {
+  // A rotation printed with 6 decimals is not orthonormal (RᵀR = I ± 1e-6): the trace
+  // against it is off by up to ~1e-6, as much as a 0.08° rotation changes it, so acos of
+  // the trace reads noise. Projected (from_matrix), the 0.002° next to it is measured.
+  const SO3 truth = SO3::exp(Vec3(0.0023, -0.0017, -0.0122));
+  Mat3 printed = truth.matrix();
+  for (int i = 0; i < 9; ++i)
+    printed(i / 3, i % 3) = std::round(printed(i / 3, i % 3) * 1e6) / 1e6;
+  const SO3 estimate = truth * SO3::exp(Vec3(0, 0, 0.002 * M_PI / 180));
+  EXPECT_NEAR(angle_between(SO3::from_matrix(printed), estimate) * 180 / M_PI, 0.002, 1e-4);
+}
+
+TEST(SO3, AngleBetweenDirectionsOfAnyLength) {
+  const Vec3 u(1, 2, -0.5);
+  for (const double angle : {1e-10, 1e-5, 0.5, 3.1}) {
+    const Vec3 v = 7.0 * (SO3::exp(u.unitOrthogonal() * angle) * u);
+    EXPECT_NEAR(angle_between(u, v), angle, 1e-15 + 1e-9 * angle) << angle;
+  }
+  EXPECT_NEAR(angle_between(u, -u), M_PI, 1e-15);
 }
 
 TEST(SE3, ExpLogRoundTrip) {

@@ -3,6 +3,7 @@
 #include <limits>
 #include <random>
 
+#include "core/angle_between.hpp"
 #include "core/error.hpp"
 #include "frontend/imu/imu_initializer.hpp"
 #include "frontend/imu/imu_propagation.hpp"
@@ -42,17 +43,21 @@ struct StaticImu {
   }
 };
 
-// Gravity direction seen in I: the estimate must agree with the truth.
+// Gravity direction seen in I: the estimate must agree with the truth. atan2, not acos
+// of the dot product (which resolves nothing below ~1e-8 rad and needed a clamp). The
+// window's accelerometer noise (0.03 m/s² over 100 samples) gives 3e-4 rad per axis: the
+// tests measure 3.1-4.6e-4 rad and bound it at 1.5e-3 (5 sigma), the forced window too.
+constexpr double kMaxTiltRad = 1.5e-3;
 double tilt_error(const core::SO3& R_est, const core::SO3& R_true) {
   const Vec3 up_est = R_est.inverse() * Vec3::UnitZ();
   const Vec3 up_true = R_true.inverse() * Vec3::UnitZ();
-  return std::acos(std::min(1.0, up_est.dot(up_true)));
+  return core::angle_between(up_est, up_true);
 }
 
 void expect_good_static_init(const ImuInitResult& r, const StaticImu& imu) {
   EXPECT_FALSE(r.forced);
   EXPECT_NEAR(r.gravity_norm, kStandardGravity, 0.01);
-  EXPECT_LT(tilt_error(r.belief.x.R_world_imu, imu.R_true), 1.5e-3);
+  EXPECT_LT(tilt_error(r.belief.x.R_world_imu, imu.R_true), kMaxTiltRad);
   // Yaw 0: the x axis of I has no component along y of W beyond what roll/pitch give.
   const Eigen::Matrix3d R = r.belief.x.R_world_imu.matrix();
   EXPECT_NEAR(std::atan2(R(1, 0), R(0, 0)), 0.0, 1e-12);
@@ -188,7 +193,7 @@ TEST(ImuInitializer, TimeoutInitializesFromTheQuietestWindow) {
   const ImuInitResult& r = init.result();
   EXPECT_TRUE(r.forced);
   EXPECT_EQ(r.samples_used, c.window_samples);
-  EXPECT_LT(tilt_error(r.belief.x.R_world_imu, imu.R_true), 2e-3);
+  EXPECT_LT(tilt_error(r.belief.x.R_world_imu, imu.R_true), kMaxTiltRad);
   EXPECT_NE(init.status().message.find("forced"), std::string::npos);
 }
 

@@ -12,6 +12,7 @@
 
 #include "bag/bag_reader.hpp"
 #include "bag/dataset_config.hpp"
+#include "core/angle_between.hpp"
 #include "frontend/camera_image.hpp"
 #include "frontend/lidar/point_covariance.hpp"
 #include "frontend/posed_frames.hpp"
@@ -103,10 +104,6 @@ const PoseSample* gt_at(core::TimeNs t) {
   return it != gt.end() && it->stamp == t ? &*it : nullptr;
 }
 
-double rotation_angle(const core::SE3& a, const core::SE3& b) {
-  return (a.rotation().inverse() * b.rotation()).log().norm();
-}
-
 // Point-to-surface distances of a sample of the points of the frames in motion (after the
 // walk's 2.5 s at rest, where undistortion matters): a ray from the LiDAR's position at the
 // frame time through each point, its hit's plane against the point.
@@ -177,7 +174,7 @@ TEST(PosedFrames, OneFramePerImageOnTheGroundTruth) {
     const PoseSample* g = gt_at(f.stamp);
     ASSERT_NE(g, nullptr) << i;
     EXPECT_LT((f.T_world_imu.translation() - g->T_world_imu.translation()).norm(), 1e-9);
-    EXPECT_LT(rotation_angle(f.T_world_imu, g->T_world_imu), 1e-9);
+    EXPECT_LT(core::angle_between(f.T_world_imu.rotation(), g->T_world_imu.rotation()), 1e-9);
     const sim::TrajectoryState s = w.trajectory->state(core::to_seconds(f.stamp - w.t0));
     EXPECT_LT((f.v_world - s.velocity).norm(), 0.05) << i;
     // Image and depth image.

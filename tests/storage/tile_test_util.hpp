@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/angle_between.hpp"
 #include "map/gaussians.hpp"
 #include "storage/tile_codec.hpp"
 
@@ -42,10 +43,13 @@ inline Gaussians random_tile(const TileKey& key, float s, std::size_t n, int deg
   return g;
 }
 
-// The rotation angle (rad) between two quaternions w,x,y,z of any norm and sign.
+// The rotation angle (rad) between two quaternions w,x,y,z of any norm and sign (atan2:
+// 2 acos of the dot product resolved nothing below ~3e-8 rad).
 inline double quaternion_angle(const Eigen::Vector4f& a, const Eigen::Vector4f& b) {
-  const double d = std::abs(a.cast<double>().normalized().dot(b.cast<double>().normalized()));
-  return 2.0 * std::acos(std::min(1.0, d));
+  const auto rotation = [](const Eigen::Vector4f& q) {
+    return rmgs::core::SO3::from_wxyz(q[0], q[1], q[2], q[3]);
+  };
+  return rmgs::core::angle_between(rotation(a), rotation(b));
 }
 
 inline double clamp01(double v) {
