@@ -148,7 +148,8 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-sim)
   set_tests_properties(integration.loop_cross_session PROPERTIES TIMEOUT 600)
 endif()
 
-# rmgs-register on the real LiDAR pair: within 0.05 deg / 2 cm of the reference, both methods.
+# rmgs-register on the real LiDAR pair: each method within a few times its measured error
+# against the reference (ours 0.005 deg / 0.05 cm, PCL's 0.05 deg / 0.5 cm).
 if(TARGET rmgs-register)
   add_test(NAME integration.register_pair
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/register_pair.sh ${PROJECT_BINARY_DIR}/bin
