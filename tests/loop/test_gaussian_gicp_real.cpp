@@ -17,9 +17,10 @@ namespace {
 // 0.1 m voxels and 10 neighbours: ~16k points a scan, a registration in ~0.3 s. On this
 // pair GICP's optimum moves with both (ours and PCL's alike: 0.001° to 0.7° from the
 // reference over 0.05-0.25 m and 5-20 neighbours, see rmgs-bench-register); with these
-// the reference is reproduced, as the 0.05° / 2 cm bound asks.
+// the reference is reproduced: 0.0012° / 0.014 cm measured, bounded at about 4×.
 constexpr double kVoxel = 0.1;
 constexpr int kNeighbors = 10;
+constexpr double kMaxDeg = 0.005, kMaxM = 0.0005;
 
 // LiDAR scans at 0.1 m: a correct alignment measures ~0.2 m RMSE (see AcceptanceConfig).
 AcceptanceConfig scan_acceptance() {
@@ -47,7 +48,7 @@ class RealPairTest : public ::testing::Test {
     const double m = translation_error_m(pair_.T_target_source, r.T_target_source);
     EXPECT_LE(deg, max_deg);
     EXPECT_LE(m, max_m);
-    std::printf("  error %.4f deg %.2f cm, %d iterations, rmse %.3f m, inliers %.2f, %.1f ms\n",
+    std::printf("  error %.4f deg %.3f cm, %d iterations, rmse %.3f m, inliers %.2f, %.1f ms\n",
                 deg, 100 * m, r.iterations, r.rmse_m, r.inlier_ratio, 1e3 * r.seconds);
   }
   test::RealPair pair_;
@@ -58,7 +59,7 @@ TEST_F(RealPairTest, PointsFromIdentity) {
   const GicpResult r = register_gaussian_gicp(cloud_from_points(source_pts_, covariances()),
                                               cloud_from_points(target_pts_, covariances()));
   EXPECT_TRUE(r.converged);
-  expect_close(r, 0.05, 0.02);
+  expect_close(r, kMaxDeg, kMaxM);
   EXPECT_TRUE(is_accepted(r, scan_acceptance()))
       << "rmse " << r.rmse_m << " inliers " << r.inlier_ratio;
 }
@@ -80,7 +81,7 @@ TEST_F(RealPairTest, GaussiansFromIdentity) {
                              cloud_from_gaussians(storage::read_gaussian_ply(tgt_ply)));
   std::filesystem::remove_all(dir);
   EXPECT_TRUE(r.converged);
-  expect_close(r, 0.05, 0.02);
+  expect_close(r, kMaxDeg, kMaxM);
   EXPECT_TRUE(is_accepted(r, scan_acceptance()));
 }
 
@@ -95,17 +96,23 @@ TEST_F(RealPairTest, FarApartIsNotAccepted) {
 
 TEST_F(RealPairTest, AgreesWithPclGicp) {
   // Same points, same neighbour count, same regularization model: the two implementations
-  // land on the same optimum, here with the library's defaults (k = 20) at 0.25 m voxels,
-  // where both are ~0.7° from the reference.
+  // land on the same optimum (0.0004° / 0.04 cm apart, bounded at ~4×), here at 0.25 m
+  // voxels and 20 neighbours, where that optimum is 0.68° / 0.93 cm from the reference.
   const auto src = voxel_downsample(pair_.source, 0.25);
   const auto tgt = voxel_downsample(pair_.target, 0.25);
-  const GicpResult ours = register_gaussian_gicp(cloud_from_points(src), cloud_from_points(tgt));
-  const GicpResult pcl = register_pcl_gicp(src, tgt, core::SE3(), GicpConfig{});
+  CovarianceOptions k20;
+  k20.k_neighbors = 20;
+  const GicpResult ours =
+      register_gaussian_gicp(cloud_from_points(src, k20), cloud_from_points(tgt, k20));
+  const GicpResult pcl = register_pcl_gicp(src, tgt, core::SE3(), GicpConfig{}, 20);
   EXPECT_TRUE(ours.converged);
   EXPECT_TRUE(pcl.converged);
-  EXPECT_LE(rotation_error_deg(ours.T_target_source, pcl.T_target_source), 0.05);
-  EXPECT_LE(translation_error_m(ours.T_target_source, pcl.T_target_source), 0.01);
-  expect_close(ours, 1.0, 0.02);
+  const double deg = rotation_error_deg(ours.T_target_source, pcl.T_target_source);
+  const double m = translation_error_m(ours.T_target_source, pcl.T_target_source);
+  std::printf("  ours - PCL: %.4f deg %.3f cm\n", deg, 100 * m);
+  EXPECT_LE(deg, 0.002);
+  EXPECT_LE(m, 0.0015);
+  expect_close(ours, 0.75, 0.012);
 }
 
 }  // namespace
