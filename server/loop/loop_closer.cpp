@@ -7,6 +7,7 @@
 
 #include "core/log.hpp"
 #include "loop/gaussian_gicp.hpp"
+#include "loop/loop_registration.hpp"
 #include "loop/registration_cloud.hpp"
 #include "loop/source_set.hpp"
 #include "map/rigid_transform.hpp"
@@ -45,7 +46,32 @@ core::Mat6 odometry_information(const core::Mat6& cov, const LoopClosureConfig& 
   return llt.solve(core::Mat6::Identity());
 }
 
+// g[indices] without colour: what a LoopTrial keeps of a registration's input.
+map::Gaussians shapes_of(const map::Gaussians& g, const std::vector<std::size_t>& indices) {
+  map::Gaussians out(0);
+  for (const std::size_t i : indices)
+    out.push_back(g.means[i], g.log_scales[i], g.rotations[i], g.opacity_logits[i]);
+  return out;
+}
+
 }  // namespace
+
+LoopTrial LoopCloser::trial_of(const Node& cur, const Node& cand, bool coarse_first,
+                               map::Gaussians source, map::Gaussians target) const {
+  LoopTrial t;
+  t.from = cand.id;
+  t.to = cur.id;
+  t.from_stamp = cand.stamp;
+  t.to_stamp = cur.stamp;
+  t.T_world_from = cand.T_world;
+  t.T_world_to = cur.T_world;
+  t.to_stored_map = cand.stored;
+  t.coarse_first = coarse_first;
+  t.path_m = std::abs(cur.path_m - cand.path_m);
+  t.source = std::move(source);
+  t.target = std::move(target);
+  return t;
+}
 
 LoopCloser::LoopCloser(const LoopClosureConfig& config, MapAccess access)
     : config_(config), access_(std::move(access)), graph_(config.graph) {
@@ -268,11 +294,11 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   // Source: the current segment near its keyframes; target: what the candidate's keyframes
   // (and their neighbours') see, without the source segment.
   const map::Gaussians& src_g = given.size() == 0 ? snap.gaussians : given;
-  std::vector<std::size_t> src =
+  const std::vector<std::size_t> src_near =
       given.size() == 0 ? segment_source_set(snap.gaussians, snap.segment_ids, cur.segment,
                                              cur.keyframes, config_.target_max_distance_m)
                         : near_keyframes(given, cur.keyframes, config_.target_max_distance_m);
-  src = thin_by_voxel(src_g, src, config_.voxel_m);
+  const std::vector<std::size_t> src = thin_by_voxel(src_g, src_near, config_.voxel_m);
   if (src.size() < config_.min_source) {
     reject("source set too small");
     return false;
@@ -297,68 +323,42 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   }
   TargetSetConfig tc;
   tc.d_max_m = config_.target_max_distance_m;
-  std::vector<std::size_t> tgt =
+  const std::vector<std::size_t> tgt_seen =
       target_set(snap.gaussians, snap.segment_ids, views, in, segments, tc);
-  tgt = thin_by_voxel(snap.gaussians, tgt, config_.voxel_m);
+  const std::vector<std::size_t> tgt = thin_by_voxel(snap.gaussians, tgt_seen, config_.voxel_m);
   if (tgt.size() < config_.min_target) {
     reject("target set too small");
     return false;
   }
 
+  const bool cross = cand.stored && !stats().aligned_to_stored;
+  if (access_.observe_trial)
+    access_.observe_trial(trial_of(cur, cand, cross, shapes_of(src_g, src_near),
+                                   shapes_of(snap.gaussians, tgt_seen)));
   const RegistrationCloud source = cloud_from_gaussians(src_g, src);
   const GicpTarget target(cloud_from_gaussians(snap.gaussians, tgt));
-  const bool cross = cand.stored && !stats().aligned_to_stored;
-  core::SE3 init;
-  int coarse_iterations = 0;
-  if (cross) {  // metres off: a wide pass first
-    GicpConfig coarse = config_.gicp;
-    coarse.max_correspondence_m =
-        std::max(config_.coarse_max_correspondence_m, config_.gicp.max_correspondence_m);
-    const GicpResult c1 = register_gaussian_gicp(source, target, core::SE3(), coarse);
-    init = c1.T_target_source;
-    coarse_iterations = c1.iterations;
-  }
-  const GicpResult fine = register_gaussian_gicp(source, target, init, config_.gicp);
+  const LoopRegistration reg = register_loop(source, target, cross, config_);
+  const GicpResult& fine = reg.fine;
   spdlog::debug(
       "loop {} -> {}: source {}, target {}, coarse {} it, fine {} it, rmse {:.3f} m, "
       "inliers {:.2f}, converged {}",
-      cur.id, cand.id, src.size(), tgt.size(), coarse_iterations, fine.iterations, fine.rmse_m,
+      cur.id, cand.id, src.size(), tgt.size(), reg.coarse_iterations, fine.iterations, fine.rmse_m,
       fine.inlier_ratio, fine.converged);
-  if (fine.inliers < config_.gicp.min_inliers) {
-    reject("no overlap");
-    return false;
+  const LoopJudgement j = judge_loop(fine, cur.T_world, cur.path_m - cand.path_m, cross, config_);
+  if (j.verdict == LoopVerdict::kConsistent) {
+    spdlog::debug("loop {} -> {}: consistent with the odometry ({:.3f} m, {:.2f} deg)", cur.id,
+                  cand.id, j.correction_m, j.correction_deg);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.consistent;
+    return true;  // this stretch is checked: the cool-down applies
   }
-  if (!fine.converged) {
-    reject("registration did not converge");
-    return false;
-  }
-  if (!is_accepted(fine, config_.acceptance)) {
-    reject(fine.inlier_ratio < config_.acceptance.min_inlier_ratio ? "too little overlap"
-                                                                   : "residual too large");
+  if (j.verdict != LoopVerdict::kAccepted) {
+    reject(rejection_reason(j.verdict));
     return false;
   }
   // How far the loop moves the current loopframe (world ← world correction applied to it).
   const core::SE3& C = fine.T_target_source;
   const core::SE3 moved = C * cur.T_world;
-  const double dist_m = (moved.translation() - cur.T_world.translation()).norm();
-  const double dist_deg = angle_deg(moved * cur.T_world.inverse());
-  const double allowed_m = cross
-                               ? config_.stored_candidate_radius_m
-                               : config_.max_correction_m + config_.max_correction_drift_ratio *
-                                                                std::abs(cur.path_m - cand.path_m);
-  if (dist_m > allowed_m || (!cross && dist_deg > config_.max_correction_deg)) {
-    reject("correction larger than the drift allows");
-    return false;
-  }
-
-  if (!cross && dist_m < config_.min_loop_correction_m &&
-      dist_deg < config_.min_loop_correction_deg) {
-    spdlog::debug("loop {} -> {}: consistent with the odometry ({:.3f} m, {:.2f} deg)", cur.id,
-                  cand.id, dist_m, dist_deg);
-    std::lock_guard<std::mutex> lock(mutex_);
-    ++stats_.consistent;
-    return true;  // this stretch is checked: the cool-down applies
-  }
   if (cross) move_session(C);  // the session joins the stored map's frame
   const Node& now = nodes_.at(cur.id);
   // Loop edge cand → cur: T_cand⁻¹ · (C · T_cur) (after an alignment, C is already applied).
@@ -386,8 +386,8 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   l.to_stamp = cur.stamp;
   l.T_from_to = meas;
   l.to_stored_map = cand.stored;
-  l.correction_m = dist_m;
-  l.correction_deg = dist_deg;
+  l.correction_m = j.correction_m;
+  l.correction_deg = j.correction_deg;
   l.rmse_m = fine.rmse_m;
   l.inliers = fine.inliers;
   l.source = src.size();
@@ -396,8 +396,8 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   spdlog::info(
       "loop closed: loopframe {} -> {}{}: moved {:.3f} m / {:.2f} deg, rmse {:.3f} m, {} of {} "
       "inliers, {:.2f} s",
-      cur.id, cand.id, cand.stored ? " (stored map)" : "", dist_m, dist_deg, fine.rmse_m,
-      fine.inliers, src.size(), l.seconds);
+      cur.id, cand.id, cand.stored ? " (stored map)" : "", j.correction_m, j.correction_deg,
+      fine.rmse_m, fine.inliers, src.size(), l.seconds);
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.accepted;
   stats_.loops.push_back(l);

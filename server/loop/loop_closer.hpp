@@ -68,6 +68,19 @@ struct LoopframeEvent {
   core::SE3 world_applied;
 };
 
+// One registration the closer ran, with its inputs as they were before the voxel
+// thinning: what a benchmark needs to run it again with other settings
+// (rmgs-bench-loop-register). Gaussians in the map's world frame.
+struct LoopTrial {
+  std::uint64_t from = 0, to = 0;  // candidate node, current node
+  core::TimeNs from_stamp = 0, to_stamp = 0;
+  core::SE3 T_world_from, T_world_to;  // the two nodes' IMU poses when it ran
+  bool to_stored_map = false;          // the candidate is from a stored map
+  bool coarse_first = false;           // a session not yet aligned: the coarse pass ran first
+  double path_m = 0;                   // odometry path between the two (the drift gate's)
+  map::Gaussians source, target;       // degree-0 copies (shape and opacity, no colour)
+};
+
 // What the closer may do to the map (the service wires these to the MapActor and mapper).
 struct MapAccess {
   struct Snapshot {
@@ -83,6 +96,8 @@ struct MapAccess {
   // Optional: drops a segment's Gaussians that duplicate other segments' (after a session
   // inserted before its alignment to a stored map was moved into place).
   std::function<void(std::uint32_t segment)> deduplicate_segment;
+  // Optional: called on the closer's thread with every registration before it runs.
+  std::function<void(const LoopTrial&)> observe_trial;
 };
 
 struct LoopClosure {
@@ -160,6 +175,8 @@ class LoopCloser {
   // Tries one candidate; true when the loop was accepted and applied.
   bool try_candidate(const Node& current, const Node& candidate, const map::Gaussians& source,
                      MapAccess::Snapshot& snap);
+  LoopTrial trial_of(const Node& cur, const Node& cand, bool coarse_first, map::Gaussians source,
+                     map::Gaussians target) const;
   void apply_solution(const PoseGraphSolution& sol);
   void move_session(const core::SE3& C);  // a cross-session alignment: every session node
   void reject(const std::string& why);

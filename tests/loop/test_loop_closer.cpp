@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <random>
@@ -158,17 +159,48 @@ TEST(LoopCloser, ADriftedRevisitIsClosed) {
   ASSERT_EQ(s.loops.size(), 1u);
   EXPECT_EQ(s.loops[0].from, 100u);
   EXPECT_EQ(s.loops[0].to, 105u);
-  EXPECT_NEAR(s.loops[0].correction_m, D.translation().norm(), 0.05);
-  // Segment 5 moved most of the way back onto the first visit.
+  // The loop moves node 5 (at D · p0) back to p0: by |D p0 − p0| (0.334 m), not |t_D|.
+  const core::Vec3 p0(2, 0, 1.5);
+  const double drift_m = (D * p0 - p0).norm();
+  std::printf("  correction %.4f m, drift %.4f m\n", s.loops[0].correction_m, drift_m);
+  EXPECT_NEAR(s.loops[0].correction_m, drift_m, 0.002);
+  // Segment 5 moved most of the way back onto the first visit: the pose graph weighs the
+  // loop against the odometry edges and leaves ~2 cm / 0.08° (bounded at 0.15 × the drift).
   ASSERT_TRUE(fake.corrections.count(5));
   const core::SE3 back = fake.corrections[5] * D;  // identity when fully corrected
-  EXPECT_LT(back.translation().norm(), 0.5 * D.translation().norm());
-  EXPECT_LT((fake.world * D).translation().norm(), 0.5 * D.translation().norm());
+  const double left_m = 0.15 * D.translation().norm();
+  std::printf("  segment 5 left %.4f m %.4f deg, world %.4f m\n", back.translation().norm(),
+              back.rotation().log().norm() * 180 / M_PI, (fake.world * D).translation().norm());
+  EXPECT_LT(back.translation().norm(), left_m);
+  EXPECT_LT(back.rotation().log().norm(), 0.15 * D.rotation().log().norm());
+  EXPECT_LT((fake.world * D).translation().norm(), left_m);
   closer.stop();
   // The corrected session poses: node 5 near node 0 again.
   const auto nodes = closer.session_nodes();
-  EXPECT_LT((nodes.at(5).T_world.translation() - core::Vec3(2, 0, 1.5)).norm(),
-            0.5 * D.translation().norm());
+  EXPECT_LT((nodes.at(5).T_world.translation() - p0).norm(), left_m);
+}
+
+TEST(LoopCloser, EveryRegistrationIsObservedWithItsInputs) {
+  FakeMap fake;
+  std::vector<loop::LoopTrial> trials;
+  loop::MapAccess access = fake.access();
+  access.observe_trial = [&](const loop::LoopTrial& t) { trials.push_back(t); };
+  loop::LoopCloser closer(test_config(), std::move(access));
+  const core::SE3 D(core::SO3(), core::Vec3(0.3, -0.2, 0.05));
+  run_revisit(closer, fake, D, scene());
+  closer.stop();
+  ASSERT_EQ(trials.size(), 1u);
+  const loop::LoopTrial& t = trials[0];
+  EXPECT_EQ(t.from, 100u);
+  EXPECT_EQ(t.to, 105u);
+  EXPECT_EQ(t.to_stamp - t.from_stamp, 50'000'000'000);
+  EXPECT_EQ((t.T_world_to.translation() - (D * imu_at({2, 0, 1.5})).translation()).norm(), 0.0);
+  EXPECT_FALSE(t.coarse_first);
+  EXPECT_GT(t.path_m, 0.0);
+  // Before thinning: the whole revisit segment (all within 30 m of its keyframe) and more
+  // of the first visit than the 0.2 m voxels keep.
+  EXPECT_EQ(t.source.size(), scene().size());
+  EXPECT_GT(t.target.size(), closer.stats().loops.at(0).target);
 }
 
 // The segment just before the revisit (4, far from the candidate in the graph) saw the place
@@ -186,8 +218,11 @@ TEST(LoopCloser, ADriftedCopyOutsideTheCandidatesNeighbourhoodIsNotTheTarget) {
   ASSERT_EQ(s.accepted, 1u) << "rejections: " << s.rejections.size();
   // The revisit is at the first visit's place: T_from_to is the identity.
   const core::SE3& m = s.loops.at(0).T_from_to;
-  EXPECT_LT(m.translation().norm(), 0.03);
-  EXPECT_LT(m.rotation().log().norm(), 0.2 * M_PI / 180);
+  // Measured 0.1 mm / 0.0004°; against the drifted copy it would be D (0.36 m / 1.1°).
+  std::printf("  T_from_to %.4f m %.4f deg\n", m.translation().norm(),
+              m.rotation().log().norm() * 180 / M_PI);
+  EXPECT_LT(m.translation().norm(), 0.002);
+  EXPECT_LT(m.rotation().log().norm(), 0.01 * M_PI / 180);
   closer.stop();
 }
 
@@ -212,7 +247,7 @@ TEST(LoopCloser, AStoredMapAlignsASessionPlacedOff) {
   fake.segments[0] = scene();
   loop::LoopCloser closer(test_config(), fake.access());
   closer.add_stored(event(0, 0.0, imu_at({2, 0, 1.5}), imu_at({2, 0, 1.5})));
-  // The new session starts at the same place, but its initial pose is 3 m and 5° off.
+  // The new session starts at the same place, but its initial pose is 1.2 m and 5° off.
   const core::SE3 off(core::SO3(Eigen::Quaterniond(Eigen::AngleAxisd(0.09, core::Vec3::UnitZ()))),
                       core::Vec3(1.0, -0.6, 0.0));
   {
@@ -227,8 +262,14 @@ TEST(LoopCloser, AStoredMapAlignsASessionPlacedOff) {
   ASSERT_TRUE(s.aligned_to_stored);
   EXPECT_EQ(s.accepted, 1u);
   EXPECT_TRUE(s.loops.at(0).to_stored_map);
-  EXPECT_LT((s.alignment * off).translation().norm(), 0.05);
-  EXPECT_LT((fake.corrections[10] * off).translation().norm(), 0.05);
+  // Measured 0.2 mm / 0.0004° left of the 1.17 m / 5.2° offset.
+  const core::SE3 left = s.alignment * off;
+  std::printf("  alignment left %.4f m %.4f deg\n", left.translation().norm(),
+              left.rotation().log().norm() * 180 / M_PI);
+  EXPECT_LT(left.translation().norm(), 0.002);
+  EXPECT_LT(left.rotation().log().norm(), 0.01 * M_PI / 180);
+  EXPECT_LT((fake.corrections[10] * off).translation().norm(), 0.002);
+  EXPECT_LT((fake.corrections[10] * off).rotation().log().norm(), 0.01 * M_PI / 180);
 }
 
 TEST(LoopCloser, DisabledDoesNothing) {
