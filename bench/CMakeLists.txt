@@ -15,6 +15,9 @@ foreach(src ${bench_srcs})
     get_filename_component(shared_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
     target_link_libraries(${exe} PRIVATE rmgs_loop rmgs_storage ${PCL_LIBRARIES})
     target_compile_definitions(${exe} PRIVATE RMGS_BENCH_SHARED_DATA="${shared_data}")
+  elseif(stem STREQUAL "bench_loop_register")
+    # Recorded loop trials (service/loop_trials.hpp) against the ground truth (eval).
+    target_link_libraries(${exe} PRIVATE rmgs_service rmgs_loop rmgs_eval rmgs_storage)
   elseif(stem STREQUAL "bench_viewer")
     # Tile codec sizes and PSNR through the CPU backend; the donut PLY is in ../shared/data.
     get_filename_component(shared_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)

@@ -4,9 +4,16 @@
 # the front-end config given (default config/bench/degraded_frontend.yaml: the simulator's
 # odometry with the defaults barely drifts): ATE of the corrected trajectory (rmgs-eval
 # against groundtruth.tum), held-out PSNR, loops applied / consistent / rejected, median
-# seconds per applied loop, the closer's busy time and its share of the run.
+# seconds per applied loop, the closer's busy time and its share of the run. --loop-keys F:
+# a file of `key: value` lines added to the loop: section of the runs with loop closure
+# (e.g. the previous defaults, to compare against the current ones).
+# --trials: instead, each preset runs once recording every registration the closer tries
+# (rmgs run --loop-trials) with candidates out to --radius m, every loopframe searching and
+# nothing applied (the odometry's drift stays in every trial), then
+# rmgs-bench-loop-register registers them all again under other settings (its tables).
 # usage: bench/bench_loop.sh [--presets campus_loop,long_drive] [--data DIR] [--bin DIR]
 #                            [--out DIR] [--refine-iters N] [--frontend F.yaml]
+#                            [--loop-keys F] [--trials [--radius M] [--max-trials N]]
 set -euo pipefail
 presets=campus_loop
 data=data
@@ -14,15 +21,23 @@ bin=build/bin
 out=build/bench_loop
 refine=10
 frontend=config/bench/degraded_frontend.yaml
+loop_keys=
+trials=0
+radius=20
+max_trials=0
 while [ $# -gt 0 ]; do
   case $1 in
+    --loop-keys) loop_keys=$2; shift 2 ;;
+    --trials) trials=1; shift ;;
+    --radius) radius=$2; shift 2 ;;
+    --max-trials) max_trials=$2; shift 2 ;;
     --presets) presets=$2; shift 2 ;;
     --data) data=$2; shift 2 ;;
     --bin) bin=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --refine-iters) refine=$2; shift 2 ;;
     --frontend) frontend=$2; shift 2 ;;
-    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,15p "$0"; exit 0 ;;
     *) echo "bench_loop.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -31,16 +46,54 @@ for t in rmgs-sim rmgs rmgs-eval; do
 done
 mkdir -p "$out"
 cpu=$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')
-echo "Loop closure on $cpu, $(nproc) threads; front-end config $frontend; $refine refinement iterations"
+IFS=, read -r -a list <<< "$presets"
+
+prepare() {  # prepare PRESET: the dataset, generated when missing, with its held-out views
+  local dir=$data/$1
+  [ -s "$dir/$1.bag" ] || { echo "generating $dir" >&2; "$bin/rmgs-sim" --preset "$1" --out "$dir" > /dev/null; }
+  grep -q '^evaluation:' "$dir/dataset.yaml" ||
+    printf 'evaluation:\n  held_out_stamps: held_out.txt\n' >> "$dir/dataset.yaml"
+}
+
+run() {  # run PRESET NAME CONFIG [args]: rmgs run into $out/NAME
+  local p=$1 name=$2 cfg=$3 dir=$data/$1
+  shift 3
+  "$bin/rmgs" run "$dir/$p.bag" --dataset "$dir/dataset.yaml" --sensors "$dir/sensors.yaml" \
+    --out "$out/$name" --refine-iters "$refine" --config "$cfg" "$@" > "$out/$name.log" 2>&1 ||
+    { tail -5 "$out/$name.log" >&2; echo "bench_loop.sh: $name failed" >&2; exit 1; }
+}
+
+if [ "$trials" = 1 ]; then
+  [ -x "$bin/rmgs-bench-loop-register" ] || { echo "bench_loop.sh: $bin/rmgs-bench-loop-register not built" >&2; exit 1; }
+  args=()
+  for p in "${list[@]}"; do
+    prepare "$p"
+    cfg=$out/$p-trials.yaml
+    cp "$frontend" "$cfg"
+    # Every loopframe searches out to the radius; a registration that passes counts as
+    # consistent, so none is applied and each trial sees the odometry as it drifted.
+    printf 'loop:\n  in_session_loops: true\n  candidate_radius_m: %s\n  loopframes_between_loops: 0\n  min_loop_correction_m: 100\n  min_loop_correction_deg: 90\n' \
+      "$radius" >> "$cfg"
+    rm -rf "$out/$p-trials"
+    start=$(date +%s)
+    run "$p" "$p-run" "$cfg" --loop-trials "$out/$p-trials"
+    echo "$p: $(ls "$out/$p-trials" | grep -c '\.txt$') trials recorded in $(( $(date +%s) - start )) s" >&2
+    args+=(--trials "$out/$p-trials" --gt "$data/$p/groundtruth.tum")
+  done
+  extra=()
+  [ "$max_trials" -gt 0 ] && extra=(--max-trials "$max_trials")
+  echo "Front-end config $frontend; candidates within $radius m"
+  "$bin/rmgs-bench-loop-register" "${args[@]}" "${extra[@]}"
+  exit 0
+fi
+
+echo "Loop closure on $cpu, $(nproc) threads; front-end config $frontend; $refine refinement iterations${loop_keys:+; loop keys from $loop_keys}"
 echo
 echo "| preset | loop closure | ATE RMSE m | PSNR dB | loops applied | consistent | rejected | s per loop (median) | closer busy s | share of run | run s |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|"
-IFS=, read -r -a list <<< "$presets"
 for p in "${list[@]}"; do
+  prepare "$p"
   dir=$data/$p
-  [ -s "$dir/$p.bag" ] || { echo "generating $dir" >&2; "$bin/rmgs-sim" --preset "$p" --out "$dir" > /dev/null; }
-  grep -q '^evaluation:' "$dir/dataset.yaml" ||
-    printf 'evaluation:\n  held_out_stamps: held_out.txt\n' >> "$dir/dataset.yaml"
   for v in on off; do
     cfg=$out/$p-$v.yaml
     cp "$frontend" "$cfg"
@@ -48,10 +101,9 @@ for p in "${list[@]}"; do
       printf 'loop:\n  enabled: false\n' >> "$cfg"
     else  # explicit, whatever the default (loop_closure_config.hpp)
       printf 'loop:\n  in_session_loops: true\n' >> "$cfg"
+      [ -z "$loop_keys" ] || sed 's/^ */  /' "$loop_keys" >> "$cfg"
     fi
-    "$bin/rmgs" run "$dir/$p.bag" --dataset "$dir/dataset.yaml" --sensors "$dir/sensors.yaml" \
-      --out "$out/$p-$v" --refine-iters "$refine" --config "$cfg" > "$out/$p-$v.log" 2>&1 ||
-      { tail -5 "$out/$p-$v.log" >&2; echo "bench_loop.sh: $p ($v) failed" >&2; exit 1; }
+    run "$p" "$p-$v" "$cfg"
     ate=$("$bin/rmgs-eval" ate --gt "$dir/groundtruth.tum" --est "$out/$p-$v/trajectory.tum" |
           sed -n 's/^ate_rmse_m=//p')
     python3 - "$out/$p-$v/report.json" "$p" "$v" "$ate" <<'PY'

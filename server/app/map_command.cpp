@@ -55,12 +55,15 @@ void usage(std::FILE* f) {
       "                   LPIPS per held-out view (default: not computed)\n"
       "  --lpips-inputs A,B  the export's input names (default in0,in1)\n"
       "  --views N        held-out views written as PNG (default 4)\n"
+      "  --loop-trials D  write every loop registration's inputs to D (for\n"
+      "                   rmgs-bench-loop-register; default: none)\n"
       "  --log-level L    trace|debug|info|warn|error (default info)\n"
       "The last line printed is psnr_mean=<v> ssim_mean=<v>.\n");
 }
 
 struct Options {
-  std::string bag, dataset, sensors, out, poses, init, mode, config, lpips, lpips_inputs;
+  std::string bag, dataset, sensors, out, poses, init, mode, config, lpips, lpips_inputs,
+      loop_trials;
   std::string log_level = "info";
   double train_scale = 0, refine_s = 0, rate = 0;
   std::uint64_t refine_iters = 0;
@@ -114,6 +117,8 @@ int rmgs::app::run_map_command(int argc, char** argv, int first, const char* too
         o.lpips_inputs = cl.value();
       else if (a == "--views")
         o.views = int(number(cl, "--views"));
+      else if (a == "--loop-trials")
+        o.loop_trials = cl.value();
       else if (a == "--log-level")
         o.log_level = cl.value();
       else if (a == "-h" || a == "--help") {
@@ -159,6 +164,7 @@ int rmgs::app::run_map_command(int argc, char** argv, int first, const char* too
     if (!o.mode.empty()) opt.pipeline.frontend.mode = frontend::parse_frontend_mode(o.mode);
     if (!o.init.empty()) opt.pipeline.mapper.variant = mapping::parse_init_variant(o.init);
     if (o.train_scale > 0) opt.pipeline.mapper.train_scale = o.train_scale;
+    opt.pipeline.loop_trials_dir = o.loop_trials;
     opt.rate = o.rate;
     opt.refine.seconds = o.refine_s;
     opt.refine.iterations = o.refine_iters;

@@ -21,52 +21,58 @@ namespace {
 
 using namespace rmgs;
 
-constexpr const char* kUsage =
-    "usage: rmgs-register SOURCE TARGET [--init T.txt] [--method gaussian_gicp|gicp]\n"
-    "                     [--voxel M] [--max-corr M] [--max-iters N] [--neighbors K]\n"
-    "                     [--max-rmse M] [--min-inlier-ratio R]\n"
-    "\n"
-    "Estimates T_target_source, the rigid transform that maps SOURCE's points into TARGET's\n"
-    "frame. SOURCE and TARGET are point clouds (.ply, .pcd: x y z, other fields ignored,\n"
-    "(0,0,0) no-return points dropped) or INRIA 3DGS Gaussian PLYs (recognized by their\n"
-    "scale_0 / rot_0 properties), in any mix.\n"
-    "\n"
-    "Methods:\n"
-    "  gaussian_gicp  ours (the loop closer's): each element is a Gaussian whose covariance\n"
-    "                 is regularized to eigenvalues (1, 1, 1e-3) m^2 (plane-to-plane GICP);\n"
-    "                 points get theirs from their K nearest neighbours, Gaussians from\n"
-    "                 their scales and rotation. Levenberg-Marquardt on SE(3). (default)\n"
-    "  gicp           PCL's pcl::GeneralizedIterativeClosestPoint on the points (on the\n"
-    "                 means of Gaussians), the reference implementation: its own K-neighbour\n"
-    "                 covariances, same regularization, BFGS inner optimizer\n"
-    "\n"
-    "  --init FILE     initial T_target_source: 4x4 (or 3x4) numbers, row-major (default I)\n"
-    "  --voxel M       thin both inputs to one element per M-metre voxel first: the centroid\n"
-    "                  of its points, or its first Gaussian (default 0.1; 0: keep all)\n"
-    "  --max-corr M    pairs farther apart than M metres are outliers (default 1.0)\n"
-    "  --max-iters N   outer iterations (default 64)\n"
-    "  --neighbors K   neighbours of a point's covariance (default 20)\n"
-    "  --max-rmse M    acceptance: inlier point RMSE at most M metres (default 0.2, the\n"
-    "                  loop closer's, for Gaussian maps; ~0.3 suits raw LiDAR scans)\n"
-    "  --min-inlier-ratio R  acceptance: at least this fraction of SOURCE has a pair\n"
-    "                  (default 0.5)\n"
-    "  -h, --help      this text\n"
-    "\n"
-    "Prints the inputs, T (4x4), whether it converged, iterations, the residual (mean squared\n"
-    "Mahalanobis distance and point RMSE in metres), inliers, whether the acceptance test\n"
-    "(converged, inlier ratio, RMSE) passes, and the time; the last line is\n"
-    "  T=<16 numbers, row-major>\n"
-    "Exit status: 0 a transform was estimated (converged or not: see the output), 1 bad\n"
-    "input, 2 bad usage.\n";
-
 struct Options {
   std::string source, target, init;
   std::string method = "gaussian_gicp";
-  double voxel = 0.1;
+  double voxel = loop::kScanVoxelM;
   loop::GicpConfig gicp;
   loop::AcceptanceConfig acceptance;
-  int neighbors = 20;
+  int neighbors = loop::CovarianceOptions{}.k_neighbors;
 };
+
+// The usage text, with the defaults of Options.
+void print_usage() {
+  const Options d;
+  std::printf(
+      "usage: rmgs-register SOURCE TARGET [--init T.txt] [--method gaussian_gicp|gicp]\n"
+      "                     [--voxel M] [--max-corr M] [--max-iters N] [--neighbors K]\n"
+      "                     [--max-rmse M] [--min-inlier-ratio R]\n"
+      "\n"
+      "Estimates T_target_source, the rigid transform that maps SOURCE's points into TARGET's\n"
+      "frame. SOURCE and TARGET are point clouds (.ply, .pcd: x y z, other fields ignored,\n"
+      "(0,0,0) no-return points dropped) or INRIA 3DGS Gaussian PLYs (recognized by their\n"
+      "scale_0 / rot_0 properties), in any mix.\n"
+      "\n"
+      "Methods:\n"
+      "  gaussian_gicp  ours (the loop closer's): each element is a Gaussian whose covariance\n"
+      "                 is regularized to eigenvalues (1, 1, 1e-3) m^2 (plane-to-plane GICP);\n"
+      "                 points get theirs from their K nearest neighbours, Gaussians from\n"
+      "                 their scales and rotation. Levenberg-Marquardt on SE(3). (default)\n"
+      "  gicp           PCL's pcl::GeneralizedIterativeClosestPoint on the points (on the\n"
+      "                 means of Gaussians), the reference implementation: its own K-neighbour\n"
+      "                 covariances, same regularization, BFGS inner optimizer\n"
+      "\n"
+      "  --init FILE     initial T_target_source: 4x4 (or 3x4) numbers, row-major (default I)\n"
+      "  --voxel M       thin both inputs to one element per M-metre voxel first: the centroid\n"
+      "                  of its points, or its first Gaussian (default %g; 0: keep all)\n"
+      "  --max-corr M    pairs farther apart than M metres are outliers (default %g)\n"
+      "  --max-iters N   outer iterations (default %d)\n"
+      "  --neighbors K   neighbours of a point's covariance (default %d)\n"
+      "  --max-rmse M    acceptance: inlier point RMSE at most M metres (default %g, the\n"
+      "                  loop closer's, for Gaussian maps; ~0.3 suits raw LiDAR scans)\n"
+      "  --min-inlier-ratio R  acceptance: at least this fraction of SOURCE has a pair\n"
+      "                  (default %g)\n"
+      "  -h, --help      this text\n"
+      "\n"
+      "Prints the inputs, T (4x4), whether it converged, iterations, the residual (mean squared\n"
+      "Mahalanobis distance and point RMSE in metres), inliers, whether the acceptance test\n"
+      "(converged, inlier ratio, RMSE) passes, and the time; the last line is\n"
+      "  T=<16 numbers, row-major>\n"
+      "Exit status: 0 a transform was estimated (converged or not: see the output), 1 bad\n"
+      "input, 2 bad usage.\n",
+      d.voxel, d.gicp.max_correspondence_m, d.gicp.max_iterations, d.neighbors,
+      d.acceptance.max_rmse_m, d.acceptance.min_inlier_ratio);
+}
 
 std::string shortest(double x) {
   char buf[32];
@@ -99,7 +105,7 @@ Options parse(int argc, char** argv) {
   while (cl.next()) {
     const std::string a = cl.arg();
     if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
+      print_usage();
       std::exit(0);
     } else if (a == "--init") {
       o.init = cl.value();

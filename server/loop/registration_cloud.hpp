@@ -34,6 +34,9 @@ struct RegistrationCloud {
 constexpr double kPlaneEigenvalue = 1.0;    // m²
 constexpr double kNormalEigenvalue = 1e-3;  // m²
 
+// rmgs-register's thinning of raw point clouds (metres; its --voxel default).
+constexpr double kScanVoxelM = 0.1;
+
 struct CovarianceOptions {
   // Replace eigenvalues by (1, 1, 1e-3) m² (see the top of this file). Off: the covariances
   // are kept, only floored at min_eigenvalue_m2 so that Σ_tar + R Σ_src Rᵀ is invertible.

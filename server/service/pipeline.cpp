@@ -13,6 +13,7 @@
 #include "mapping/ffm/ffm_runner.hpp"
 #include "sensors/packet_error.hpp"
 #include "service/frame_conversion.hpp"
+#include "service/loop_trials.hpp"
 
 namespace rmgs::service {
 
@@ -467,6 +468,9 @@ void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& s
     std::lock_guard<std::mutex> lock(world_mutex_);
     pending_world_ = pending_world_ ? T * *pending_world_ : T;
   };
+  if (!config.loop_trials_dir.empty())
+    access.observe_trial = [dir = config.loop_trials_dir, n = std::size_t(0)](
+                               const loop::LoopTrial& t) mutable { write_loop_trial(dir, ++n, t); };
   loop_ = std::make_unique<loop::LoopCloser>(config.loop, std::move(access));
   for (const SeedSegment& sg : seed.segments) {
     loop::LoopframeEvent e;

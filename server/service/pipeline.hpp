@@ -49,6 +49,9 @@ struct PipelineConfig {
   mapping::FfmConfig ffm;  // model_path empty: no model
   render::BackendConfig render;
   loop::LoopClosureConfig loop;  // runs in mapping sessions with loop.enabled
+  // Non-empty: every loop registration's inputs are written here (service/loop_trials.hpp;
+  // rmgs run --loop-trials), for rmgs-bench-loop-register.
+  std::string loop_trials_dir;
   // Chosen: ~2 s of a 200 Hz IMU + 10 Hz LiDAR + 10 Hz camera stream; the queues hold
   // packets and frames, so memory stays bounded by these counts times their sizes.
   std::size_t ingest_capacity = 512;
