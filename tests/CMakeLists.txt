@@ -140,7 +140,8 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmg
 endif()
 
 # Loop closure across sessions: a second session with a wrong initial pose (0.8 m, 4 deg)
-# is aligned to the stored map by its first loop; the merged map's PSNR holds.
+# is aligned to the stored map by its first loop, onto the first session's trajectory
+# within 1.5 cm / 0.03 deg; the merged map's PSNR holds.
 if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-sim)
   add_test(NAME integration.loop_cross_session
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/loop_cross_session.sh

@@ -2,12 +2,15 @@
 # Loop closure across sessions: a first session maps a short walk; a second walks it again,
 # extending the stored map, but is given a WRONG initial pose (0.8 m and 4 degrees off the
 # first session's start). Its first loop against a stored loopframe must align it to the
-# stored map (report: loop_closure.aligned_to_stored_map), and the merged map's held-out
-# PSNR must stay within 1 dB of the first session's alone.
+# stored map (report: loop_closure.aligned_to_stored_map), its trajectory must then lie on
+# the first session's, and the merged map's held-out PSNR must stay within 1 dB of the
+# first session's alone.
 # usage: loop_cross_session.sh BIN_DIR WORK_DIR
 set -euo pipefail
 bin=$1
 work=$2
+max_m=0.015
+max_deg=0.03
 rm -rf "$work" && mkdir -p "$work"
 "$bin/rmgs-sim" --preset small_loop --duration 8 --out "$work/sim" > "$work/sim.log"
 # shellcheck source=server_lib.sh
@@ -56,5 +59,16 @@ if not lc["aligned_to_stored_map"]:
 if r2["psnr_mean"] < r1["psnr_mean"] - 1.0:
     sys.exit("FAIL: merged map PSNR more than 1 dB below the single session's")
 PY
+# Both sessions walked the same path: once aligned, the second session's trajectory lies on
+# the first's (no alignment in the comparison: the offset itself is what is measured). Its
+# residual is registration error plus the two sessions' own drift: 4.9 mm / 0.008° measured,
+# bounded at 1.5 cm / 0.03° (before, nothing bounded how well the 0.78 m / 4° offset was undone).
+"$bin/rmgs-eval" ate --align none --gt "$work/data/sessions/$ses1/trajectory.tum" \
+  --est "$work/data/sessions/$ses2/trajectory.tum" > "$work/ate_2_vs_1.txt" ||
+  { cat "$work/ate_2_vs_1.txt"; echo "FAIL: rmgs-eval"; exit 1; }
+read -r ate_m ate_deg <<< "$(awk '/^translation/ {t = $3} /^rotation/ {r = $3} END {print t, r}' "$work/ate_2_vs_1.txt")"
+echo "session 2 against session 1 after the alignment: RMSE $ate_m m, $ate_deg deg (bound $max_m m, $max_deg deg)"
+awk -v t="$ate_m" -v r="$ate_deg" -v mt="$max_m" -v mr="$max_deg" 'BEGIN { exit !(t <= mt && r <= mr) }' ||
+  { echo "FAIL: the aligned session is off the first"; exit 1; }
 stop_server
 echo "OK: the second session was aligned to the stored map"
