@@ -80,11 +80,12 @@ if(TARGET rmgs-sim AND TARGET rmgs-bag)
   set_tests_properties(integration.sim_bag_in_python_rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
-# The front-end on a short simulated walk, lio and livo, ATE bounded (rmgs-eval).
+# The front-end on a short simulated walk, lio and livo, ATE bounded (rmgs-eval): 1.5 and
+# 1.0 mm measured, bounded at 6 mm (the 5 cm target passed a front-end 30x worse).
 if(TARGET rmgs-sim AND TARGET rmgs-odometry AND TARGET rmgs-eval)
   add_test(NAME integration.odometry_ate
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/odometry_ate.sh
-      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_odometry 0.05)
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_odometry 0.006)
   set_tests_properties(integration.odometry_ate PROPERTIES TIMEOUT 600)
 endif()
 

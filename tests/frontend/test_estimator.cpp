@@ -83,7 +83,9 @@ TEST(Estimator, TracksTheSimulatedWalkInBothModes) {
     const double e = ate(traj);
     std::printf("  %s: %zu frames, ATE RMSE %.4f m, map %zu voxels (%.1f MiB)\n", to_string(mode),
                 traj.size(), e, st.map_voxels, double(st.map_bytes) / (1 << 20));
-    EXPECT_LT(e, 0.05) << to_string(mode);
+    // Measured 1.2 mm (lio) and 0.9 mm (livo): 5 cm (the presets' target) passed a front-end
+    // forty times worse.
+    EXPECT_LT(e, 0.005) << to_string(mode);
   }
 }
 

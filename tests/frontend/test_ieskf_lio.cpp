@@ -109,8 +109,9 @@ TEST(LioUpdate, ConvergesFromPerturbedPose) {
               st.matched, st.iterations, int(st.converged), st.rms_residual_m);
   const double rot_err_deg = b.x.R_world_imu.boxminus(truth.R_world_imu).norm() * 180 / M_PI;
   const double pos_err = (b.x.p_world_imu - truth.p_world_imu).norm();
-  EXPECT_LT(pos_err, 0.01);
-  EXPECT_LT(rot_err_deg, 0.05);
+  // From 11 cm / 1° off to 1.4 mm / 0.0045° (measured), bounded at about 3.5×.
+  EXPECT_LT(pos_err, 0.005);
+  EXPECT_LT(rot_err_deg, 0.015);
   // The posterior is tighter than the prior in the pose block.
   const double pos_trace = b.P.block<3, 3>(kPos, kPos).trace();
   EXPECT_LT(pos_trace, 0.3 * 3e-2);

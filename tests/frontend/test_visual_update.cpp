@@ -58,8 +58,9 @@ TEST(VisualUpdate, TruePriorStaysPut) {
   Belief b{kCur, prior_cov(0.5 * kDeg, Vec3::Constant(0.05), 0.05)};
   const VisualUpdateStats st = v.update(room_current().image, b);
   ASSERT_TRUE(st.applied) << int(st.outcome);
-  EXPECT_LT(pos_err(b.x, kCur), 1e-3);
-  EXPECT_LT(rot_err(b.x, kCur), 0.01 * kDeg);
+  // Measured 0.1 mm / 0.0007°, bounded at about 4×.
+  EXPECT_LT(pos_err(b.x, kCur), 4e-4);
+  EXPECT_LT(rot_err(b.x, kCur), 0.003 * kDeg);
   EXPECT_NEAR(b.x.inv_exposure, 1.0, 0.01);
   EXPECT_GT(st.used, 80);
   EXPECT_EQ(st.levels, 4);
@@ -174,8 +175,10 @@ TEST(VisualUpdate, RejectsPointsHiddenByAnUnmappedOccluder) {
   EXPECT_GE(st.outliers, int(hidden.size()));
   for (std::size_t i : hidden)
     EXPECT_FALSE(v.map().points()[i].last_update_inlier) << v.map().points()[i].last_update_error;
-  EXPECT_LT(pos_err(b.x, kCur), 3e-3);
-  EXPECT_LT(rot_err(b.x, kCur), 0.05 * kDeg);
+  // From 2 cm / 0.2° off to 0.15 mm / 0.001° (measured); 3 mm / 0.05° passed a quarter of the
+  // prior's error left.
+  EXPECT_LT(pos_err(b.x, kCur), 6e-4);
+  EXPECT_LT(rot_err(b.x, kCur), 0.005 * kDeg);
 }
 
 TEST(VisualUpdate, DepthImageHidesOccludedPointsBeforeTheUpdate) {
