@@ -72,14 +72,17 @@ double integration_error(double t0) {
   }
   const TrajectoryState s1 = traj.state((k0 + steps) * dt);
   EXPECT_GT((s1.T_world_imu.translation() - s0.T_world_imu.translation()).norm(), 0.3);
-  EXPECT_LT((x.v - s1.velocity).norm(), 0.01);
-  EXPECT_LT(x.q.angularDistance(s1.T_world_imu.rotation().quaternion()), 1e-3);
+  // RK4 at 200 Hz leaves 3e-6 m/s and 4e-7 rad (measured); 1 cm/s and 1e-3 rad hid an IMU
+  // model off by 0.1 % of a turn.
+  EXPECT_LT((x.v - s1.velocity).norm(), 2e-5);
+  EXPECT_LT(x.q.angularDistance(s1.T_world_imu.rotation().quaternion()), 2e-6);
   return (x.p - s1.T_world_imu.translation()).norm();
 }
 
 TEST(ImuModel, IntegratingNoiseFreeImuReproducesGroundTruth) {
-  EXPECT_LT(integration_error(3.0), 0.01);   // accelerating out of the static phase
-  EXPECT_LT(integration_error(12.0), 0.01);  // cruising through a turn
+  // Measured 1.0e-6 and 1.7e-6 m.
+  EXPECT_LT(integration_error(3.0), 1e-5);   // accelerating out of the static phase
+  EXPECT_LT(integration_error(12.0), 1e-5);  // cruising through a turn
 }
 
 TEST(ImuModel, NoiseMatchesTheDocumentedDensities) {
