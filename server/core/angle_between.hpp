@@ -22,4 +22,9 @@ inline double angle_between(const Vec3& u, const Vec3& v) {
   return std::atan2(u.cross(v).norm(), u.dot(v));
 }
 
+// A Gaussian's rotation (w, x, y, z, float, of any norm and sign) as an SO3.
+inline SO3 so3_from_wxyz(const Eigen::Vector4f& q) {
+  return SO3::from_wxyz(q[0], q[1], q[2], q[3]);
+}
+
 }  // namespace rmgs::core

@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "core/angle_between.hpp"
 #include "render/backend.hpp"
 
 namespace rmgs::render {
@@ -81,7 +82,11 @@ TEST(CpuBackend, SegmentsMoveFreezeAndRemove) {
   EXPECT_EQ(after.means[0], before.means[0]) << "segment 7 stays";
   const Eigen::Vector3f moved = (T * before.means[3].cast<double>()).cast<float>();
   EXPECT_LT((after.means[3] - moved).norm(), 1e-5f);
-  EXPECT_NEAR(after.rotations[3][0], std::cos(0.25), 1e-6);  // w of a 0.5 rad yaw
+  // The whole rotation, q → q_T ⊗ q: w alone (cos 0.25 for identity blobs) passed a yaw of
+  // −0.5 rad or one about another axis.
+  EXPECT_LT(core::angle_between(core::so3_from_wxyz(after.rotations[3]),
+                                T.rotation() * core::so3_from_wxyz(before.rotations[3])),
+            1e-6);
   b->remove({0, 1, 0, 0, 1});
   EXPECT_EQ(b->size(), 3u);
   EXPECT_EQ(b->segment_ids(), (std::vector<std::uint32_t>{7, 7, 8}));

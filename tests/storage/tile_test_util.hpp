@@ -46,10 +46,7 @@ inline Gaussians random_tile(const TileKey& key, float s, std::size_t n, int deg
 // The rotation angle (rad) between two quaternions w,x,y,z of any norm and sign (atan2:
 // 2 acos of the dot product resolved nothing below ~3e-8 rad).
 inline double quaternion_angle(const Eigen::Vector4f& a, const Eigen::Vector4f& b) {
-  const auto rotation = [](const Eigen::Vector4f& q) {
-    return rmgs::core::SO3::from_wxyz(q[0], q[1], q[2], q[3]);
-  };
-  return rmgs::core::angle_between(rotation(a), rotation(b));
+  return rmgs::core::angle_between(rmgs::core::so3_from_wxyz(a), rmgs::core::so3_from_wxyz(b));
 }
 
 inline double clamp01(double v) {
