@@ -6,6 +6,7 @@ import { join } from "node:path";
 import { describe, expect, it } from "vitest";
 import { decodeTileFrame, parseTileHeader } from "../src/protocol/tile";
 import { decompressExact } from "../src/protocol/zstdFrame";
+import { quaternionAngle } from "./support/quaternionAngle";
 
 const dir = process.env["RMGS_VIEWER_FIXTURE_DIR"];
 
@@ -83,8 +84,7 @@ if (!dir) {
             worst.rgba = Math.max(worst.rgba, Math.abs(d.rgba[4 * i + a]! - t.decoded.rgba[i]![a]!));
           }
           const o = t.original.rotations_wxyz[i]!;
-          const dot = Math.abs(q.reduce((s, v, a) => s + v * o[a]!, 0) / Math.hypot(...q));
-          worst.oAngle = Math.max(worst.oAngle, 2 * Math.acos(Math.min(1, dot)));
+          worst.oAngle = Math.max(worst.oAngle, quaternionAngle(q, o));
           if (d.sh1) {
             for (let k = 0; k < 9; k++) {
               worst.sh1 = Math.max(worst.sh1, Math.abs(d.sh1[9 * i + k]! - t.decoded.sh1![i]![k]!));

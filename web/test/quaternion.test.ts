@@ -1,5 +1,6 @@
 import { describe, expect, it } from "vitest";
 import { decodeSmallestThree, encodeSmallestThree } from "../src/protocol/quaternion";
+import { quaternionAngle } from "./support/quaternionAngle";
 
 function decode(code: number): [number, number, number, number] {
   const out = new Float32Array(4);
@@ -45,10 +46,8 @@ describe("smallest-three quaternion", () => {
     let worst = 0;
     for (let k = 0; k < 2000; k++) {
       const q = [rand(), rand(), rand(), rand()];
-      const n = Math.hypot(...q);
       const d = decode(encodeSmallestThree(q[0]!, q[1]!, q[2]!, q[3]!));
-      const dot = Math.abs(q.reduce((s, v, a) => s + (v / n) * d[a]!, 0));
-      worst = Math.max(worst, 2 * Math.acos(Math.min(1, dot)));
+      worst = Math.max(worst, quaternionAngle(q, d));
     }
     expect(worst).toBeLessThan(0.005); // radians; 10 bits over ±1/√2
   });
