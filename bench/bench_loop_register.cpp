@@ -36,17 +36,17 @@ constexpr const char* kUsage =
     "usage: rmgs-bench-loop-register --trials DIR --gt GT.tum [--trials DIR --gt GT.tum ...]\n"
     "                                [--max-trials N] [--voxels a,b] [--max-corr a,b]\n"
     "                                [--max-iters a,b] [--eps a,b] [--huber a,b]\n"
-    "                                [--points-k a,b]\n"
+    "                                [--neighbors a,b]\n"
     "  --trials DIR, --gt F  a folder of rmgs run --loop-trials and the run's ground truth\n"
     "                        (groundtruth.tum: T_world_imu), any number of pairs\n"
     "  --max-trials N        at most N trials of each folder, evenly spread (default all)\n"
-    "  --voxels a,b          thinning voxel, metres (default 0.1,0.15,0.2,0.3,0.4)\n"
-    "  --max-corr a,b        fine correspondence distance, metres (default 0.5,1,1.5,2)\n"
-    "  --max-iters a,b       outer iterations (default 8,16,32,64)\n"
+    "  --voxels a,b          thinning voxel, metres (default 0.1,0.15,0.2,0.3)\n"
+    "  --max-corr a,b        fine correspondence distance, metres (default 0.5,0.75,1,1.5)\n"
+    "  --max-iters a,b       outer iterations (default 32,64,128)\n"
     "  --eps a,b             convergence thresholds, rad = m (default 1e-3,1e-4,1e-5)\n"
     "  --huber a,b           Huber kernel, 0 = off (default 0,1,3)\n"
-    "  --points-k a,b        the means with k-neighbour covariances instead of the\n"
-    "                        Gaussians' own, as rmgs-register does (default 10,20)\n";
+    "  --neighbors a,b       covariance_neighbors: k of the means' covariances, 0 = the\n"
+    "                        Gaussians' own shapes (default 0,5,20)\n";
 
 // A loop is wrong past these (the facades test's): a neighbouring bay, not drift.
 constexpr double kWrongM = 0.5, kWrongDeg = 2.0;
@@ -54,12 +54,12 @@ constexpr double kWrongM = 0.5, kWrongDeg = 2.0;
 struct Options {
   std::vector<std::pair<std::string, std::string>> sets;  // trials folder, ground truth
   std::size_t max_trials = 0;
-  std::vector<double> voxels{0.1, 0.15, 0.2, 0.3, 0.4};
-  std::vector<double> max_corr{0.5, 1, 1.5, 2};
-  std::vector<double> max_iters{8, 16, 32, 64};
+  std::vector<double> voxels{0.1, 0.15, 0.2, 0.3};
+  std::vector<double> max_corr{0.5, 0.75, 1, 1.5};
+  std::vector<double> max_iters{32, 64, 128};
   std::vector<double> eps{1e-3, 1e-4, 1e-5};
   std::vector<double> huber{0, 1, 3};
-  std::vector<double> points_k{10, 20};
+  std::vector<double> neighbors{0, 5, 20};
 };
 
 Options parse(int argc, char** argv) {
@@ -88,8 +88,8 @@ Options parse(int argc, char** argv) {
       o.eps = bench::number_list(cl, a, 1e-12, 1);
     } else if (a == "--huber") {
       o.huber = bench::number_list(cl, a, 0, 100);
-    } else if (a == "--points-k") {
-      o.points_k = bench::number_list(cl, a, 3, 1000);
+    } else if (a == "--neighbors") {
+      o.neighbors = bench::number_list(cl, a, 0, 1000);
     } else {
       cl.usage_error("unknown argument '" + a + "'");
     }
@@ -104,7 +104,6 @@ Options parse(int argc, char** argv) {
 struct Variant {
   std::string name;
   loop::LoopClosureConfig config;
-  int points_k = 0;  // > 0: covariances from the means' k neighbours, not the Gaussians'
 };
 
 std::string number(double x) {
@@ -115,12 +114,12 @@ std::string number(double x) {
 
 std::vector<Variant> variants(const Options& o) {
   const loop::LoopClosureConfig d;
-  std::vector<Variant> out{{"defaults", d, 0}};
+  std::vector<Variant> out{{"defaults", d}};
   const auto add = [&](const std::vector<double>& values, double current, const char* name,
                        const std::function<void(loop::LoopClosureConfig&, double)>& set) {
     for (const double v : values) {
       if (v == current) continue;  // that is the defaults' row
-      Variant x{std::string(name) + " " + number(v), d, 0};
+      Variant x{std::string(name) + " " + number(v), d};
       set(x.config, v);
       out.push_back(std::move(x));
     }
@@ -134,8 +133,8 @@ std::vector<Variant> variants(const Options& o) {
       [](auto& c, double v) { c.gicp.rotation_eps_rad = c.gicp.translation_eps_m = v; });
   add(o.huber, d.gicp.huber_delta, "huber_delta",
       [](auto& c, double v) { c.gicp.huber_delta = v; });
-  for (const double k : o.points_k)
-    out.push_back({"points, k " + number(k), d, static_cast<int>(k)});
+  add(o.neighbors, d.covariance_neighbors, "covariance_neighbors",
+      [](auto& c, double v) { c.covariance_neighbors = static_cast<int>(v); });
   return out;
 }
 
@@ -164,29 +163,19 @@ double degrees(const core::SE3& T) {
   return T.rotation().log().norm() * 180.0 / M_PI;
 }
 
-std::vector<std::size_t> all_of(const map::Gaussians& g) {
-  std::vector<std::size_t> i(g.size());
-  for (std::size_t k = 0; k < i.size(); ++k)
-    i[k] = k;
-  return i;
-}
-
-loop::RegistrationCloud cloud(const map::Gaussians& g, const Variant& v) {
-  const std::vector<std::size_t> keep = loop::thin_by_voxel(g, all_of(g), v.config.voxel_m);
-  if (v.points_k == 0) return loop::cloud_from_gaussians(g, keep);
-  std::vector<Eigen::Vector3d> means;
-  for (const std::size_t i : keep)
-    means.push_back(g.means[i].cast<double>());
-  loop::CovarianceOptions cov;
-  cov.k_neighbors = v.points_k;
-  return loop::cloud_from_points(means, cov);
+// The trial's Gaussians thinned as the closer thins them, as its registration cloud.
+loop::RegistrationCloud cloud(const map::Gaussians& g, const loop::LoopClosureConfig& c) {
+  std::vector<std::size_t> all(g.size());
+  for (std::size_t i = 0; i < all.size(); ++i)
+    all[i] = i;
+  return loop::loop_cloud(g, loop::thin_by_voxel(g, all, c.voxel_m), c);
 }
 
 Outcome replay(const Scored& s, const Variant& v) {
   const auto t0 = std::chrono::steady_clock::now();
   const loop::LoopTrial& t = s.trial;
-  const loop::RegistrationCloud source = cloud(t.source, v);
-  const loop::GicpTarget target(cloud(t.target, v));
+  const loop::RegistrationCloud source = cloud(t.source, v.config);
+  const loop::GicpTarget target(cloud(t.target, v.config));
   Outcome o;
   o.fine = loop::register_loop(source, target, t.coarse_first, v.config).fine;
   o.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

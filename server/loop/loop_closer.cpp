@@ -335,8 +335,8 @@ bool LoopCloser::try_candidate(const Node& cur, const Node& cand, const map::Gau
   if (access_.observe_trial)
     access_.observe_trial(trial_of(cur, cand, cross, shapes_of(src_g, src_near),
                                    shapes_of(snap.gaussians, tgt_seen)));
-  const RegistrationCloud source = cloud_from_gaussians(src_g, src);
-  const GicpTarget target(cloud_from_gaussians(snap.gaussians, tgt));
+  const RegistrationCloud source = loop_cloud(src_g, src, config_);
+  const GicpTarget target(loop_cloud(snap.gaussians, tgt, config_));
   const LoopRegistration reg = register_loop(source, target, cross, config_);
   const GicpResult& fine = reg.fine;
   spdlog::debug(

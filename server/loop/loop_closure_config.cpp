@@ -21,6 +21,8 @@ void LoopClosureConfig::check() const {
   positive(loop_information_scale, "loop_information_scale");
   positive(odometry_min_sigma_m, "odometry_min_sigma_m");
   positive(odometry_min_sigma_deg, "odometry_min_sigma_deg");
+  if (covariance_neighbors != 0 && covariance_neighbors < 3)
+    throw std::invalid_argument("loop: covariance_neighbors must be 0 or at least 3");
   if (skip_recent < 0 || max_attempts < 1 || loopframes_between_loops < 0 ||
       target_segments_around < 0 || min_time_gap_s < 0 || max_correction_drift_ratio < 0 ||
       min_correction_m < 0 || min_correction_deg < 0 || min_loop_correction_m < 0 ||
@@ -50,6 +52,8 @@ LoopClosureConfig parse_loop_closure_config(const core::ConfigNode& s) {
   c.target_max_distance_m =
       s.get_in_range<double>("target_max_distance_m", c.target_max_distance_m, 1.0, 1e4);
   c.voxel_m = s.get_in_range<double>("voxel_m", c.voxel_m, 0.01, 10.0);
+  c.covariance_neighbors =
+      s.get_in_range<int>("covariance_neighbors", c.covariance_neighbors, 0, 1000);
   c.coarse_max_correspondence_m = s.get_in_range<double>("coarse_max_correspondence_m",
                                                          c.coarse_max_correspondence_m, 0.05, 50.0);
   c.gicp.max_correspondence_m =

@@ -42,6 +42,12 @@ struct LoopClosureConfig {
   double target_max_distance_m = 30.0;
   double voxel_m = 0.2;
   std::size_t min_source = 200, min_target = 500;
+  // Covariances of the registration: from each thinned Gaussian's k nearest thinned
+  // neighbours (the surface at the voxel's scale), or 0: the Gaussians' own shapes (the
+  // paper's). Measured on 300 recorded simulated loop trials (rmgs-bench-loop-register,
+  // docs/benchmarks.md): k = 10 is 0.007 m / 0.02° from the truth (median; p90 0.018 m /
+  // 0.05°) where the Gaussians' shapes are 0.039 m / 0.16° (p90 0.15 m / 0.45°), 2.5× faster.
+  int covariance_neighbors = 10;
 
   // Registration: within a session, one pass from the current estimate (the odometry's
   // drift is small); against a stored map not yet aligned, first a coarse pass (wide

@@ -5,6 +5,18 @@
 
 namespace rmgs::loop {
 
+RegistrationCloud loop_cloud(const map::Gaussians& g, const std::vector<std::size_t>& indices,
+                             const LoopClosureConfig& config) {
+  if (config.covariance_neighbors == 0) return cloud_from_gaussians(g, indices);
+  std::vector<Eigen::Vector3d> means;
+  means.reserve(indices.size());
+  for (const std::size_t i : indices)
+    means.push_back(g.means.at(i).cast<double>());
+  CovarianceOptions cov;
+  cov.k_neighbors = config.covariance_neighbors;
+  return cloud_from_points(means, cov);
+}
+
 LoopRegistration register_loop(const RegistrationCloud& source, const GicpTarget& target,
                                bool coarse_first, const LoopClosureConfig& config) {
   LoopRegistration out;

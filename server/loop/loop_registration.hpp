@@ -4,11 +4,21 @@
 // (overlap, convergence, fit, the correction's size against the drift the odometry can have).
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 #include "core/se3.hpp"
 #include "loop/gaussian_gicp.hpp"
 #include "loop/loop_closure_config.hpp"
+#include "loop/registration_cloud.hpp"
+#include "map/gaussians.hpp"
 
 namespace rmgs::loop {
+
+// The registration cloud of g[indices] (already thinned): the Gaussians' own covariances,
+// or their means' with covariances from covariance_neighbors neighbours (the config's).
+RegistrationCloud loop_cloud(const map::Gaussians& g, const std::vector<std::size_t>& indices,
+                             const LoopClosureConfig& config);
 
 struct LoopRegistration {
   GicpResult fine;  // its T_target_source is the world ← world correction C

@@ -1,9 +1,13 @@
 // judge_loop: each gate of the loop closer on a registration result made up to sit just
-// inside or just outside it.
+// inside or just outside it; loop_cloud's two covariance sources; the config key.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
+#include <string>
 
+#include "core/config_node.hpp"
+#include "core/error.hpp"
 #include "loop/loop_registration.hpp"
 
 namespace rmgs::loop {
@@ -77,6 +81,41 @@ TEST(JudgeLoop, TheCorrectionIsMeasuredAtTheLoopframe) {
   const LoopJudgement j = judge_loop(fit(0, 1.0), far, 0, false, LoopClosureConfig{});
   EXPECT_NEAR(j.correction_m, 2 * 10 * std::sin(0.5 * M_PI / 180), 1e-12);
   EXPECT_NEAR(j.correction_deg, 1.0, 1e-9);
+}
+
+TEST(LoopCloud, CovariancesFromTheGaussiansOrFromNeighbours) {
+  // A tilted disc Gaussian on a flat grid: its own covariance has the tilted normal, the
+  // neighbours' (the grid) the grid's normal z.
+  map::Gaussians g(0);
+  const Eigen::Quaternionf tilt(Eigen::AngleAxisf(0.5f, Eigen::Vector3f::UnitX()));
+  for (int i = 0; i < 25; ++i)
+    g.push_back({0.2f * float(i % 5), 0.2f * float(i / 5), 0}, {-2, -2, -6},
+                {tilt.w(), tilt.x(), tilt.y(), tilt.z()}, 0.f);
+  const std::vector<std::size_t> all{0, 6, 12, 18, 24, 4, 20, 2, 10, 14, 22};
+  LoopClosureConfig c;
+  const auto normal = [](const Eigen::Matrix3d& cov) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    return Eigen::Vector3d(es.eigenvectors().col(0));  // smallest eigenvalue first
+  };
+  c.covariance_neighbors = 0;
+  const RegistrationCloud own = loop_cloud(g, all, c);
+  EXPECT_NEAR(std::abs(normal(own.covariances[2]).dot(Eigen::Vector3d::UnitZ())), std::cos(0.5),
+              1e-5);
+  c.covariance_neighbors = 5;
+  const RegistrationCloud knn = loop_cloud(g, all, c);
+  ASSERT_EQ(knn.size(), all.size());
+  EXPECT_EQ(knn.means[3], g.means[18].cast<double>());
+  EXPECT_NEAR(std::abs(normal(knn.covariances[2]).z()), 1.0, 1e-9);
+}
+
+TEST(LoopClosureConfig, CovarianceNeighboursIsParsedAndChecked) {
+  const auto parse = [](const std::string& yaml) {
+    return parse_loop_closure_config(core::ConfigNode::from_string(yaml, "loop.yaml"));
+  };
+  EXPECT_EQ(parse("covariance_neighbors: 0\n").covariance_neighbors, 0);
+  EXPECT_EQ(parse("covariance_neighbors: 15\n").covariance_neighbors, 15);
+  EXPECT_EQ(parse("voxel_m: 0.2\n").covariance_neighbors, LoopClosureConfig{}.covariance_neighbors);
+  EXPECT_THROW(parse("covariance_neighbors: 2\n"), core::ConfigError);
 }
 
 }  // namespace
