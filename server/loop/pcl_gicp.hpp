@@ -9,6 +9,7 @@
 
 #include "core/se3.hpp"
 #include "loop/gaussian_gicp.hpp"
+#include "loop/registration_cloud.hpp"
 
 namespace rmgs::loop {
 
@@ -25,6 +26,6 @@ namespace rmgs::loop {
 GicpResult register_pcl_gicp(const std::vector<Eigen::Vector3d>& source_points,
                              const std::vector<Eigen::Vector3d>& target_points,
                              const core::SE3& initial_T_target_source, const GicpConfig& config,
-                             int k_neighbors = 20);
+                             int k_neighbors = CovarianceOptions{}.k_neighbors);
 
 }  // namespace rmgs::loop

@@ -34,7 +34,8 @@ struct RegistrationCloud {
 constexpr double kPlaneEigenvalue = 1.0;    // m²
 constexpr double kNormalEigenvalue = 1e-3;  // m²
 
-// rmgs-register's thinning of raw point clouds (metres; its --voxel default).
+// rmgs-register's thinning of raw point clouds (metres; its --voxel default): with k = 10
+// the best of 0.05-0.25 m on the real pair (rmgs-bench-register).
 constexpr double kScanVoxelM = 0.1;
 
 struct CovarianceOptions {
@@ -42,7 +43,11 @@ struct CovarianceOptions {
   // are kept, only floored at min_eigenvalue_m2 so that Σ_tar + R Σ_src Rᵀ is invertible.
   bool regularize = true;
   double min_eigenvalue_m2 = 1e-6;  // used when !regularize: (1 mm)²
-  int k_neighbors = 20;             // cloud_from_points only; 20 is GICP's (and PCL's) default
+  // cloud_from_points only. 10, not GICP's (and PCL's) customary 20: on the real small_gicp
+  // pair at 0.1 m voxels k = 10 lands 0.0012° from the reference and k = 20 0.42° (PCL's
+  // GICP alike), and on recorded simulated loop trials 10 and 20 tie (rmgs-bench-register,
+  // rmgs-bench-loop-register; docs/benchmarks.md).
+  int k_neighbors = 10;
   // Throws std::invalid_argument naming the field: k_neighbors < 3, min_eigenvalue_m2 <= 0
   // or not finite.
   void validate() const;
