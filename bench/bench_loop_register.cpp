@@ -246,18 +246,20 @@ Summary summarize(const std::vector<Outcome>& outcomes) {
 void print_summary_header(const char* first) {
   std::printf(
       "| %s | trials | converged | passed | applied | wrong | better than odometry | "
-      "median error m | p90 error m | median error deg | p90 error deg | odometry median m | "
-      "median ms |\n",
+      "median error m | p90 error m | max error m | median error deg | p90 error deg | max error "
+      "deg | odometry median m | median ms |\n",
       first);
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 void print_summary(const std::string& first, const Summary& s) {
   std::printf(
-      "| %s | %zu | %zu | %zu | %zu | %zu | %zu | %.3f | %.3f | %.2f | %.2f | %.3f | %.0f |\n",
+      "| %s | %zu | %zu | %zu | %zu | %zu | %zu | %.3f | %.3f | %.3f | %.2f | %.2f | %.2f | %.3f | "
+      "%.0f |\n",
       first.c_str(), s.trials, s.converged, s.passed, s.applied, s.wrong, s.better,
-      quantile(s.err_m, 0.5), quantile(s.err_m, 0.9), quantile(s.err_deg, 0.5),
-      quantile(s.err_deg, 0.9), quantile(s.odo_m, 0.5), quantile(s.ms, 0.5));
+      quantile(s.err_m, 0.5), quantile(s.err_m, 0.9), quantile(s.err_m, 1.0),
+      quantile(s.err_deg, 0.5), quantile(s.err_deg, 0.9), quantile(s.err_deg, 1.0),
+      quantile(s.odo_m, 0.5), quantile(s.ms, 0.5));
 }
 
 // The default registration's outcomes judged again under other gates (no re-registration).

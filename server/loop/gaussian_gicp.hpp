@@ -104,11 +104,12 @@ struct AcceptanceConfig {
   double min_inlier_ratio = 0.5;
   // Point-to-point RMSE (metres) of the inliers. It includes the in-plane offsets of
   // differently sampled surfaces and every pair up to max_correspondence_m, so a correct
-  // alignment is not near 0. Chosen for the loop closer's input, Gaussians thinned at
-  // 0.2 m: its test scene measures 0.15 m when right and 0.28 m for a wrong local fit. Raw
-  // LiDAR scans measure more when right (the small_gicp pair: 0.20 m at 0.1 m voxels,
-  // 0.27 m at 0.25 m, 1 m correspondences): use ~0.3 for those.
-  double max_rmse_m = 0.2;
+  // alignment is not near 0. 0.25 (was 0.2) from rmgs-bench-loop-register on 300 recorded
+  // simulated loop trials: 196 pass instead of 106, all within 0.043 m / 0.10° of the
+  // truth (0.041 m / 0.07° at 0.2); 0.3 passes 242 (within 0.044 m) but also the wrong
+  // local fit of test_loop_closer's shifted facade (0.23 m off at 0.285 m RMSE). The real
+  // small_gicp pair's correct alignment measures 0.20 m at 0.1 m voxels, which 0.2 refused.
+  double max_rmse_m = 0.25;
   // Throws std::invalid_argument naming the field out of range.
   void validate() const;
 };
