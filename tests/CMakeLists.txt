@@ -160,7 +160,7 @@ if(TARGET rmgs-register)
 endif()
 
 # No false loops (issue 7): `rmgs run` on the facades preset (identical buildings every
-# 6 m); every accepted loop agrees with the ground truth within 0.5 m and 2 degrees.
+# 6 m); every accepted loop agrees with the ground truth within 0.1 m and 0.5 degrees.
 if(TARGET rmgs-sim AND TARGET rmgs)
   add_test(NAME integration.loop_false_facades
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/loop_false_facades.sh

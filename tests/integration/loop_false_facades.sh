@@ -4,7 +4,10 @@
 # registered against the neighbouring bay fits about as well as the true one. Every accepted
 # loop's measurement (report.json loop_closure.loops[].T_from_to, the pose of `to`'s IMU in
 # `from`'s) must agree with the ground truth (groundtruth.tum interpolated at the two
-# stamps) within 0.5 m and 2 degrees; a loop outside that is WRONG and fails the test.
+# stamps) within 0.1 m and 0.5 degrees; a loop outside that is WRONG and fails the test.
+# A loop one bay over is 6 m off; the accepted ones measure 0.006-0.017 m / 0.02-0.06 deg
+# (the bound was 0.5 m / 2 deg, which let the 0.2 m / 0.8 deg loops of the Gaussians' own
+# covariances through).
 # Prints the candidates tried, accepted and rejected by reason, and every accepted loop.
 # With FRONTEND_YAML (the drifting front-end of bench/bench_loop.sh) the odometry drifts
 # decimetres, so loops are applied, not merely found consistent: at least one must be.
@@ -33,7 +36,7 @@ import json
 import math
 import sys
 
-MAX_M, MAX_DEG = 0.5, 2.0
+MAX_M, MAX_DEG = 0.1, 0.5
 
 
 def fail(msg):
@@ -145,8 +148,8 @@ if len(lc["loops"]) != lc["accepted"]:
 if need_applied and lc["accepted"] < 1:
     fail("no loop was applied: with the drifting front-end the test does not exercise the gates")
 if wrong:
-    fail("%d of %d accepted loops are wrong (> %.1f m or > %.0f deg from the ground truth)" %
+    fail("%d of %d accepted loops are wrong (> %.1f m or > %.1f deg from the ground truth)" %
          (len(wrong), len(lc["loops"]), MAX_M, MAX_DEG))
-print("no wrong loops: %d accepted, all within %.1f m and %.0f deg of the ground truth" %
+print("no wrong loops: %d accepted, all within %.1f m and %.1f deg of the ground truth" %
       (len(lc["loops"]), MAX_M, MAX_DEG))
 PY

@@ -165,7 +165,7 @@ TEST(LoopCloser, ADriftedRevisitIsClosed) {
   std::printf("  correction %.4f m, drift %.4f m\n", s.loops[0].correction_m, drift_m);
   EXPECT_NEAR(s.loops[0].correction_m, drift_m, 0.002);
   // Segment 5 moved most of the way back onto the first visit: the pose graph weighs the
-  // loop against the odometry edges and leaves ~2 cm / 0.08° (bounded at 0.15 × the drift).
+  // loop against the odometry edges and leaves ~2.4 cm / 0.1° (bounded at 0.15 × the drift).
   ASSERT_TRUE(fake.corrections.count(5));
   const core::SE3 back = fake.corrections[5] * D;  // identity when fully corrected
   const double left_m = 0.15 * D.translation().norm();
@@ -218,7 +218,7 @@ TEST(LoopCloser, ADriftedCopyOutsideTheCandidatesNeighbourhoodIsNotTheTarget) {
   ASSERT_EQ(s.accepted, 1u) << "rejections: " << s.rejections.size();
   // The revisit is at the first visit's place: T_from_to is the identity.
   const core::SE3& m = s.loops.at(0).T_from_to;
-  // Measured 0.1 mm / 0.0004°; against the drifted copy it would be D (0.36 m / 1.1°).
+  // Measured 0.1 mm / 0.0006°; against the drifted copy it would be D (0.36 m / 1.1°).
   std::printf("  T_from_to %.4f m %.4f deg\n", m.translation().norm(),
               m.rotation().log().norm() * 180 / M_PI);
   EXPECT_LT(m.translation().norm(), 0.002);
@@ -262,7 +262,7 @@ TEST(LoopCloser, AStoredMapAlignsASessionPlacedOff) {
   ASSERT_TRUE(s.aligned_to_stored);
   EXPECT_EQ(s.accepted, 1u);
   EXPECT_TRUE(s.loops.at(0).to_stored_map);
-  // Measured 0.2 mm / 0.0004° left of the 1.17 m / 5.2° offset.
+  // Measured 0.2 mm / 0.0006° left of the 1.17 m / 5.2° offset.
   const core::SE3 left = s.alignment * off;
   std::printf("  alignment left %.4f m %.4f deg\n", left.translation().norm(),
               left.rotation().log().norm() * 180 / M_PI);
