@@ -18,8 +18,10 @@
 #include <vector>
 
 #include "core/command_line.hpp"
+#include "core/config_node.hpp"
 #include "core/error.hpp"
 #include "eval/association.hpp"
+#include "loop/loop_closure_config.hpp"
 #include "loop/loop_registration.hpp"
 #include "loop/registration_cloud.hpp"
 #include "loop/source_set.hpp"
@@ -34,11 +36,14 @@ using namespace rmgs;
 
 constexpr const char* kUsage =
     "usage: rmgs-bench-loop-register --trials DIR --gt GT.tum [--trials DIR --gt GT.tum ...]\n"
-    "                                [--max-trials N] [--voxels a,b] [--max-corr a,b]\n"
+    "                                [--base LOOP.yaml] [--max-trials N] [--voxels a,b]\n"
+    "                                [--max-corr a,b]\n"
     "                                [--max-iters a,b] [--eps a,b] [--huber a,b]\n"
     "                                [--neighbors a,b]\n"
     "  --trials DIR, --gt F  a folder of rmgs run --loop-trials and the run's ground truth\n"
     "                        (groundtruth.tum: T_world_imu), any number of pairs\n"
+    "  --base LOOP.yaml      keys of the loop: section (without the section line) the\n"
+    "                        settings start from (default: the code's defaults)\n"
     "  --max-trials N        at most N trials of each folder, evenly spread (default all)\n"
     "  --voxels a,b          thinning voxel, metres (default 0.1,0.15,0.2,0.3)\n"
     "  --max-corr a,b        fine correspondence distance, metres (default 0.5,0.75,1,1.5)\n"
@@ -54,6 +59,7 @@ constexpr double kWrongM = 0.5, kWrongDeg = 2.0;
 struct Options {
   std::vector<std::pair<std::string, std::string>> sets;  // trials folder, ground truth
   std::size_t max_trials = 0;
+  std::string base;  // a loop: section's keys (YAML) the variants start from; "": defaults
   std::vector<double> voxels{0.1, 0.15, 0.2, 0.3};
   std::vector<double> max_corr{0.5, 0.75, 1, 1.5};
   std::vector<double> max_iters{32, 64, 128};
@@ -76,6 +82,8 @@ Options parse(int argc, char** argv) {
       if (o.sets.empty() || !o.sets.back().second.empty())
         cl.usage_error("--gt must follow its --trials");
       o.sets.back().second = cl.value();
+    } else if (a == "--base") {
+      o.base = cl.value();
     } else if (a == "--max-trials") {
       o.max_trials = static_cast<std::size_t>(bench::number_list(cl, a, 1, 1e6).at(0));
     } else if (a == "--voxels") {
@@ -112,8 +120,7 @@ std::string number(double x) {
   return buf;
 }
 
-std::vector<Variant> variants(const Options& o) {
-  const loop::LoopClosureConfig d;
+std::vector<Variant> variants(const Options& o, const loop::LoopClosureConfig& d) {
   std::vector<Variant> out{{"defaults", d}};
   const auto add = [&](const std::vector<double>& values, double current, const char* name,
                        const std::function<void(loop::LoopClosureConfig&, double)>& set) {
@@ -273,8 +280,8 @@ std::vector<Outcome> rejudged(const std::vector<Scored>& trials, std::vector<Out
   return outcomes;
 }
 
-void print_gates(const std::vector<Scored>& trials, const std::vector<Outcome>& base) {
-  const loop::LoopClosureConfig d;
+void print_gates(const std::vector<Scored>& trials, const std::vector<Outcome>& base,
+                 const loop::LoopClosureConfig& d) {
   std::printf("\n### acceptance gates (the defaults' registrations judged again)\n\n");
   print_summary_header("max_rmse_m / min_inlier_ratio");
   for (const double rmse : {0.15, 0.2, 0.25, 0.3, 0.4})
@@ -330,11 +337,15 @@ std::vector<std::string> spread(const std::vector<std::string>& all, std::size_t
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
   try {
-    const std::vector<Variant> vs = variants(o);
+    const loop::LoopClosureConfig base =
+        o.base.empty() ? loop::LoopClosureConfig{}
+                       : loop::parse_loop_closure_config(core::ConfigNode::load_file(o.base));
+    const std::vector<Variant> vs = variants(o, base);
     std::vector<Scored> trials;
     std::vector<std::vector<Outcome>> outcomes(vs.size());  // [variant][trial]
-    std::printf("## Loop registration on recorded trials\n\nmachine: %s\n",
-                rmgs::bench::machine_name().c_str());
+    std::printf("## Loop registration on recorded trials\n\nmachine: %s\nsettings: %s\n",
+                rmgs::bench::machine_name().c_str(),
+                o.base.empty() ? "the defaults" : ("the defaults with " + o.base).c_str());
     for (const auto& [dir, gt_path] : o.sets) {
       const storage::TumTrajectory gt = storage::read_tum_trajectory(gt_path);
       const std::vector<std::string> files = spread(service::list_loop_trials(dir), o.max_trials);
@@ -353,7 +364,7 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "\nEach trial registered as the loop closer does, one setting changed from the "
-        "defaults at a time. passed: accepted or consistent with the odometry; wrong: passed "
+        "settings above (the first row) at a time. passed: accepted or consistent with the odometry; wrong: passed "
         "but more than %.1f m or %.0f deg from the ground truth's T_from_to; better than "
         "odometry: passed with a smaller translation error than the odometry's T_from_to. "
         "Errors over the passed ones.\n\n",
@@ -361,7 +372,7 @@ int main(int argc, char** argv) {
     print_summary_header("setting");
     for (std::size_t v = 0; v < vs.size(); ++v)
       print_summary(vs[v].name, summarize(outcomes[v]));
-    print_gates(trials, outcomes[0]);
+    print_gates(trials, outcomes[0], base);
     print_distances(trials, outcomes[0]);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rmgs-bench-loop-register: %s\n", e.what());
