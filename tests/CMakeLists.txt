@@ -85,11 +85,12 @@ if(TARGET rmgs-sim AND TARGET rmgs-bag)
   set_tests_properties(integration.sim_bag_in_python_rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
-# The front-end on a short simulated walk, lio and livo, ATE bounded (rmgs-eval).
+# The front-end on a short simulated walk, lio and livo, ATE bounded (rmgs-eval): 1.5 and
+# 1.0 mm measured, bounded at 6 mm (the 5 cm target passed a front-end 30x worse).
 if(TARGET rmgs-sim AND TARGET rmgs-odometry AND TARGET rmgs-eval)
   add_test(NAME integration.odometry_ate
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/odometry_ate.sh
-      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_odometry 0.05)
+      ${PROJECT_BINARY_DIR}/bin ${PROJECT_BINARY_DIR}/tests/integration_odometry 0.006)
   set_tests_properties(integration.odometry_ate PROPERTIES TIMEOUT 600)
 endif()
 
@@ -155,7 +156,8 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-maps AND TARGET rmg
 endif()
 
 # Loop closure across sessions: a second session with a wrong initial pose (0.8 m, 4 deg)
-# is aligned to the stored map by its first loop; the merged map's PSNR holds.
+# is aligned to the stored map by its first loop, onto the first session's trajectory
+# within 1.5 cm / 0.03 deg; the merged map's PSNR holds.
 if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-sim)
   add_test(NAME integration.loop_cross_session
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/loop_cross_session.sh
@@ -163,7 +165,8 @@ if(TARGET rmgs-server AND TARGET rmgs-upload AND TARGET rmgs-sim)
   set_tests_properties(integration.loop_cross_session PROPERTIES TIMEOUT 600)
 endif()
 
-# rmgs-register on the real LiDAR pair: within 0.05 deg / 2 cm of the reference, both methods.
+# rmgs-register on the real LiDAR pair: each method within a few times its measured error
+# against the reference (ours 0.005 deg / 0.05 cm, PCL's 0.05 deg / 0.5 cm).
 if(TARGET rmgs-register)
   add_test(NAME integration.register_pair
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/register_pair.sh ${PROJECT_BINARY_DIR}/bin
@@ -172,7 +175,7 @@ if(TARGET rmgs-register)
 endif()
 
 # No false loops (issue 7): `rmgs run` on the facades preset (identical buildings every
-# 6 m); every accepted loop agrees with the ground truth within 0.5 m and 2 degrees.
+# 6 m); every accepted loop agrees with the ground truth within 0.1 m and 0.5 degrees.
 if(TARGET rmgs-sim AND TARGET rmgs)
   add_test(NAME integration.loop_false_facades
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/loop_false_facades.sh
