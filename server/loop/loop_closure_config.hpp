@@ -77,10 +77,12 @@ struct LoopClosureConfig {
   // A loop within the session whose correction is below both of these agrees with the
   // odometry to within what registering Gaussian maps resolves, so it is counted
   // ("consistent with the odometry") but not added: a precise odometry would otherwise be
-  // pulled by the registration's own error. Chosen: 3× the 1-2 cm of the real LiDAR pair;
-  // between segments of our simulated maps the registration is off by 5-10 cm (median 7 cm
-  // on long_drive), so a loop just above this can still be registration error.
-  double min_loop_correction_m = 0.05;
+  // pulled by the registration's own error. 0.075 m (was 0.05) from bench/bench_loop.sh:
+  // with the default front-end (2 mm drift) campus_loop applied a loop 6.3 cm off at 0.05 m
+  // and ended at 37 mm ATE instead of 2.1 mm, with 0.075 m it stays at 2.1 mm; with the
+  // drifting front-end 3.0 / 3.1 cm (campus_loop) and 5.5 cm (long_drive) against 3.05 and
+  // 5.4 cm at 0.05 m. The recorded trials' registrations are within 4.3 cm (worst).
+  double min_loop_correction_m = 0.075;
   double min_loop_correction_deg = 0.5;
 
   PoseGraphOptions graph;
