@@ -364,8 +364,9 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "\nEach trial registered as the loop closer does, one setting changed from the "
-        "settings above (the first row) at a time. passed: accepted or consistent with the odometry; wrong: passed "
-        "but more than %.1f m or %.0f deg from the ground truth's T_from_to; better than "
+        "settings above (the first row) at a time. passed: accepted or consistent with the "
+        "odometry; wrong: passed but more than %.1f m or %.0f deg from the ground truth's "
+        "T_from_to; better than "
         "odometry: passed with a smaller translation error than the odometry's T_from_to. "
         "Errors over the passed ones.\n\n",
         kWrongM, kWrongDeg);
