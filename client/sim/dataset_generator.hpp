@@ -21,6 +21,7 @@
 #include "bag/dataset_config.hpp"
 #include "sensors/sensor_config.hpp"
 #include "sim/presets.hpp"
+#include "sim/realism.hpp"
 
 namespace rmgs::sim {
 
@@ -45,6 +46,9 @@ struct GeneratorOptions {
   std::optional<sensors::AccelUnit> accel_unit;
   double lidar_dropout = 0;  // fraction in [0, 1] of LiDAR scans left out (seeded)
   std::optional<CameraBlackout> camera_blackout;
+  // The real-world errors of the rig and the world (realism.hpp); ideal (the default) leaves
+  // every file as the preset gives it.
+  RealismProfile realism;
   // Called after each 100 ms frame with (frames done, frames total).
   std::function<void(std::uint64_t, std::uint64_t)> progress;
 };

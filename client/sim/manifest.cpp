@@ -190,6 +190,8 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
         {"lamp_offset_m", f.lamp_offset_m}};
   }
   if (has_robustness_options(options)) j["robustness"] = robustness_json(preset, options, summary);
+  // Only when some effect is on, so the ideal profile's manifest is the one it always was.
+  if (!is_ideal(options.realism)) j["realism"] = realism_json(options.realism);
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);
   j["camera_model"] = camera_json(preset.camera);

@@ -1,10 +1,13 @@
 // rmgs-sim: generates a synthetic LiDAR-IMU-camera dataset with ground truth (client/sim).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/command_line.hpp"
 #include "core/error.hpp"
@@ -46,6 +49,14 @@ void usage(std::ostream& os) {
         "                  leave out a fraction F in [0, 1] of the LiDAR scans (seeded)\n"
         "  --camera-blackout START:DURATION\n"
         "                  no images from START for DURATION seconds (from the stream start)\n"
+        "  --realism PROFILE\n"
+        "                  the rig's and the world's real errors: ideal (default: the files\n"
+        "                  are byte-identical to a run without it), typical, harsh\n"
+        "  --realism-set KEY=VALUE\n"
+        "                  change one option of the profile (repeatable; --list-realism)\n"
+        "  --realism-only EFFECT[,EFFECT...]\n"
+        "                  keep only these effects of the profile, the rest ideal\n"
+        "  --list-realism  list the realism options with their typical and harsh values\n"
         "  --list          list the presets and exit\n"
         "  --help          this text\n"
         "\nPresets:\n";
@@ -89,10 +100,46 @@ rmgs::sim::CameraBlackout parse_blackout(const std::string& v) {
   return b;
 }
 
+void print_realism(std::ostream& os) {
+  auto typical = rmgs::sim::realism_profile("typical");
+  auto harsh = rmgs::sim::realism_profile("harsh");
+  char line[320];
+  std::snprintf(line, sizeof line, "  %-38s %-9s %9s %9s  %-24s %s\n", "option", "unit", "typical",
+                "harsh", "effect", "what");
+  os << line;
+  for (const auto& k : rmgs::sim::realism_keys()) {
+    std::snprintf(line, sizeof line, "  %-38s %-9s %9g %9g  %-24s %s\n", k.name.c_str(),
+                  k.unit.c_str(), k.field(typical), k.field(harsh), k.effect.c_str(),
+                  k.what.c_str());
+    os << line;
+  }
+}
+
+// KEY=VALUE of --realism-set, applied once the profile is known.
+std::pair<std::string, double> parse_realism_set(const std::string& v) {
+  const std::size_t eq = v.find('=');
+  if (eq == std::string::npos || eq == 0)
+    fail("--realism-set needs KEY=VALUE (e.g. camera.exposure_time_ms=8), got '" + v + "'");
+  return {v.substr(0, eq), parse_number(v.substr(eq + 1), "--realism-set " + v.substr(0, eq))};
+}
+
+std::vector<std::string> comma_list(const std::string& v) {
+  std::vector<std::string> items;
+  std::size_t start = 0;
+  while (start <= v.size()) {
+    const std::size_t comma = std::min(v.find(',', start), v.size());
+    if (comma > start) items.push_back(v.substr(start, comma - start));
+    start = comma + 1;
+  }
+  return items;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string preset_name, out;
+  std::string preset_name, out, realism = "ideal";
+  std::vector<std::pair<std::string, double>> realism_sets;
+  std::vector<std::string> realism_only;
   rmgs::sim::GeneratorOptions opts;
   rmgs::core::CommandLine cl(argc, argv, "rmgs-sim");
   while (cl.next()) {
@@ -102,6 +149,16 @@ int main(int argc, char** argv) {
       if (a == "--help" || a == "-h") {
         usage(std::cout);
         return 0;
+      } else if (a == "--list-realism") {
+        print_realism(std::cout);
+        return 0;
+      } else if (a == "--realism") {
+        realism = value();
+      } else if (a == "--realism-set") {
+        realism_sets.push_back(parse_realism_set(value()));
+      } else if (a == "--realism-only") {
+        realism_only = comma_list(value());
+        if (realism_only.empty()) fail("--realism-only needs at least one effect");
       } else if (a == "--list") {
         print_presets(std::cout);
         return 0;
@@ -143,6 +200,10 @@ int main(int argc, char** argv) {
   try {
     const rmgs::sim::SimPreset preset = make_preset(preset_name);
     opts.out_dir = out;
+    opts.realism = rmgs::sim::realism_profile(realism);
+    if (!realism_only.empty()) opts.realism = rmgs::sim::only_effects(opts.realism, realism_only);
+    for (const auto& [key, v] : realism_sets)
+      rmgs::sim::set_realism_key(opts.realism, key, v);
     std::optional<rmgs::core::ProgressBar> bar;
     opts.progress = [&](std::uint64_t done, std::uint64_t total) {
       if (!bar) bar.emplace("rmgs-sim " + preset_name, total);
