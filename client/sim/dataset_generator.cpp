@@ -139,6 +139,7 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   sum.seed = preset.seed;
 
   ImuModel imu(preset.imu, preset.seed, !options.noise);
+  preset.lidar.effects = options.realism.lidar;
   const LidarModel lidar(caster, preset.lidar, preset.T_imu_lidar, preset.seed, !options.noise);
   std::unique_ptr<CameraModel> camera;
   if (options.camera)

@@ -22,8 +22,53 @@ enum Draw : std::uint64_t { kDetect, kRange, kBearing1, kBearing2, kIntensity, k
 
 struct Shot {
   enum State : std::uint8_t { kNoHit, kDropped, kReturned } state = kNoHit;
+  bool retro = false;  // from a retro-reflector (only while blooming is on)
+  double range = 0;    // of a return, m
   sensors::LidarPoint point;
 };
+
+void set_return(Shot& shot, const Eigen::Vector3d& d, double range, double reflectivity) {
+  const Eigen::Vector3f p = (d * range).cast<float>();
+  shot.state = Shot::kReturned;
+  shot.range = range;
+  shot.point.x = p.x();
+  shot.point.y = p.y();
+  shot.point.z = p.z();
+  shot.point.intensity = static_cast<float>(std::clamp(std::round(reflectivity), 0.0, 255.0));
+}
+
+// The body and dust returns of one shot (direction d_l, L frame), over whatever it saw.
+void add_near_returns(Shot& shot, const LidarEffects& fx, const Eigen::Vector3d& d_l,
+                      std::uint64_t key, double min_range, int points_per_scan,
+                      double range_noise) {
+  if (in_body(fx, d_l)) {
+    shot.retro = false;
+    set_return(shot, d_l, fx.body_range_m + range_noise * hashed_normal(key, 8), kBodyReflectivity);
+    return;
+  }
+  if (fx.spurious_points_per_scan <= 0) return;
+  const double r = spurious_range(fx, min_range, points_per_scan, key);
+  // Dust behind the surface the beam hits is hidden by it.
+  if (r < 0 || (shot.state == Shot::kReturned && shot.range <= r)) return;
+  shot.retro = false;
+  set_return(shot, d_l, r, spurious_reflectivity(key));
+}
+
+// Moves the shots around retro-reflector returns onto the reflectors (after all shots of
+// the scan are known: the halo spreads across neighbouring shots).
+void add_blooming(std::vector<Shot>& shots, const LidarEffects& fx, const LivoxPattern& pattern,
+                  std::uint64_t first) {
+  std::vector<BloomShot> view(shots.size());
+  for (std::size_t k = 0; k < shots.size(); ++k) {
+    view[k].direction_l = pattern.direction(first + k);
+    view[k].returned = shots[k].state == Shot::kReturned;
+    view[k].retro = shots[k].retro;
+    view[k].range = shots[k].range;
+    view[k].reflectivity = shots[k].point.intensity;
+  }
+  for (const Bloom& b : blooming(fx, view))
+    set_return(shots[b.shot], view[b.shot].direction_l, b.range, b.reflectivity);
+}
 
 }  // namespace
 
@@ -34,9 +79,12 @@ LidarModel::LidarModel(const RayCaster& caster, const LidarParams& params,
       pattern_(params.pattern),
       T_imu_lidar_(T_imu_lidar),
       seed_(derive_seed(seed, 0x4C4944 /* "LID" */)),
+      effects_seed_(derive_seed(seed, 0x4C4658 /* "LFX": a stream of its own */)),
       noise_free_(noise_free),
       points_per_scan_(
-          static_cast<int>(std::llround(params.pattern.point_rate_hz / params.scan_rate_hz))) {}
+          static_cast<int>(std::llround(params.pattern.point_rate_hz / params.scan_rate_hz))) {
+  validate_lidar_effects(params.effects, params.min_range_m, points_per_scan_);
+}
 
 sensors::TimeNs LidarModel::scan_period_ns() const {
   return static_cast<sensors::TimeNs>(std::llround(1e9 / params_.scan_rate_hz));
@@ -55,6 +103,10 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
     return static_cast<std::uint32_t>(std::llround(k * 1e9 / rate));
   };
 
+  const LidarEffects& fx = params_.effects;
+  const bool mix = fx.beam_divergence_deg > 0, bloom = fx.blooming_radius_deg > 0;
+  const bool near_returns = fx.body_range_m > 0 || fx.spurious_points_per_scan > 0;
+
   std::vector<Shot> shots(points_per_scan_);
   tbb::parallel_for(
       tbb::blocked_range<int>(0, points_per_scan_, 512), [&](const tbb::blocked_range<int>& r) {
@@ -62,6 +114,7 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
         std::vector<Ray> rays(n);
         std::vector<Hit> hits(n);
         std::vector<Eigen::Vector3d> dirs(n);
+        std::vector<Eigen::Vector3f> axes(mix ? n : 0);
         for (int i = 0; i < n; ++i) {
           const std::uint64_t g = first + r.begin() + i;
           // Firing time rounded to the ns the message carries, so the pose is exactly that
@@ -72,8 +125,12 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
           rays[i].origin = T_s_l.translation().cast<float>();
           rays[i].direction = (T_s_l.rotation() * dirs[i]).normalized().cast<float>();
           rays[i].max_range = static_cast<float>(max_cast);
+          if (mix) axes[i] = (T_s_l.rotation() * elevation_axis(dirs[i])).cast<float>();
         }
         caster_.cast(rays.data(), rays.size(), hits.data());
+        if (mix)
+          mix_depth_edges(caster_, fx.beam_divergence_deg, rays.data(), axes.data(), n,
+                          hits.data());
         for (int i = 0; i < n; ++i) {
           const int k = r.begin() + i;
           const std::uint64_t g = first + k;
@@ -95,8 +152,15 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
             shot.state = Shot::kDropped;
             continue;
           }
+          // Livox reflectivity: 0..150 for diffuse targets 0..100 %; the measured value
+          // still falls off somewhat with incidence.
+          const bool retro = bloom && is_retro_reflector(caster_.scene().materials[h.material],
+                                                         static_cast<float>(rho));
+          const double refl = retro ? retro_reflectivity(rho * std::sqrt(cos_inc))
+                                    : 150.0 * rho * std::sqrt(cos_inc);
           Eigen::Vector3d d = dirs[i];
           double range = h.distance;
+          if (fx.dark_range_bias_m > 0) range += dark_range_bias(fx, refl);
           if (!noise_free_) {
             range += params_.range_noise_m * gauss(kRange);
             // Small bearing error: rotate about two axes orthogonal to the beam.
@@ -104,21 +168,18 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
             d = (d + bearing_sigma * (gauss(kBearing1) * a + gauss(kBearing2) * b)).normalized();
           }
           if (range < params_.min_range_m) continue;
-          const Eigen::Vector3f p = (d * range).cast<float>();
-          shot.state = Shot::kReturned;
-          shot.point.x = p.x();
-          shot.point.y = p.y();
-          shot.point.z = p.z();
-          // Livox reflectivity: 0..150 for diffuse targets 0..100 %; the measured value
-          // still falls off somewhat with incidence.
-          double refl = 150.0 * rho * std::sqrt(cos_inc);
-          if (!noise_free_) refl += 1.5 * gauss(kIntensity);
-          shot.point.intensity = static_cast<float>(std::clamp(std::round(refl), 0.0, 255.0));
-          shot.point.offset_ns = offset_ns(k);
-          shot.point.ring = pattern_.line(g);
-          shot.point.tag = 0;  // Livox: return 0, normal confidence (FAST-LIVO2 keeps it)
+          shot.retro = retro;
+          set_return(shot, d, range, noise_free_ ? refl : refl + 1.5 * gauss(kIntensity));
+        }
+        if (!near_returns) return;
+        for (int i = 0; i < n; ++i) {
+          const std::uint64_t g = first + r.begin() + i;
+          add_near_returns(shots[r.begin() + i], fx, dirs[i], mix64(effects_seed_ ^ g),
+                           params_.min_range_m, points_per_scan_,
+                           noise_free_ ? 0 : params_.range_noise_m);
         }
       });
+  if (bloom) add_blooming(shots, fx, pattern_, first);
 
   sensors::LidarScan out;
   out.stamp = stamp;
@@ -130,6 +191,9 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
     const Shot& s = shots[k];
     if (s.state == Shot::kReturned) {
       out.points.push_back(s.point);
+      out.points.back().offset_ns = offset_ns(static_cast<int>(k));
+      out.points.back().ring = pattern_.line(first + k);
+      out.points.back().tag = 0;  // Livox: return 0, normal confidence (FAST-LIVO2 keeps it)
       ++st.returned;
       continue;
     }

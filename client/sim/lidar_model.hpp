@@ -14,12 +14,19 @@
 // with the effective reflectivity ρ·cosθ as R_max = R₁₀ (ρ cosθ / 0.1)^γ, with γ fitted
 // to Avia's spec (190 m at 10 %, 450 m at 80 %), and fades out over a few % of R_max; at
 // grazing incidence returns fade out as well; a small base rate drops random shots.
+//
+// params.effects adds a real sensor's artefacts (sim/lidar_effects.hpp): mixed points at
+// depth edges, the dark-target range bias, blooming around retro-reflectors, spurious near
+// returns and the carrier's body. Their random draws come from their own counter-based
+// stream (keyed by the shot's index in the stream, so per scan and thread-count free); with
+// every effect 0 the scans are bit for bit those of the model without them.
 #pragma once
 
 #include <cstdint>
 
 #include "core/se3.hpp"
 #include "sensors/types.hpp"
+#include "sim/lidar_effects.hpp"
 #include "sim/livox_pattern.hpp"
 #include "sim/ray_caster.hpp"
 #include "sim/trajectory.hpp"
@@ -37,6 +44,7 @@ struct LidarParams {
   double base_dropout = 0.01;             // random lost shots
   double grazing_cos = 0.08;              // below this |cos incidence| returns fade out
   bool zero_points_for_no_return = true;  // as the Livox driver; false leaves them out
+  LidarEffects effects;                   // a real sensor's artefacts; all zero: none
 };
 
 struct LidarScanStats {
@@ -49,6 +57,7 @@ struct LidarScanStats {
 class LidarModel {
  public:
   // caster: the scene; must outlive the model. T_imu_lidar: extrinsic (maps L to I).
+  // Throws core::InputError on invalid params.effects.
   LidarModel(const RayCaster& caster, const LidarParams& params, const core::SE3& T_imu_lidar,
              std::uint64_t seed, bool noise_free);
 
@@ -69,6 +78,7 @@ class LidarModel {
   LivoxPattern pattern_;
   core::SE3 T_imu_lidar_;
   std::uint64_t seed_;
+  std::uint64_t effects_seed_;
   bool noise_free_;
   int points_per_scan_;
 };

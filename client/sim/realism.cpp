@@ -44,7 +44,10 @@ LidarEffects lidar_effects(double k) {
   e.spurious_max_range_m = 5;
   e.body_max_elevation_deg = -30;  // the lowest rows of the 77° field of view
   e.body_half_azimuth_deg = 10 * k;
-  e.body_range_m = 0.5;
+  // Typical: a robot's top plate inside the front-end's 0.8 m blind range (sensors.yaml), so
+  // it tests that the blind filter drops it; harsh: a mount or carrier out at 1.2 m, beyond
+  // it, so the body reaches the front-end as points that move with the sensor.
+  e.body_range_m = k > 1 ? 1.2 : 0.5;
   return e;
 }
 
