@@ -28,6 +28,16 @@ const Rig& rig() {
   return r;
 }
 
+// The small_loop campus, built once for the tests that need real signs and markings.
+const Scene& campus() {
+  static const Scene scene = [] {
+    CampusLayout l = rig().preset.layout;
+    l.road_centerline = rig().traj.curve().sample(rig().preset.road_sample_spacing_m);
+    return build_campus(l);
+  }();
+  return scene;
+}
+
 Material grey(float reflectivity) {
   Material m;
   m.kind = SurfaceKind::kClutter;  // style 0: reflectivity ±15 % texture
@@ -67,6 +77,15 @@ Eigen::Vector3d xyz(const sensors::LidarPoint& p) {
 }
 bool is_zero(const sensors::LidarPoint& p) {
   return p.x == 0.f && p.y == 0.f && p.z == 0.f;
+}
+void expect_identical(const sensors::LidarScan& a, const sensors::LidarScan& b) {
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (std::size_t k = 0; k < a.points.size(); ++k) {
+    ASSERT_EQ(a.points[k].x, b.points[k].x);
+    ASSERT_EQ(a.points[k].y, b.points[k].y);
+    ASSERT_EQ(a.points[k].z, b.points[k].z);
+    ASSERT_EQ(a.points[k].intensity, b.points[k].intensity);
+  }
 }
 double elevation_deg(const Eigen::Vector3d& p) {
   return std::asin(p.normalized().z()) / kDeg;
@@ -199,9 +218,7 @@ TEST(LidarEffects, ScanHasTheRequestedSpuriousPointsWithinTheRangeBand) {
     EXPECT_NEAR(near, 200, 70) << "scan " << s;  // Poisson-like: σ ≈ 14
     total += near;
     if (s == 3) {  // seeded per scan: the same scan again is the same
-      const sensors::LidarScan again = scan_of(t.scene, fx, s, false);
-      for (std::size_t k = 0; k < scan.points.size(); ++k)
-        ASSERT_EQ(scan.points[k].x, again.points[k].x);
+      expect_identical(scan, scan_of(t.scene, fx, s, false));
     }
   }
   EXPECT_NEAR(total, 2000, 150);  // σ ≈ 45
@@ -236,25 +253,14 @@ TEST(LidarEffects, BodyRegionReturnsAtTheBodyRangeAndNothingElseDoes) {
 }
 
 TEST(LidarEffects, EffectsThatAreOffLeaveTheScanBitIdentical) {
-  const Rig& r = rig();
-  Scene scene = build_campus([&] {
-    CampusLayout l = r.preset.layout;
-    l.road_centerline = r.traj.curve().sample(r.preset.road_sample_spacing_m);
-    return l;
-  }());
+  const Scene& scene = campus();
   LidarEffects off;  // parameters set, but every effect's switch at 0
   off.spurious_max_range_m = 5;
   off.body_max_elevation_deg = -30;
   off.body_half_azimuth_deg = 10;
   const sensors::LidarScan a = scan_of(scene, LidarEffects{}, 30, false);
   const sensors::LidarScan b = scan_of(scene, off, 30, false);
-  ASSERT_EQ(a.points.size(), b.points.size());
-  for (std::size_t k = 0; k < a.points.size(); ++k) {
-    ASSERT_EQ(a.points[k].x, b.points[k].x);
-    ASSERT_EQ(a.points[k].y, b.points[k].y);
-    ASSERT_EQ(a.points[k].z, b.points[k].z);
-    ASSERT_EQ(a.points[k].intensity, b.points[k].intensity);
-  }
+  expect_identical(a, b);
   // The campus's signs, lane markings and pole bands become retro-reflectors with blooming.
   LidarEffects bloom;
   bloom.blooming_radius_deg = 0.3;
@@ -267,12 +273,7 @@ TEST(LidarEffects, EffectsThatAreOffLeaveTheScanBitIdentical) {
 }
 
 TEST(LidarEffects, ScanWithEveryEffectDoesNotDependOnTheThreadCount) {
-  const Rig& r = rig();
-  Scene scene = build_campus([&] {
-    CampusLayout l = r.preset.layout;
-    l.road_centerline = r.traj.curve().sample(r.preset.road_sample_spacing_m);
-    return l;
-  }());
+  const Scene& scene = campus();
   LidarEffects fx;
   fx.beam_divergence_deg = 0.28;
   fx.dark_range_bias_m = 0.06;
@@ -288,13 +289,7 @@ TEST(LidarEffects, ScanWithEveryEffectDoesNotDependOnTheThreadCount) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
     one = scan_of(scene, fx, 40, false);
   }
-  ASSERT_EQ(many.points.size(), one.points.size());
-  for (std::size_t k = 0; k < one.points.size(); ++k) {
-    ASSERT_EQ(many.points[k].x, one.points[k].x);
-    ASSERT_EQ(many.points[k].y, one.points[k].y);
-    ASSERT_EQ(many.points[k].z, one.points[k].z);
-    ASSERT_EQ(many.points[k].intensity, one.points[k].intensity);
-  }
+  expect_identical(many, one);
 }
 
 TEST(LidarEffects, InvalidValuesAreRejected) {
