@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <utility>
 
 #include "core/error.hpp"
 #include "sim/lidar_model.hpp"
 #include "sim/presets.hpp"
+#include "sim/realism.hpp"
 
 namespace rmgs::sim {
 namespace {
@@ -72,6 +74,16 @@ sensors::LidarScan scan_of(const Scene& scene, const LidarEffects& fx, std::int6
   return lidar.scan(rig().traj, kStart, index);
 }
 
+// Scan `index` without effects and with `fx`, shot for shot (same size, same order).
+std::pair<sensors::LidarScan, sensors::LidarScan> without_and_with(const Scene& scene,
+                                                                   const LidarEffects& fx,
+                                                                   std::int64_t index) {
+  std::pair<sensors::LidarScan, sensors::LidarScan> p{scan_of(scene, {}, index),
+                                                      scan_of(scene, fx, index)};
+  EXPECT_EQ(p.first.points.size(), p.second.points.size());
+  return p;
+}
+
 Eigen::Vector3d xyz(const sensors::LidarPoint& p) {
   return {p.x, p.y, p.z};
 }
@@ -96,10 +108,8 @@ TEST(LidarEffects, BeamAcrossADepthEdgeReturnsARangeBetweenTheSurfaces) {
   t.plate(5, -20, 20, 0, 20, grey(0.5f));     // upper half at 5 m: its edge at elevation 0
   t.plate(10, -40, 40, -40, 40, grey(0.5f));  // behind it, 10 m
   LidarEffects fx;
-  const sensors::LidarScan ray = scan_of(t.scene, fx, 2);
   fx.beam_divergence_deg = 1.0;
-  const sensors::LidarScan beam = scan_of(t.scene, fx, 2);
-  ASSERT_EQ(ray.points.size(), beam.points.size());
+  const auto [ray, beam] = without_and_with(t.scene, fx, 2);
   int mixed = 0, returns = 0;
   for (std::size_t k = 0; k < ray.points.size(); ++k) {
     if (is_zero(ray.points[k])) continue;
@@ -125,10 +135,8 @@ TEST(LidarEffects, DarkTargetReadsLongByTheBiasAWhiteOneDoesNot) {
   t.plate(5, 0, 20, -20, 20, grey(0.05f));  // left: dark (Livox reflectivity ~6)
   t.plate(5, -20, 0, -20, 20, grey(1.0f));  // right: white (≥ 100 near the axis)
   LidarEffects fx;
-  const sensors::LidarScan exact = scan_of(t.scene, fx, 1);
   fx.dark_range_bias_m = 0.5;
-  const sensors::LidarScan biased = scan_of(t.scene, fx, 1);
-  ASSERT_EQ(exact.points.size(), biased.points.size());
+  const auto [exact, biased] = without_and_with(t.scene, fx, 1);
   int dark = 0, white = 0;
   for (std::size_t k = 0; k < exact.points.size(); ++k) {
     const sensors::LidarPoint &a = exact.points[k], &b = biased.points[k];
@@ -274,15 +282,7 @@ TEST(LidarEffects, EffectsThatAreOffLeaveTheScanBitIdentical) {
 
 TEST(LidarEffects, ScanWithEveryEffectDoesNotDependOnTheThreadCount) {
   const Scene& scene = campus();
-  LidarEffects fx;
-  fx.beam_divergence_deg = 0.28;
-  fx.dark_range_bias_m = 0.06;
-  fx.blooming_radius_deg = 0.9;
-  fx.spurious_points_per_scan = 180;
-  fx.spurious_max_range_m = 5;
-  fx.body_max_elevation_deg = -30;
-  fx.body_half_azimuth_deg = 30;
-  fx.body_range_m = 1.2;
+  const LidarEffects fx = realism_profile("harsh").lidar;  // every effect on
   const sensors::LidarScan many = scan_of(scene, fx, 40, false);
   sensors::LidarScan one;
   {
