@@ -16,6 +16,7 @@
 #include "sim/noise.hpp"
 #include "sim/ray_caster.hpp"
 #include "sim/scene.hpp"
+#include "sim/true_calibration.hpp"
 
 namespace rmgs::sim {
 namespace fs = std::filesystem;
@@ -138,12 +139,17 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   sum.preset = preset.name;
   sum.seed = preset.seed;
 
-  ImuModel imu(preset.imu, preset.seed, !options.noise);
+  ImuModel imu(preset.imu, preset.seed, !options.noise, options.realism.imu);
   preset.lidar.effects = options.realism.lidar;
-  const LidarModel lidar(caster, preset.lidar, preset.T_imu_lidar, preset.seed, !options.noise);
+  // The sensors see the world through the true calibration; sensors.yaml (below) keeps the
+  // nominal one, as a user's rig file would.
+  const TrueCalibration calib = draw_true_calibration(
+      options.realism.calibration, preset.T_imu_lidar, preset.T_imu_camera, preset.seed);
+  const LidarModel lidar(caster, preset.lidar, calib.lidar.T_imu_sensor, preset.seed,
+                         !options.noise);
   std::unique_ptr<CameraModel> camera;
   if (options.camera)
-    camera = std::make_unique<CameraModel>(caster, preset.camera, preset.T_imu_camera);
+    camera = std::make_unique<CameraModel>(caster, preset.camera, calib.camera.T_imu_sensor);
 
   const sensors::TimeNs t0 = preset.start_stamp_ns;
   const sensors::TimeNs duration_ns = core::from_seconds(preset.duration_s);
@@ -180,9 +186,11 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
         ++sum.lidar_scans_dropped;
       } else {
         LidarScanStats st;
-        const sensors::LidarScan scan = lidar.scan(traj, t0, k, &st);
+        // Stamps on the LiDAR's clock: scan k fires at trajectory time k·period but is
+        // stamped t0 + offset + k·period.
+        const sensors::LidarScan scan = lidar.scan(traj, t0 + calib.lidar_time_offset_ns, k, &st);
         // Recorded when the scan is complete, as a recorder on a real Avia writes it.
-        bag.write(scan, stamp + frame_period);
+        bag.write(scan, scan.stamp + frame_period);
         ++sum.lidar_messages;
         sum.lidar_points += st.returned;
         sum.lidar_shots += st.shots;
@@ -192,7 +200,9 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
                                core::to_seconds(k * camera->period_ns()))) {
           ++sum.images_blacked_out;
         } else {
-          const sensors::CameraImage img = camera->capture(traj, t0, k);
+          // The image shows the scene at trajectory time k·period, stamped with the offset.
+          const sensors::CameraImage img =
+              camera->capture(traj, t0 + calib.camera_time_offset_ns, k);
           bag.write(img);
           ++sum.image_messages;
           if (img.held_out) {

@@ -8,9 +8,11 @@ Eigen::Vector3d specific_force(const TrajectoryState& s) {
   return s.T_world_imu.rotation().inverse() * (s.acceleration - kGravityWorld);
 }
 
-ImuModel::ImuModel(const ImuParams& params, std::uint64_t seed, bool noise_free)
+ImuModel::ImuModel(const ImuParams& params, std::uint64_t seed, bool noise_free,
+                   const ImuErrors& errors)
     : params_(params),
       noise_free_(noise_free),
+      errors_(draw_imu_errors(errors, seed, params.rate_hz)),
       rng_(derive_seed(seed, 0x494D55 /* "IMU" */)),
       bg_(noise_free ? Eigen::Vector3d::Zero() : params.initial_gyro_bias),
       ba_(noise_free ? Eigen::Vector3d::Zero() : params.initial_accel_bias) {}
@@ -23,6 +25,12 @@ Eigen::Vector3d ImuModel::gaussian3() {
 sensors::ImuSample ImuModel::measure(const TrajectoryState& s, sensors::TimeNs stamp) {
   Eigen::Vector3d gyro = s.angular_velocity;
   Eigen::Vector3d accel = specific_force(s);
+  if (errors_.active) {  // skipped entirely when ideal: not even a multiplication by I
+    gyro = errors_.gyro_matrix * gyro + errors_.turn_on_gyro_bias +
+           vibration(errors_.gyro_vibration, s.t);
+    accel = errors_.accel_matrix * accel + errors_.turn_on_accel_bias +
+            vibration(errors_.accel_vibration, s.t);
+  }
   if (!noise_free_) {
     const auto& n = params_.noise;
     const double sqrt_rate = std::sqrt(params_.rate_hz);

@@ -3,6 +3,9 @@
 //
 // Ideal readings: gyro = ω (IMU frame); specific force a_I = R_WIᵀ (a_W − g_W) with
 // g_W = (0, 0, −9.80665) m/s², so an IMU at rest reads +1 g along its z axis.
+// Errors of a real IMU (realism profile, imu_errors.hpp), when given: the ideal reading is
+// first multiplied by the scale/misalignment matrix, then the turn-on bias and vibration are
+// added; the noise comes on top. Zero errors leave every sample bit-identical.
 // Noise (Kalibr convention, densities in sensors::ImuNoise): per sample, white noise
 // σ = density · √rate; each bias takes a random-walk step σ = density / √rate per sample.
 #pragma once
@@ -12,6 +15,7 @@
 
 #include "sensors/sensor_config.hpp"
 #include "sensors/types.hpp"
+#include "sim/imu_errors.hpp"
 #include "sim/noise.hpp"
 #include "sim/trajectory.hpp"
 
@@ -34,7 +38,10 @@ Eigen::Vector3d specific_force(const TrajectoryState& s);
 class ImuModel {
  public:
   // noise_free: no white noise and the biases stay at zero (not at their initial values).
-  ImuModel(const ImuParams& params, std::uint64_t seed, bool noise_free);
+  // errors: drawn once here from the seed's own stream (draw_imu_errors; throws
+  // core::InputError for invalid errors); they apply whether or not noise_free.
+  ImuModel(const ImuParams& params, std::uint64_t seed, bool noise_free,
+           const ImuErrors& errors = ImuErrors{});
 
   // The reading at `stamp` for state `s`. Call in time order, once per sample period:
   // each call after the first advances the bias random walk by one step.
@@ -42,12 +49,14 @@ class ImuModel {
 
   const Eigen::Vector3d& gyro_bias() const { return bg_; }
   const Eigen::Vector3d& accel_bias() const { return ba_; }
+  const RealizedImuErrors& errors() const { return errors_; }
 
  private:
   Eigen::Vector3d gaussian3();
 
   ImuParams params_;
   bool noise_free_;
+  RealizedImuErrors errors_;
   Rng rng_;
   Eigen::Vector3d bg_, ba_;
   bool first_ = true;

@@ -4,7 +4,9 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "sim/imu_errors.hpp"
 #include "sim/presets.hpp"
+#include "sim/true_calibration.hpp"
 
 namespace rmgs::sim {
 namespace {
@@ -191,7 +193,15 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
   }
   if (has_robustness_options(options)) j["robustness"] = robustness_json(preset, options, summary);
   // Only when some effect is on, so the ideal profile's manifest is the one it always was.
-  if (!is_ideal(options.realism)) j["realism"] = realism_json(options.realism);
+  if (!is_ideal(options.realism)) {
+    j["realism"] = realism_json(options.realism);
+    json& truth = j["realism"]["truth"];
+    // The same draws as the generator's (pure functions of the options and the seed).
+    truth["calibration"] = true_calibration_json(draw_true_calibration(
+        options.realism.calibration, preset.T_imu_lidar, preset.T_imu_camera, preset.seed));
+    truth["imu"] = imu_errors_json(draw_imu_errors(options.realism.imu, preset.seed,
+                                                   preset.imu.rate_hz));
+  }
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);
   j["camera_model"] = camera_json(preset.camera);
