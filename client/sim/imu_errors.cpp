@@ -50,9 +50,9 @@ AxisVibration tones(Rng& rng, double rms, double centre_hz, double bandwidth_hz)
       if (rms == 0 || k >= n) continue;
       VibrationTone t;
       t.amplitude = rms * std::sqrt(2.0 / n);  // n tones of distinct frequency: RMS = rms
-      t.frequency_hz = n == 1 ? centre_hz
-                              : centre_hz - bandwidth_hz / 2 +
-                                    (k + 0.25 + 0.5 * jitter) * bandwidth_hz / n;
+      t.frequency_hz =
+          n == 1 ? centre_hz
+                 : centre_hz - bandwidth_hz / 2 + (k + 0.25 + 0.5 * jitter) * bandwidth_hz / n;
       t.phase_rad = phase;
       axis.push_back(t);
     }
@@ -69,9 +69,9 @@ void validate(const ImuErrors& e, double rate_hz) {
   const double lo = e.vibration_frequency_hz - e.vibration_bandwidth_hz / 2;
   const double hi = e.vibration_frequency_hz + e.vibration_bandwidth_hz / 2;
   if (vibrates && !(lo > 0 && hi < rate_hz / 2))
-    throw core::InputError("imu vibration band [" + std::to_string(lo) + ", " +
-                           std::to_string(hi) + "] Hz must lie inside (0, " +
-                           std::to_string(rate_hz / 2) + ") Hz (the IMU's Nyquist band)");
+    throw core::InputError("imu vibration band [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                           "] Hz must lie inside (0, " + std::to_string(rate_hz / 2) +
+                           ") Hz (the IMU's Nyquist band)");
 }
 
 nlohmann::json vec(const Eigen::Vector3d& v) {
@@ -87,7 +87,8 @@ nlohmann::json tones_json(const AxisVibration& v) {
   for (const auto& axis : v) {
     nlohmann::json a = nlohmann::json::array();
     for (const VibrationTone& t : axis)
-      a.push_back({{"amplitude", t.amplitude}, {"frequency_hz", t.frequency_hz},
+      a.push_back({{"amplitude", t.amplitude},
+                   {"frequency_hz", t.frequency_hz},
                    {"phase_rad", t.phase_rad}});
     axes.push_back(a);
   }
@@ -113,10 +114,9 @@ RealizedImuErrors draw_imu_errors(const ImuErrors& e, std::uint64_t seed, double
   r.accel_vibration = tones(rng, e.vibration_accel_rms_mps2, f, bw);
   r.gyro_matrix = (Eigen::Vector3d::Ones() + r.gyro_scale).asDiagonal() * r.gyro_axes;
   r.accel_matrix = (Eigen::Vector3d::Ones() + r.accel_scale).asDiagonal() * r.accel_axes;
-  r.active = e.accel_scale_error != 0 || e.gyro_scale_error != 0 ||
-             e.axis_misalignment_deg != 0 || e.turn_on_gyro_bias_dps != 0 ||
-             e.turn_on_accel_bias_mps2 != 0 || e.vibration_accel_rms_mps2 != 0 ||
-             e.vibration_gyro_rms_dps != 0;
+  r.active = e.accel_scale_error != 0 || e.gyro_scale_error != 0 || e.axis_misalignment_deg != 0 ||
+             e.turn_on_gyro_bias_dps != 0 || e.turn_on_accel_bias_mps2 != 0 ||
+             e.vibration_accel_rms_mps2 != 0 || e.vibration_gyro_rms_dps != 0;
   return r;
 }
 

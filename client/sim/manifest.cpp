@@ -199,8 +199,8 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
     // The same draws as the generator's (pure functions of the options and the seed).
     truth["calibration"] = true_calibration_json(draw_true_calibration(
         options.realism.calibration, preset.T_imu_lidar, preset.T_imu_camera, preset.seed));
-    truth["imu"] = imu_errors_json(draw_imu_errors(options.realism.imu, preset.seed,
-                                                   preset.imu.rate_hz));
+    truth["imu"] =
+        imu_errors_json(draw_imu_errors(options.realism.imu, preset.seed, preset.imu.rate_hz));
   }
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);

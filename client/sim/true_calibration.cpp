@@ -30,8 +30,7 @@ TrueExtrinsic perturbed(const core::SE3& nominal, double rotation_deg, double tr
   // A zero error keeps the nominal bits (a composition with the identity would renormalize
   // the quaternion), so the ideal profile's data is exactly the old one.
   core::SO3 R = nominal.rotation();
-  if (rotation_deg != 0)
-    R = core::SO3::exp(e.rotation_axis * (rotation_deg * kDegToRad)) * R;
+  if (rotation_deg != 0) R = core::SO3::exp(e.rotation_axis * (rotation_deg * kDegToRad)) * R;
   Eigen::Vector3d p = nominal.translation();
   if (translation_m != 0) p += translation_m * e.translation_dir;
   e.T_imu_sensor = core::SE3(R, p);
@@ -63,7 +62,8 @@ TrueCalibration draw_true_calibration(const CalibrationErrors& errors,
                       errors.lidar_imu_translation_m, key, 0);
   t.camera = perturbed(nominal_T_imu_camera, errors.camera_imu_rotation_deg,
                        errors.camera_imu_translation_m, key, 2);
-  t.lidar_time_offset_ns = static_cast<sensors::TimeNs>(std::llround(errors.lidar_time_offset_ms * 1e6));
+  t.lidar_time_offset_ns =
+      static_cast<sensors::TimeNs>(std::llround(errors.lidar_time_offset_ms * 1e6));
   t.camera_time_offset_ns =
       static_cast<sensors::TimeNs>(std::llround(errors.camera_time_offset_ms * 1e6));
   return t;

@@ -28,9 +28,9 @@ namespace rmgs::sim {
 struct CalibrationErrors;
 
 struct TrueExtrinsic {
-  core::SE3 T_imu_sensor;                                        // the true extrinsic
-  Eigen::Vector3d rotation_axis = Eigen::Vector3d::UnitZ();      // unit, IMU frame
-  Eigen::Vector3d translation_dir = Eigen::Vector3d::UnitX();    // unit, IMU frame
+  core::SE3 T_imu_sensor;                                      // the true extrinsic
+  Eigen::Vector3d rotation_axis = Eigen::Vector3d::UnitZ();    // unit, IMU frame
+  Eigen::Vector3d translation_dir = Eigen::Vector3d::UnitX();  // unit, IMU frame
 };
 
 struct TrueCalibration {

@@ -11,9 +11,9 @@
 #include <variant>
 #include <vector>
 
+#include <unistd.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <unistd.h>
 
 #include "bag/bag_reader.hpp"
 #include "core/error.hpp"
@@ -58,8 +58,8 @@ TEST(TrueCalibration, ErrorsHaveExactlyTheRequestedSizeAndSeededAxes) {
   e.camera_time_offset_ms = 5;
   e.lidar_time_offset_ms = 1.5;
   const TrueCalibration t = draw_true_calibration(e, p.T_imu_lidar, p.T_imu_camera, 7);
-  EXPECT_NEAR(angle_between(t.lidar.T_imu_sensor.rotation(), p.T_imu_lidar.rotation()),
-              0.2 * kDeg, 1e-12);
+  EXPECT_NEAR(angle_between(t.lidar.T_imu_sensor.rotation(), p.T_imu_lidar.rotation()), 0.2 * kDeg,
+              1e-12);
   EXPECT_NEAR(angle_between(t.camera.T_imu_sensor.rotation(), p.T_imu_camera.rotation()),
               0.5 * kDeg, 1e-12);
   EXPECT_NEAR((t.lidar.T_imu_sensor.translation() - p.T_imu_lidar.translation()).norm(), 0.01,
@@ -152,8 +152,8 @@ std::vector<double> surface_residuals(const MiscalibratedRun& r, const core::SE3
   for (const sensors::LidarPoint& lp : r.last_scan.points) {
     const Eigen::Vector3d p(lp.x, lp.y, lp.z);
     if (p.norm() < 1) continue;  // no-return zero points, and the carrier's own body
-    const double t = core::to_seconds(r.last_scan.stamp + lp.offset_ns - offset_ns -
-                                      r.preset.start_stamp_ns);
+    const double t =
+        core::to_seconds(r.last_scan.stamp + lp.offset_ns - offset_ns - r.preset.start_stamp_ns);
     const core::SE3 T = r.traj->pose_scene(t) * T_imu_lidar;
     Ray ray;
     ray.origin = T.translation().cast<float>();
@@ -181,10 +181,11 @@ TEST(TrueCalibration, LidarPointsLieOnTheSceneWithTheTrueExtrinsicAndTime) {
   // Moving at the end, or the time offset would show nothing.
   const double t_end = kLastTime;
   ASSERT_GT((r.traj->pose_world(t_end).translation() -
-             r.traj->pose_world(t_end - kOffsetMs / 1000).translation()).norm(), 0.02);
+             r.traj->pose_world(t_end - kOffsetMs / 1000).translation())
+                .norm(),
+            0.02);
   std::vector<double> ranges;
-  const std::vector<double> exact =
-      surface_residuals(r, r.truth.lidar.T_imu_sensor, off, &ranges);
+  const std::vector<double> exact = surface_residuals(r, r.truth.lidar.T_imu_sensor, off, &ranges);
   ASSERT_GT(exact.size(), 5000u);
   EXPECT_LT(quantile(exact, 0.5), 1e-5);   // ~2e-7 m: float rounding
   EXPECT_LT(quantile(exact, 0.95), 1e-3);  // the rest: depth edges
@@ -198,7 +199,8 @@ TEST(TrueCalibration, LidarPointsLieOnTheSceneWithTheTrueExtrinsicAndTime) {
   EXPECT_GT(quantile(relative, 0.5), 0.1);
   EXPECT_LT(quantile(relative, 0.5), 3.0);
   // Taking the stamps at face value (sensors.yaml's zero offset) misplaces them too.
-  const std::vector<double> unshifted = surface_residuals(r, r.truth.lidar.T_imu_sensor, 0, nullptr);
+  const std::vector<double> unshifted =
+      surface_residuals(r, r.truth.lidar.T_imu_sensor, 0, nullptr);
   EXPECT_GT(quantile(unshifted, 0.5), 0.005);  // ~2 cm: 3 cm of motion in 20 ms
 }
 
