@@ -1,6 +1,7 @@
 #include "sim/imu_errors.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
@@ -68,10 +69,14 @@ void validate(const ImuErrors& e, double rate_hz) {
   const bool vibrates = e.vibration_accel_rms_mps2 > 0 || e.vibration_gyro_rms_dps > 0;
   const double lo = e.vibration_frequency_hz - e.vibration_bandwidth_hz / 2;
   const double hi = e.vibration_frequency_hz + e.vibration_bandwidth_hz / 2;
-  if (vibrates && !(lo > 0 && hi < rate_hz / 2))
-    throw core::InputError("imu vibration band [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                           "] Hz must lie inside (0, " + std::to_string(rate_hz / 2) +
-                           ") Hz (the IMU's Nyquist band)");
+  if (vibrates && !(lo > 0 && hi < rate_hz / 2)) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg,
+                  "imu vibration band [%g, %g] Hz must lie inside (0, %g) Hz (the IMU's Nyquist "
+                  "band; set imu.vibration_frequency_hz and imu.vibration_bandwidth_hz)",
+                  lo, hi, rate_hz / 2);
+    throw core::InputError(msg);
+  }
 }
 
 nlohmann::json vec(const Eigen::Vector3d& v) {

@@ -54,6 +54,10 @@ nlohmann::json extrinsic_json(const TrueExtrinsic& e) {
 TrueCalibration draw_true_calibration(const CalibrationErrors& errors,
                                       const core::SE3& nominal_T_imu_lidar,
                                       const core::SE3& nominal_T_imu_camera, std::uint64_t seed) {
+  // A clock off by a second or more is not a calibration error (and would overflow the ns).
+  if (!(std::abs(errors.lidar_time_offset_ms) < 1000 &&
+        std::abs(errors.camera_time_offset_ms) < 1000))
+    throw core::InputError("sensor time offsets must be below 1000 ms");
   const std::uint64_t key = derive_seed(seed, kCalibrationStream);
   TrueCalibration t;
   // Counter-based draws: LiDAR 0-1, camera 2-3, so one extrinsic's axes do not depend on

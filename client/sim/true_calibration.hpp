@@ -40,7 +40,8 @@ struct TrueCalibration {
 };
 
 // All-zero errors give the nominal extrinsics and zero offsets (and draw nothing that any
-// other effect uses). Throws core::InputError for a rotation of 180° or more.
+// other effect uses). Throws core::InputError for a rotation of 180° or more, or a time
+// offset of 1000 ms or more.
 TrueCalibration draw_true_calibration(const CalibrationErrors& errors,
                                       const core::SE3& nominal_T_imu_lidar,
                                       const core::SE3& nominal_T_imu_camera, std::uint64_t seed);

@@ -6,8 +6,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -78,6 +80,9 @@ TEST(TrueCalibration, ErrorsHaveExactlyTheRequestedSizeAndSeededAxes) {
   lidar_only.camera_imu_rotation_deg = lidar_only.camera_imu_translation_m = 0;
   EXPECT_EQ(draw_true_calibration(lidar_only, p.T_imu_lidar, p.T_imu_camera, 7).lidar.rotation_axis,
             t.lidar.rotation_axis);
+  e.lidar_time_offset_ms = 1000;
+  EXPECT_THROW(draw_true_calibration(e, p.T_imu_lidar, p.T_imu_camera, 7), core::InputError);
+  e.lidar_time_offset_ms = 1;
   e.lidar_imu_rotation_deg = 180;
   EXPECT_THROW(draw_true_calibration(e, p.T_imu_lidar, p.T_imu_camera, 7), core::InputError);
 }
@@ -236,6 +241,32 @@ TEST(TrueCalibration, ImageShowsTheSceneAtItsStampMinusTheOffsetThroughTheTrueEx
   EXPECT_LT(exact, 2);  // JPEG quality 90: ~1.3 levels
   EXPECT_GT(image_difference(r, r.truth.camera.T_imu_sensor, t_stamp), 2 * exact + 1);
   EXPECT_GT(image_difference(r, r.preset.T_imu_camera, t_capture), 2 * exact + 1);
+}
+
+TEST(TrueCalibration, SameSeedAndProfileGiveTheSameBytes) {
+  // Calibration and IMU errors of typical (this file's and imu_errors' effects), twice.
+  GeneratorOptions o;
+  o.duration_s = 0.5;
+  o.realism = only_effects(
+      realism_profile("typical"),
+      {"lidar_imu_extrinsic", "camera_imu_extrinsic", "camera_time_offset", "lidar_time_offset",
+       "imu_scale", "imu_misalignment", "imu_turn_on_bias", "imu_vibration"});
+  const fs::path base = fs::path(RMGS_BINARY_DIR) / "test-sim-out" / std::to_string(::getpid());
+  std::vector<std::string> bytes;
+  for (const char* name : {"-typical-a", "-typical-b"}) {
+    const fs::path dir = base.string() + name;
+    fs::remove_all(dir);
+    o.out_dir = dir.string();
+    generate_dataset(make_preset("small_loop"), o);
+    for (const char* f : {"small_loop.bag", "manifest.json", "sensors.yaml", "groundtruth.tum"}) {
+      std::ifstream in(dir / f, std::ios::binary);
+      bytes.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+  }
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_FALSE(bytes[i].empty()) << i;
+    EXPECT_EQ(bytes[i], bytes[i + 4]) << i;
+  }
 }
 
 }  // namespace
