@@ -70,7 +70,7 @@ void validate(const ImuErrors& e, double rate_hz) {
   const double lo = e.vibration_frequency_hz - e.vibration_bandwidth_hz / 2;
   const double hi = e.vibration_frequency_hz + e.vibration_bandwidth_hz / 2;
   if (vibrates && !(lo > 0 && hi < rate_hz / 2)) {
-    char msg[160];
+    char msg[256];
     std::snprintf(msg, sizeof msg,
                   "imu vibration band [%g, %g] Hz must lie inside (0, %g) Hz (the IMU's Nyquist "
                   "band; set imu.vibration_frequency_hz and imu.vibration_bandwidth_hz)",
