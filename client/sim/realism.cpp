@@ -160,9 +160,11 @@ std::vector<RealismKey> make_keys() {
   };
 }
 
-// Options that may be negative (an edge or elevation below the horizon).
+// Options that may be negative: an elevation below the horizon, a sensor clock behind the
+// IMU's.
 bool may_be_negative(const std::string& name) {
-  return name == "lidar.body_max_elevation_deg";
+  return name == "lidar.body_max_elevation_deg" || name == "calibration.camera_time_offset_ms" ||
+         name == "calibration.lidar_time_offset_ms";
 }
 
 }  // namespace

@@ -67,6 +67,9 @@ TEST(Realism, SetChangesOneOptionAndRefusesUnknownOrNegative) {
   EXPECT_THROW(set_realism_key(p, "camera.exposure_time_ms", NAN), core::InputError);
   set_realism_key(p, "lidar.body_max_elevation_deg", -25);  // below the horizon is valid
   EXPECT_EQ(p.lidar.body_max_elevation_deg, -25);
+  set_realism_key(p, "calibration.camera_time_offset_ms", -5);  // a clock behind the IMU's
+  EXPECT_EQ(p.calibration.camera_time_offset_ms, -5);
+  EXPECT_THROW(set_realism_key(p, "calibration.lidar_imu_rotation_deg", -1), core::InputError);
 }
 
 TEST(Realism, OnlyEffectsKeepsTheirOptionsAndNothingElse) {
