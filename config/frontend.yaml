@@ -14,7 +14,8 @@ frontend:
   imu_init:
     window_samples: 100      # static samples (0.5 s at 200 Hz)
     max_gyro_norm: 0.1       # rad/s: above it the window restarts
-    max_accel_std: 0.2       # m/s²
+    max_accel_std: 0.2       # m/s², of 50 ms block means
+    static_block_s: 0.05     # s: averages out vibration above ~10 Hz, not motion
     max_gravity_deviation: 0.5
     timeout_s: 5.0           # then initialize from the quietest window, with a warning
   propagation:

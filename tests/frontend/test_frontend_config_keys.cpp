@@ -48,6 +48,7 @@ std::vector<KeyCase> frontend_keys() {
       NUM("imu_init.window_samples", 150, imu_init.window_samples),
       NUM("imu_init.max_gyro_norm", 0.2, imu_init.max_gyro_norm),
       NUM("imu_init.max_accel_std", 0.3, imu_init.max_accel_std),
+      NUM("imu_init.static_block_s", 0.125, imu_init.static_block_s),
       NUM("imu_init.max_gravity_deviation", 0.6, imu_init.max_gravity_deviation),
       NUM("imu_init.timeout_s", 6.0, imu_init.timeout_s),
       NUM("imu_init.init_cov_rot", 2e-4, imu_init.init_cov_rot),

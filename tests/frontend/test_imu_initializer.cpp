@@ -54,10 +54,11 @@ double tilt_error(const core::SO3& R_est, const core::SO3& R_true) {
   return core::angle_between(up_est, up_true);
 }
 
-void expect_good_static_init(const ImuInitResult& r, const StaticImu& imu) {
+void expect_good_static_init(const ImuInitResult& r, const StaticImu& imu,
+                             double max_tilt_rad = kMaxTiltRad) {
   EXPECT_FALSE(r.forced);
   EXPECT_NEAR(r.gravity_norm, kStandardGravity, 0.01);
-  EXPECT_LT(tilt_error(r.belief.x.R_world_imu, imu.R_true), kMaxTiltRad);
+  EXPECT_LT(tilt_error(r.belief.x.R_world_imu, imu.R_true), max_tilt_rad);
   // Yaw 0: the x axis of I has no component along y of W beyond what roll/pitch give.
   const Eigen::Matrix3d R = r.belief.x.R_world_imu.matrix();
   EXPECT_NEAR(std::atan2(R(1, 0), R(0, 0)), 0.0, 1e-12);
@@ -174,6 +175,44 @@ TEST(ImuInitializer, AccelerationRestartsTheWindow) {
     ASSERT_FALSE(init.add(imu.next()));
   ASSERT_TRUE(init.add(imu.next()));
   expect_good_static_init(init.result(), imu);
+}
+
+// A machine idling: 0.3 m/s² RMS per axis at 25-35 Hz (issue 19's typical vibration) on a
+// static IMU. The raw samples' deviation (0.52 m/s² as a norm) is above max_accel_std, the
+// 50 ms block means' is not: the first window is static, and gravity is still found.
+TEST(ImuInitializer, VibrationAtRestIsNotMotion) {
+  const double freqs[3][3] = {{25.3, 29.1, 34.2}, {26.7, 31.9, 33.1}, {27.4, 28.8, 32.6}};
+  const double amplitude = 0.3 * std::sqrt(2.0 / 3.0);  // three sines of 0.3 m/s² RMS in all
+  // Feeds vibrating static samples until `init` is done; returns the samples fed.
+  const auto run = [&](ImuInitializer& init, StaticImu& imu) {
+    for (bool done = false; !done;) {
+      ImuSample s = imu.next();
+      const double t = core::to_seconds(s.stamp - kT0);
+      for (int axis = 0; axis < 3; ++axis)
+        for (int k = 0; k < 3; ++k)
+          s.accel[axis] += amplitude * std::sin(2 * M_PI * freqs[axis][k] * t + axis + k);
+      done = init.add(s);
+      if (imu.index >= 1000) break;
+    }
+    return imu.index;
+  };
+  StaticImu imu;
+  ImuInitializer init;
+  EXPECT_EQ(run(init, imu), 100);  // the first window
+  ASSERT_TRUE(init.status().initialized);
+  EXPECT_GT(init.result().accel_std, 0.3);  // the raw deviation would have refused it
+  // The 0.5 s mean keeps part of the sines (up to A / (π f T) ≈ 0.006 m/s² each): 1.7e-3 rad
+  // measured.
+  expect_good_static_init(init.result(), imu, 3e-3);
+  // Without the block means (static_block_s 0) the same data is never static.
+  ImuInitConfig raw;
+  raw.static_block_s = 0;
+  raw.timeout_s = 1.0;
+  ImuInitializer strict(raw);
+  StaticImu again;
+  run(strict, again);
+  ASSERT_TRUE(strict.status().initialized);
+  EXPECT_TRUE(strict.result().forced);
 }
 
 TEST(ImuInitializer, TimeoutInitializesFromTheQuietestWindow) {

@@ -2,9 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "frontend/imu/accel_unit.hpp"
 
@@ -28,6 +30,35 @@ core::SO3 gravity_aligned_rotation(const Eigen::Vector3d& f) {
   return core::SO3(q);
 }
 
+// The norm of the per-axis standard deviation of the means of consecutive blocks of
+// `block_s` (by the window's mean sample period; the last partial block is left out); the
+// samples' own standard deviation when a block is one sample or there are fewer than two.
+template <class Value>
+double block_mean_std(const std::deque<sensors::ImuSample>& w, const Value& value, double block_s) {
+  const std::size_t n = w.size();
+  const double span_s = n > 1 ? core::to_seconds(w.back().stamp - w.front().stamp) : 0.0;
+  const double period_s = n > 1 ? span_s / static_cast<double>(n - 1) : 0.0;
+  std::size_t per_block = 1;
+  if (block_s > 0 && period_s > 0)
+    per_block = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(block_s / period_s)));
+  if (n / per_block < 2) per_block = 1;
+  const std::size_t blocks = n / per_block;
+  std::vector<Eigen::Vector3d> means(blocks, Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < blocks * per_block; ++i)
+    means[i / per_block] += value(w[i]);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (auto& m : means) {
+    m /= static_cast<double>(per_block);
+    mean += m;
+  }
+  mean /= static_cast<double>(blocks);
+  Eigen::Vector3d var = Eigen::Vector3d::Zero();
+  for (const auto& m : means)
+    var += (m - mean).cwiseAbs2();
+  var /= std::max(1.0, static_cast<double>(blocks) - 1.0);
+  return std::sqrt(var.sum());
+}
+
 }  // namespace
 
 ImuInitConfig parse_imu_init_config(const core::ConfigNode& n) {
@@ -35,6 +66,7 @@ ImuInitConfig parse_imu_init_config(const core::ConfigNode& n) {
   c.window_samples = n.get_in_range<int>("window_samples", c.window_samples, 2, 100000);
   c.max_gyro_norm = n.get_in_range<double>("max_gyro_norm", c.max_gyro_norm, 1e-6, 10.0);
   c.max_accel_std = n.get_in_range<double>("max_accel_std", c.max_accel_std, 1e-6, 10.0);
+  c.static_block_s = n.get_in_range<double>("static_block_s", c.static_block_s, 0.0, 10.0);
   c.max_gravity_deviation =
       n.get_in_range<double>("max_gravity_deviation", c.max_gravity_deviation, 1e-6, 5.0);
   c.timeout_s = n.get_in_range<double>("timeout_s", c.timeout_s, 0.0, 3600.0);
@@ -104,13 +136,14 @@ ImuInitializer::WindowStats ImuInitializer::stats(const std::deque<sensors::ImuS
     st.scale = st.unit == AccelUnit::kG ? sensors::kStandardGravity : 1.0;
   }
   st.accel_std = std::sqrt(var.sum()) * st.scale;
+  st.motion_std = block_mean_std(w, value, config_.static_block_s) * st.scale;
   st.gravity_norm = raw_norm * st.scale;
   return st;
 }
 
 double ImuInitializer::quietness_score(const WindowStats& st) const {
   // Each limit's use; the smallest sum is the quietest window.
-  return st.accel_std / config_.max_accel_std + st.max_gyro_norm / config_.max_gyro_norm +
+  return st.motion_std / config_.max_accel_std + st.max_gyro_norm / config_.max_gyro_norm +
          std::abs(st.gravity_norm - sensors::kStandardGravity) / config_.max_gravity_deviation;
 }
 
@@ -154,13 +187,13 @@ bool ImuInitializer::add(const sensors::ImuSample& s) {
     if (window_.size() == n) {
       const WindowStats st = stats(window_);
       const double dev = std::abs(st.gravity_norm - sensors::kStandardGravity);
-      if (st.accel_std <= config_.max_accel_std && dev <= config_.max_gravity_deviation) {
+      if (st.motion_std <= config_.max_accel_std && dev <= config_.max_gravity_deviation) {
         finish(window_, st, false);
         return true;
       }
       std::ostringstream why;
-      if (st.accel_std > config_.max_accel_std)
-        why << "accelerating, accel std " << st.accel_std << " m/s² > " << config_.max_accel_std;
+      if (st.motion_std > config_.max_accel_std)
+        why << "accelerating, accel std " << st.motion_std << " m/s² > " << config_.max_accel_std;
       else
         why << "|accel| " << st.gravity_norm << " m/s² is not gravity (off by " << dev << ")";
       restart(why.str());

@@ -22,9 +22,16 @@ struct ImuInitConfig {
   // A sample whose |ω| exceeds this restarts the window (rad/s; chosen: well above MEMS gyro
   // bias and noise, below any deliberate motion).
   double max_gyro_norm = 0.1;
-  // The window is static when the norm of its per-axis accel standard deviation is at most
-  // this (m/s²; chosen: ~5× a MEMS accelerometer's noise at 200 Hz, tolerates vibration).
+  // The window is static when the norm of the per-axis standard deviation of its block means
+  // (below) is at most this (m/s²; chosen: 2× what a 1 m/s² push of 50 ms gives, well above
+  // a MEMS accelerometer's noise).
   double max_accel_std = 0.2;
+  // Blocks of this length, s, are averaged before the standard deviation is taken: a
+  // machine's vibration (tens of Hz, zero mean; issue 19: 0.3 m/s² RMS per axis at 25-35 Hz
+  // read 0.52 m/s² of raw std and no window was ever static) averages out, motion (a push, a
+  // start) does not. Vibration below ~1 / (2 · block) Hz (a walking cadence) is not averaged
+  // out: a carried rig is not standing still. 0: the raw samples' standard deviation.
+  double static_block_s = 0.05;
   // The static mean's norm, in m/s² after the unit is applied, must be within this of
   // standard gravity (chosen; rejects a misread unit and a constant push).
   double max_gravity_deviation = 0.5;
@@ -96,7 +103,8 @@ class ImuInitializer {
     Eigen::Vector3d mean_gyro;
     double scale = 1;  // raw accel unit to m/s²
     sensors::AccelUnit unit = sensors::AccelUnit::kUnknown;
-    double accel_std = 0;      // m/s²
+    double accel_std = 0;      // m/s², of the samples
+    double motion_std = 0;     // m/s², of the block means (ImuInitConfig::static_block_s)
     double max_gyro_norm = 0;  // rad/s
     double gravity_norm = 0;   // m/s²
   };
