@@ -32,7 +32,7 @@ json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
   json w = json::array();
   for (const auto& v : p.waypoints)
     w.push_back(json::array({v.x(), v.y()}));
-  return {{"waypoints_m", w},
+  json out = {{"waypoints_m", w},
           {"harmonics", traj.curve().harmonics()},
           {"loops", p.loops},
           {"nominal_duration_s", p.nominal_duration},
@@ -50,6 +50,17 @@ json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
           {"loop_length_m", traj.loop_length()},
           {"cruise_speed_mps", traj.cruise_speed()},
           {"T_scene_world", pose(traj.T_scene_world())}};
+  // Written only when set, so the presets without them keep their manifests.
+  if (p.yaw_amplitude_deg != 0) {
+    out["yaw_amplitude_deg"] = p.yaw_amplitude_deg;
+    out["yaw_wavelength_m"] = p.yaw_wavelength;
+    out["yaw_burst_wavelength_m"] = p.yaw_burst_wavelength;
+  }
+  if (p.shake_amplitude_deg != 0) {
+    out["shake_amplitude_deg"] = p.shake_amplitude_deg;
+    out["shake_wavelength_m"] = p.shake_wavelength;
+  }
+  return out;
 }
 
 json imu_json(const ImuParams& p) {

@@ -171,6 +171,64 @@ SimPreset facades() {
   return p;
 }
 
+// campus_loop's road, walked once with a hand-held rig: the walker's gait bounces, sways
+// and nods it, and every ~30 m the operator pans it left and right (±40°) fast enough
+// that the yaw rate peaks at ~150°/s; the camera still looks along the road in between.
+SimPreset handheld() {
+  SimPreset p = campus_loop();
+  p.name = "handheld";
+  p.description =
+      "120 s walk (~1.4 m/s) with a hand-held rig around the ~160 m campus loop: gait "
+      "shake and fast pans (yaw rate up to ~150 deg/s)";
+  p.duration_s = 120;
+  p.seed = 6;
+  p.trajectory.loops = 1.0;
+  p.trajectory.nominal_duration = p.duration_s;
+  p.trajectory.height = 1.3;  // carried at chest height
+  p.trajectory.height_amplitude = 0.05;
+  p.trajectory.bounce_amplitude = 0.015;  // ~2.5 m/s² at the step frequency
+  p.trajectory.bounce_wavelength = 0.7;   // one step
+  p.trajectory.pitch_amplitude_deg = 3.0;  // the hand tilts the rig slowly
+  p.trajectory.pitch_wavelength = 6.0;
+  p.trajectory.roll_amplitude_deg = 2.0;
+  p.trajectory.roll_wavelength = 9.0;
+  p.trajectory.shake_amplitude_deg = 1.5;
+  p.trajectory.shake_wavelength = 1.4;  // one stride: ~1 Hz sway, ~2 Hz nod
+  p.trajectory.yaw_amplitude_deg = 40.0;
+  p.trajectory.yaw_wavelength = 2.6;  // ~1.9 s per pan at 1.4 m/s
+  p.trajectory.yaw_burst_wavelength = 30.0;
+  return p;
+}
+
+// A ~524 m elliptic ring road (100 m × 65 m half axes, tightest bend 42 m radius) driven
+// fast (~12 m/s, 43 km/h): twice around in 93 s. long_drive's loop has a 14 m bend, which
+// at 12 m/s would mean 10 m/s² sideways; here the lateral acceleration stays ~3.5 m/s².
+// A longer speed ramp (a car takes ~6 s to reach 43 km/h) and a stiff car body.
+SimPreset drive_fast() {
+  SimPreset p = long_drive();
+  p.name = "drive_fast";
+  p.description = "93 s fast drive (~12 m/s), two laps of a ~524 m elliptic ring road (~1 km)";
+  p.duration_s = 93;
+  p.seed = 7;
+  p.trajectory.waypoints.clear();
+  for (int i = 0; i < 16; ++i) {  // from the end of the minor axis: the ramp is on a straight
+    const double theta = 0.5 * M_PI + 2 * M_PI * i / 16;
+    p.trajectory.waypoints.emplace_back(100 * std::cos(theta), 65 * std::sin(theta));
+  }
+  p.trajectory.loops = 2.0;
+  p.trajectory.nominal_duration = p.duration_s;
+  p.trajectory.ramp_duration = 6.0;
+  p.trajectory.height_amplitude = 0.1;
+  p.trajectory.height_wavelength = 60.0;
+  p.trajectory.bounce_amplitude = 0.005;
+  p.trajectory.bounce_wavelength = 8.0;
+  p.trajectory.pitch_amplitude_deg = 0.5;
+  p.trajectory.pitch_wavelength = 30.0;
+  p.trajectory.roll_amplitude_deg = 0.8;
+  p.trajectory.roll_wavelength = 40.0;
+  return p;
+}
+
 }  // namespace
 
 CampusLayout preset_layout(const SimPreset& preset, const Trajectory& trajectory) {
@@ -242,7 +300,8 @@ void apply_avia_rig(SimPreset& p) {
 }
 
 std::vector<std::string> preset_names() {
-  return {"small_loop", "campus_loop", "long_drive", "corridor", "facades"};
+  return {"small_loop", "campus_loop", "long_drive", "corridor",
+          "facades",    "handheld",    "drive_fast"};
 }
 
 SimPreset make_preset(const std::string& name) {
@@ -257,6 +316,10 @@ SimPreset make_preset(const std::string& name) {
     p = corridor();
   } else if (name == "facades") {
     p = facades();
+  } else if (name == "handheld") {
+    p = handheld();
+  } else if (name == "drive_fast") {
+    p = drive_fast();
   } else {
     std::string valid;
     for (const auto& n : preset_names())

@@ -38,7 +38,8 @@ struct SimPreset {
   core::SE3 T_imu_camera;
 };
 
-// In order: small_loop, campus_loop, long_drive, corridor, facades.
+// In order: small_loop, campus_loop, long_drive, corridor, facades, handheld, drive_fast
+// (the new ones last, so loops over the first five are unchanged).
 std::vector<std::string> preset_names();
 // Throws core::InputError naming the valid presets when `name` is unknown.
 SimPreset make_preset(const std::string& name);

@@ -25,6 +25,33 @@ void sine(double A, double k, double u, double f[4]) {
   f[3] = -A * w * w * w * c;
 }
 
+// f += A sin(2πku), all four entries.
+void add_sine(double A, double k, double u, double f[4]) {
+  double s[4];
+  sine(A, k, u, s);
+  for (int i = 0; i < 4; ++i)
+    f[i] += s[i];
+}
+
+// sin²(πku) = (1 - cos 2πku) / 2 and its first three u-derivatives: a smooth envelope that
+// is 0 at every whole cycle and 1 half-way.
+void burst_envelope(double k, double u, double h[4]) {
+  const double w = kTwoPi * k;
+  const double s = std::sin(w * u), c = std::cos(w * u);
+  h[0] = 0.5 - 0.5 * c;
+  h[1] = 0.5 * w * s;
+  h[2] = 0.5 * w * w * c;
+  h[3] = -0.5 * w * w * w * s;
+}
+
+// f = g h up to the third derivative (Leibniz rule).
+void product(const double g[4], const double h[4], double f[4]) {
+  f[0] = g[0] * h[0];
+  f[1] = g[1] * h[0] + g[0] * h[1];
+  f[2] = g[2] * h[0] + 2 * g[1] * h[1] + g[0] * h[2];
+  f[3] = g[3] * h[0] + 3 * g[2] * h[1] + 3 * g[1] * h[2] + g[0] * h[3];
+}
+
 // Chain rule: time derivatives of f(u(t)) up to second order.
 void to_time(const double f[4], double du, double ddu, double out[3]) {
   out[0] = f[0];
@@ -51,6 +78,13 @@ Trajectory::Trajectory(const TrajectoryParams& params)
   k_bounce_ = cycles_per_loop(L, params.bounce_wavelength);
   k_pitch_ = cycles_per_loop(L, params.pitch_wavelength);
   k_roll_ = cycles_per_loop(L, params.roll_wavelength);
+  if (!(params.yaw_wavelength > 0) || !(params.shake_wavelength > 0) ||
+      params.yaw_burst_wavelength < 0)
+    throw std::invalid_argument("Trajectory: yaw and shake wavelengths must be positive");
+  k_yaw_ = cycles_per_loop(L, params.yaw_wavelength);
+  k_yaw_burst_ =
+      params.yaw_burst_wavelength > 0 ? cycles_per_loop(L, params.yaw_burst_wavelength) : 0;
+  k_shake_ = cycles_per_loop(L, params.shake_wavelength);
   T_scene_world_ = core::SE3(core::SO3(), Eigen::Vector3d(0, 0, params.height));
 }
 
@@ -98,6 +132,34 @@ void Trajectory::channels(double u, Channels& c) const {
   c.yaw[1] = N / D;
   c.yaw[2] = (dN * D - N * dD) / (D * D);
   c.yaw[3] = 0;  // not needed: angular acceleration uses yaw up to second order
+  add_swing_and_shake(u, c);
+}
+
+// Only touches the channels when an amplitude is set, so presets without a swing or shake
+// keep bit-identical poses.
+void Trajectory::add_swing_and_shake(double u, Channels& c) const {
+  if (params_.yaw_amplitude_deg != 0) {
+    double swing[4];
+    sine(params_.yaw_amplitude_deg * kDeg, k_yaw_, u, swing);
+    if (k_yaw_burst_ > 0) {
+      double envelope[4], g[4] = {swing[0], swing[1], swing[2], swing[3]};
+      burst_envelope(k_yaw_burst_, u, envelope);
+      product(g, envelope, swing);
+    }
+    for (int i = 0; i < 4; ++i)
+      c.yaw[i] += swing[i];
+  }
+  if (params_.shake_amplitude_deg != 0) {
+    // A walker's rig sways sideways once per stride, nods once per step, and the hand
+    // adds a faster tremor; the weights are only chosen to look like one.
+    const double A = params_.shake_amplitude_deg * kDeg, k = k_shake_;
+    add_sine(A, k, u, c.roll);
+    add_sine(0.3 * A, 3 * k, u, c.roll);
+    add_sine(A, 2 * k, u, c.pitch);
+    add_sine(0.25 * A, 5 * k, u, c.pitch);
+    add_sine(0.6 * A, k, u, c.yaw);
+    add_sine(0.3 * A, 4 * k, u, c.yaw);
+  }
 }
 
 TrajectoryState Trajectory::state(double t) const {

@@ -5,8 +5,9 @@
 // ramps up smoothly (quintic, so acceleration and jerk are continuous) over
 // `ramp_duration` to the cruise speed, which is kept to the end. The path parameter u
 // (loops travelled) drives everything: position on the road curve, height undulation,
-// pitch/roll oscillations, yaw = road heading. Functions of u are constant while static,
-// and pitch = roll = 0 at u = 0, so the first pose is level.
+// pitch/roll oscillations, yaw = road heading plus an optional yaw swing and gait shake.
+// Every oscillation has a whole number of cycles per loop (the loop closes) and is a sum
+// of sines of u, so it is 0 at u = 0: the first pose is level and faces along the road.
 //
 // Frames: the scene frame S is the campus mesh's frame (road on z = 0). The world frame W
 // (DESIGN.md §4: gravity aligned, origin at the first IMU pose) is S shifted down by the
@@ -38,6 +39,19 @@ struct TrajectoryParams {
   double pitch_wavelength = 9.0;  // m
   double roll_amplitude_deg = 2.5;
   double roll_wavelength = 13.0;  // m
+  // Yaw swing about the road heading (a hand-held rig panned left and right), 0 = none:
+  // A sin(2πk u) with k cycles per loop nearest to loop length / wavelength. With a burst
+  // wavelength the swing is modulated by sin²(π k_b u), so the pans come in bursts, one per
+  // burst wavelength, with calm walking between them. Peak yaw rate ≈ 2π A v / wavelength.
+  double yaw_amplitude_deg = 0;
+  double yaw_wavelength = 4.0;         // m of path per swing period
+  double yaw_burst_wavelength = 0;     // m of path per burst; 0 = a steady swing
+  // Gait shake (a hand carried by a walker), 0 = none: roll sways at the stride
+  // (k = loop length / shake wavelength cycles per loop), pitch nods at the step (2k), and
+  // all three axes jitter at higher harmonics; `shake_amplitude_deg` is the amplitude of
+  // each axis' main sine.
+  double shake_amplitude_deg = 0;
+  double shake_wavelength = 1.4;  // m of path per stride (two steps)
 };
 
 // The state of the IMU frame I at one time, in the world frame W.
@@ -70,12 +84,14 @@ class Trajectory {
  private:
   struct Channels;  // scalar functions of u and their u-derivatives
   void channels(double u, Channels& c) const;
+  void add_swing_and_shake(double u, Channels& c) const;
 
   TrajectoryParams params_;
   LoopCurve curve_;
   double speed_ = 0;                    // m/s
   double k_height_ = 0, k_bounce_ = 0;  // cycles per loop (integers: the loop closes)
   double k_pitch_ = 0, k_roll_ = 0;
+  double k_yaw_ = 0, k_yaw_burst_ = 0, k_shake_ = 0;
   core::SE3 T_scene_world_;
 };
 
