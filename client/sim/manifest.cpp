@@ -28,11 +28,11 @@ json pose(const core::SE3& T) {
           {"rotation_wxyz", json::array({q[0], q[1], q[2], q[3]})}};
 }
 
-json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
+json road_trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
   json w = json::array();
   for (const auto& v : p.waypoints)
     w.push_back(json::array({v.x(), v.y()}));
-  json out = {{"waypoints_m", w},
+  return {{"waypoints_m", w},
           {"harmonics", traj.curve().harmonics()},
           {"loops", p.loops},
           {"nominal_duration_s", p.nominal_duration},
@@ -50,7 +50,12 @@ json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
           {"loop_length_m", traj.loop_length()},
           {"cruise_speed_mps", traj.cruise_speed()},
           {"T_scene_world", pose(traj.T_scene_world())}};
-  // Written only when set, so the presets without them keep their manifests.
+}
+
+// The hand-held motion channels are written only when set, so the presets without them
+// keep their manifests.
+json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
+  json out = road_trajectory_json(p, traj);
   if (p.yaw_amplitude_deg != 0) {
     out["yaw_amplitude_deg"] = p.yaw_amplitude_deg;
     out["yaw_wavelength_m"] = p.yaw_wavelength;

@@ -186,8 +186,8 @@ SimPreset handheld() {
   p.trajectory.nominal_duration = p.duration_s;
   p.trajectory.height = 1.3;  // carried at chest height
   p.trajectory.height_amplitude = 0.05;
-  p.trajectory.bounce_amplitude = 0.015;  // ~2.5 m/s² at the step frequency
-  p.trajectory.bounce_wavelength = 0.7;   // one step
+  p.trajectory.bounce_amplitude = 0.015;   // ~2.5 m/s² at the step frequency
+  p.trajectory.bounce_wavelength = 0.7;    // one step
   p.trajectory.pitch_amplitude_deg = 3.0;  // the hand tilts the rig slowly
   p.trajectory.pitch_wavelength = 6.0;
   p.trajectory.roll_amplitude_deg = 2.0;
@@ -202,7 +202,7 @@ SimPreset handheld() {
 
 // A ~524 m elliptic ring road (100 m × 65 m half axes, tightest bend 42 m radius) driven
 // fast (~12 m/s, 43 km/h): twice around in 93 s. long_drive's loop has a 14 m bend, which
-// at 12 m/s would mean 10 m/s² sideways; here the lateral acceleration stays ~3.5 m/s².
+// at 12 m/s would mean 10 m/s² sideways; here the acceleration stays under 3.7 m/s².
 // A longer speed ramp (a car takes ~6 s to reach 43 km/h) and a stiff car body.
 SimPreset drive_fast() {
   SimPreset p = long_drive();

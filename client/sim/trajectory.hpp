@@ -44,8 +44,8 @@ struct TrajectoryParams {
   // wavelength the swing is modulated by sin²(π k_b u), so the pans come in bursts, one per
   // burst wavelength, with calm walking between them. Peak yaw rate ≈ 2π A v / wavelength.
   double yaw_amplitude_deg = 0;
-  double yaw_wavelength = 4.0;         // m of path per swing period
-  double yaw_burst_wavelength = 0;     // m of path per burst; 0 = a steady swing
+  double yaw_wavelength = 4.0;      // m of path per swing period
+  double yaw_burst_wavelength = 0;  // m of path per burst; 0 = a steady swing
   // Gait shake (a hand carried by a walker), 0 = none: roll sways at the stride
   // (k = loop length / shake wavelength cycles per loop), pitch nods at the step (2k), and
   // all three axes jitter at higher harmonics; `shake_amplitude_deg` is the amplitude of

@@ -83,7 +83,7 @@ TEST(MotionChannels, ABurstWavelengthGroupsThePansWithCalmBetween) {
     largest = std::max(largest, window);
     smallest_window = std::min(smallest_window, window);
   }
-  EXPECT_GT(largest, 25 * kDeg);          // full pans inside a burst ...
+  EXPECT_GT(largest, 25 * kDeg);         // full pans inside a burst ...
   EXPECT_LT(smallest_window, 3 * kDeg);  // ... and nearly none between bursts
 }
 
@@ -130,9 +130,9 @@ TEST(DriveFastPreset, CruisesAt12MetresPerSecondWithACarsAccelerations) {
     min_speed = std::min(min_speed, s.velocity.norm());
     max_speed = std::max(max_speed, s.velocity.norm());
   }
-  EXPECT_GT(min_speed, 10.0);  // the curve's arc length is not uniform in u
-  EXPECT_LT(max_speed, 14.0);
-  EXPECT_LT(peak_accel, 0.6 * 9.80665);  // a car on a campus road, not a race car
+  EXPECT_GT(min_speed, 11.5);  // measured 11.94–12.10: arc length is not uniform in u
+  EXPECT_LT(max_speed, 12.5);
+  EXPECT_LT(peak_accel, 4.5);  // m/s² (3.7 measured): a car on a ring road, not a race car
 }
 
 TEST(MotionPresets, LoopsCloseAfterWholeLaps) {
