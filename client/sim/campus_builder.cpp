@@ -260,6 +260,14 @@ void add_roadside_buildings(Scene& scene, Placer& placer, Rng& rng, const Palett
   }
 }
 
+// Shears every vertex along z by the ground plane: a plane maps to a plane, so the faces
+// stay flat and joined, and vertical faces stay vertical.
+void tilt(Scene& scene, const Eigen::Vector2d& slope) {
+  if (slope.isZero()) return;  // the level campus, bit for bit
+  for (Eigen::Vector3f& v : scene.vertices)
+    v.z() += static_cast<float>(slope.x() * v.x() + slope.y() * v.y());
+}
+
 }  // namespace
 }  // namespace campus
 
@@ -269,7 +277,13 @@ Scene build_campus(const CampusLayout& layout) {
   if (layout.building_setback < 0 || layout.extent_margin < 0) {
     throw std::invalid_argument("building_setback and extent_margin must be >= 0");
   }
-  if (layout.facade_street.bay_m > 0) return build_facade_street(layout);
+  if (!(layout.ground_slope.cwiseAbs().maxCoeff() <= 0.15))
+    throw std::invalid_argument("ground_slope must be within [-0.15, 0.15] per axis");
+  if (layout.facade_street.bay_m > 0) {
+    Scene street = build_facade_street(layout);
+    tilt(street, layout.ground_slope);
+    return street;
+  }
   const RoadCenterline road(layout.road_centerline);
   Scene scene;
   scene.layout = layout;
@@ -303,6 +317,7 @@ Scene build_campus(const CampusLayout& layout) {
   add_roadside_clutter(scene, placer, rng, pal);
   add_roadside_trees(scene, placer, rng, pal);
   scatter_open_areas(scene, placer, rng, pal, lo, hi);
+  tilt(scene, layout.ground_slope);
   return scene;
 }
 

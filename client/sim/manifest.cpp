@@ -52,8 +52,8 @@ json road_trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
           {"T_scene_world", pose(traj.T_scene_world())}};
 }
 
-// The hand-held motion channels are written only when set, so the presets without them
-// keep their manifests.
+// The hand-held motion channels and the ground slope are written only when set, so the
+// presets without them keep their manifests.
 json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
   json out = road_trajectory_json(p, traj);
   if (p.yaw_amplitude_deg != 0) {
@@ -61,6 +61,8 @@ json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
     out["yaw_wavelength_m"] = p.yaw_wavelength;
     out["yaw_burst_wavelength_m"] = p.yaw_burst_wavelength;
   }
+  if (!p.ground_slope.isZero())
+    out["ground_slope"] = json::array({p.ground_slope.x(), p.ground_slope.y()});
   if (p.shake_amplitude_deg != 0) {
     out["shake_amplitude_deg"] = p.shake_amplitude_deg;
     out["shake_wavelength_m"] = p.shake_wavelength;

@@ -197,6 +197,8 @@ SimPreset handheld() {
   p.trajectory.yaw_amplitude_deg = 40.0;
   p.trajectory.yaw_wavelength = 2.6;  // ~1.9 s per pan at 1.4 m/s
   p.trajectory.yaw_burst_wavelength = 30.0;
+  // The campus on a hillside: 3 % along x, 1 % along y, ~2 m of climb around the loop.
+  p.trajectory.ground_slope = Eigen::Vector2d(0.03, 0.01);
   return p;
 }
 
@@ -235,6 +237,7 @@ CampusLayout preset_layout(const SimPreset& preset, const Trajectory& trajectory
   CampusLayout layout = preset.layout;
   // The road is the trajectory's own curve, so the path never crosses buildings.
   layout.road_centerline = trajectory.curve().sample(preset.road_sample_spacing_m);
+  layout.ground_slope = preset.trajectory.ground_slope;  // one plane for the scene and path
   layout.corridors.clear();
   for (CorridorSpec c : preset.corridors) {
     c.start = trajectory.curve().from_waypoint_frame(c.start);

@@ -70,9 +70,15 @@ struct CampusLayout {
   // Corridors along the road (the road passes through them); objects keep off them.
   std::vector<CorridorSpec> corridors;
   FacadeStreetSpec facade_street;  // bay_m > 0: identical facades instead of the campus
+  // A sloped campus: the whole scene is sheared by z += slope · (x, y), so the ground is the
+  // plane through the origin (the road's first point) with this gradient (dz/dx, dz/dy);
+  // walls stay vertical, roofs and road follow the ground. Zero: the level campus, built
+  // exactly as without it. |slope| <= 0.15 per axis.
+  Eigen::Vector2d ground_slope = Eigen::Vector2d::Zero();
 };
 
-// The ground plane is z = 0; the road surface lies this far above it (no z-fighting).
+// The ground plane is z = 0 (z = ground_slope · (x, y) when sloped); the road surface lies
+// this far above it (no z-fighting).
 inline constexpr float kRoadSurfaceHeight = 0.02f;  // metres
 
 struct Scene {

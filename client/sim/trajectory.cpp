@@ -85,6 +85,8 @@ Trajectory::Trajectory(const TrajectoryParams& params)
   k_yaw_burst_ =
       params.yaw_burst_wavelength > 0 ? cycles_per_loop(L, params.yaw_burst_wavelength) : 0;
   k_shake_ = cycles_per_loop(L, params.shake_wavelength);
+  if (!(params.ground_slope.cwiseAbs().maxCoeff() <= 0.15))
+    throw std::invalid_argument("Trajectory: ground_slope must be within [-0.15, 0.15]");
   T_scene_world_ = core::SE3(core::SO3(), Eigen::Vector3d(0, 0, params.height));
 }
 
@@ -121,6 +123,10 @@ void Trajectory::channels(double u, Channels& c) const {
   for (int k = 0; k < 4; ++k)
     c.z[k] = h[k] + b[k];
   c.z[0] += params_.height;
+  if (!params_.ground_slope.isZero()) {  // linear in (x, y): so are its derivatives
+    for (int k = 0; k < 4; ++k)
+      c.z[k] += params_.ground_slope.x() * c.x[k] + params_.ground_slope.y() * c.y[k];
+  }
   sine(params_.pitch_amplitude_deg * kDeg, k_pitch_, u, c.pitch);
   sine(params_.roll_amplitude_deg * kDeg, k_roll_, u, c.roll);
   // Yaw follows the road heading atan2(y', x'); its u-derivatives from the curve's.

@@ -9,7 +9,8 @@
 // Every oscillation has a whole number of cycles per loop (the loop closes) and is a sum
 // of sines of u, so it is 0 at u = 0: the first pose is level and faces along the road.
 //
-// Frames: the scene frame S is the campus mesh's frame (road on z = 0). The world frame W
+// Frames: the scene frame S is the campus mesh's frame (road on z = 0, or on the sloped
+// ground plane through the origin). The world frame W
 // (DESIGN.md §4: gravity aligned, origin at the first IMU pose) is S shifted down by the
 // IMU height: T_W_S = (I, (0, 0, -height)). The first pose T_W_I(0) is the identity.
 #pragma once
@@ -52,6 +53,10 @@ struct TrajectoryParams {
   // each axis' main sine.
   double shake_amplitude_deg = 0;
   double shake_wavelength = 1.4;  // m of path per stride (two steps)
+  // Sloped ground (CampusLayout::ground_slope, the same plane in the curve's frame, which
+  // is the scene frame): the height follows z += slope · (x, y), the attitude does not (a
+  // walker stays upright). Zero = level; |slope| <= 0.15 per axis.
+  Eigen::Vector2d ground_slope = Eigen::Vector2d::Zero();
 };
 
 // The state of the IMU frame I at one time, in the world frame W.

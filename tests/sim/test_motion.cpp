@@ -7,6 +7,8 @@
 
 #include "sim/imu_model.hpp"
 #include "sim/presets.hpp"
+#include "sim/ray_caster.hpp"
+#include "sim/scene.hpp"
 #include "sim/trajectory.hpp"
 
 namespace rmgs::sim {
@@ -155,6 +157,52 @@ TEST(MotionPresets, AreListedAfterTheOriginalFive) {
   EXPECT_EQ(names[6], "drive_fast");
   for (const auto& name : names)
     EXPECT_EQ(make_preset(name).name, name);
+}
+
+// The height of the surface straight below the IMU at time t (scene frame), m.
+double surface_below(const RayCaster& caster, const Trajectory& traj, double t) {
+  const Eigen::Vector3d p = traj.pose_scene(t).translation();
+  const Hit hit = caster.cast(Ray{p.cast<float>(), -Eigen::Vector3f::UnitZ(), 10.0f});
+  return hit.valid ? hit.point.z() : -1e9;
+}
+
+TEST(SlopedGround, TheSceneAndThePathFollowOnePlane) {
+  SimPreset p = make_preset("handheld");
+  const Eigen::Vector2d slope = p.trajectory.ground_slope;
+  ASSERT_GT(slope.norm(), 0.02);
+  const Trajectory sloped(p.trajectory);
+  const Scene hill = build_campus(preset_layout(p, sloped));
+  p.trajectory.ground_slope.setZero();
+  const Trajectory level(p.trajectory);
+  const Scene flat = build_campus(preset_layout(p, level));
+  ASSERT_EQ(hill.vertices.size(), flat.vertices.size());  // the same campus, sheared
+  const RayCaster on_hill(hill), on_flat(flat);
+  double lowest = 1e9, highest = -1e9;
+  for (double t = 0; t <= p.duration_s; t += 1.0) {
+    const Eigen::Vector3d a = sloped.pose_scene(t).translation();
+    const Eigen::Vector3d b = level.pose_scene(t).translation();
+    const double ground = slope.dot(a.head<2>());
+    EXPECT_LT((a.head<2>() - b.head<2>()).norm(), 1e-12) << t;  // same plan view
+    EXPECT_NEAR(a.z() - b.z(), ground, 1e-9) << t;
+    // The road lies on the plane, and the rig as high above it as on the level campus.
+    EXPECT_NEAR(surface_below(on_hill, sloped, t), ground + kRoadSurfaceHeight, 2e-3) << t;
+    EXPECT_NEAR(surface_below(on_flat, level, t), kRoadSurfaceHeight, 2e-3) << t;
+    lowest = std::min(lowest, a.z());
+    highest = std::max(highest, a.z());
+  }
+  EXPECT_GT(highest - lowest, 1.5);  // a climb the filter has to track
+  // The world frame still starts at the first pose.
+  EXPECT_LT(sloped.pose_world(0).translation().norm(), 1e-12);
+}
+
+TEST(SlopedGround, RejectsASlopeNoRoadHas) {
+  TrajectoryParams t = make_preset("small_loop").trajectory;
+  t.ground_slope = Eigen::Vector2d(0.2, 0);
+  EXPECT_THROW(Trajectory{t}, std::invalid_argument);
+  CampusLayout layout = make_preset("small_loop").layout;
+  layout.road_centerline = {{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+  layout.ground_slope = Eigen::Vector2d(0, -0.3);
+  EXPECT_THROW(build_campus(layout), std::invalid_argument);
 }
 
 }  // namespace
