@@ -10,9 +10,9 @@
 // of sines of u, so it is 0 at u = 0: the first pose is level and faces along the road.
 //
 // Frames: the scene frame S is the campus mesh's frame (road on z = 0, or on the sloped
-// ground plane through the origin). The world frame W
-// (DESIGN.md §4: gravity aligned, origin at the first IMU pose) is S shifted down by the
-// IMU height: T_W_S = (I, (0, 0, -height)). The first pose T_W_I(0) is the identity.
+// ground plane through the origin). The world frame W (DESIGN.md §4: gravity aligned,
+// origin at the first IMU pose) is S shifted down by the IMU height:
+// T_W_S = (I, (0, 0, -height)). The first pose T_W_I(0) is the identity.
 #pragma once
 
 #include <Eigen/Core>
