@@ -28,7 +28,7 @@ json pose(const core::SE3& T) {
           {"rotation_wxyz", json::array({q[0], q[1], q[2], q[3]})}};
 }
 
-json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
+json road_trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
   json w = json::array();
   for (const auto& v : p.waypoints)
     w.push_back(json::array({v.x(), v.y()}));
@@ -50,6 +50,24 @@ json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
           {"loop_length_m", traj.loop_length()},
           {"cruise_speed_mps", traj.cruise_speed()},
           {"T_scene_world", pose(traj.T_scene_world())}};
+}
+
+// The hand-held motion channels and the ground slope are written only when set, so the
+// presets without them keep their manifests.
+json trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
+  json out = road_trajectory_json(p, traj);
+  if (p.yaw_amplitude_deg != 0) {
+    out["yaw_amplitude_deg"] = p.yaw_amplitude_deg;
+    out["yaw_wavelength_m"] = p.yaw_wavelength;
+    out["yaw_burst_wavelength_m"] = p.yaw_burst_wavelength;
+  }
+  if (!p.ground_slope.isZero())
+    out["ground_slope"] = json::array({p.ground_slope.x(), p.ground_slope.y()});
+  if (p.shake_amplitude_deg != 0) {
+    out["shake_amplitude_deg"] = p.shake_amplitude_deg;
+    out["shake_wavelength_m"] = p.shake_wavelength;
+  }
+  return out;
 }
 
 json imu_json(const ImuParams& p) {
