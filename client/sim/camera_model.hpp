@@ -1,5 +1,7 @@
 // The simulated camera: renders the scene at each image time from the camera pose, applies
 // a slow exposure drift (which the VIO's exposure estimation must absorb), and encodes JPEG.
+// With CameraEffects (camera_effects.hpp) it is a rolling-shutter camera with motion blur,
+// auto-exposure, vignetting and an over-exposed sky; all zero, it is exactly the ideal one.
 #pragma once
 
 #include <cstdint>
@@ -8,6 +10,7 @@
 #include "core/se3.hpp"
 #include "sensors/sensor_config.hpp"
 #include "sensors/types.hpp"
+#include "sim/camera_effects.hpp"
 #include "sim/camera_renderer.hpp"
 #include "sim/trajectory.hpp"
 
@@ -23,11 +26,13 @@ struct CameraParams {
   double exposure_period_s = 23.0;
   int held_out_every = 8;  // image i is held out when (i + 1) % held_out_every == 0
   ShadingParams shading;   // sun, ambient, sky (exposure is overridden per image)
+  CameraEffects effects;   // a real camera's effects (issue 19); all 0: the ideal camera
 };
 
 class CameraModel {
  public:
   // caster: the scene; must outlive the model. T_imu_camera maps camera (OpenCV) to IMU.
+  // Throws core::InputError on out-of-range effects (validate_camera_effects).
   CameraModel(const RayCaster& caster, const CameraParams& params, const core::SE3& T_imu_camera);
   ~CameraModel();
 
@@ -37,16 +42,36 @@ class CameraModel {
     return params_.held_out_every > 0 && (index + 1) % params_.held_out_every == 0;
   }
 
-  // Image `index`: stamp = start_stamp + index · period; JPEG bytes.
+  // Image `index`: stamp = start_stamp + index · period; JPEG bytes. The stamp is the
+  // exposure instant of the first row (its mid-exposure with motion blur); with a rolling
+  // shutter row r is exposed readout · r / height later. Captures in index order: the
+  // auto-exposure carries its gain from one image to the next.
   sensors::CameraImage capture(const Trajectory& trajectory, sensors::TimeNs start_stamp,
-                               std::int64_t index) const;
+                               std::int64_t index);
+  // The RGB8 image (CV_8UC3, R first) at trajectory time t before JPEG, with the effects.
+  cv::Mat develop(const Trajectory& trajectory, double t);
+
+  // The auto-exposure gain of the last image developed, dB (0 without auto-exposure).
+  double gain_db() const { return auto_exposure_.gain_db(); }
+  // Motion blur's sub-exposures of the last image developed (1: a sharp one).
+  int sub_exposures() const { return sub_exposures_; }
+  int jpeg_quality() const;  // the quality the images are encoded with
 
   const CameraParams& params() const { return params_; }
 
  private:
+  // The camera's pose for every row at time t (one pose under a global shutter).
+  std::vector<core::SE3> row_poses(const Trajectory& trajectory, double t) const;
+  // Image motion over the exposure at t, pixels: rotation plus translation against a
+  // scene 2 m away (the nearest objects the camera passes).
+  double blur_px(const Trajectory& trajectory, double t) const;
+
   CameraParams params_;
   core::SE3 T_imu_camera_;
   std::unique_ptr<CameraRenderer> renderer_;
+  cv::Mat vignetting_;  // CV_32FC3 factors; empty without vignetting
+  AutoExposure auto_exposure_;
+  int sub_exposures_ = 1;
 };
 
 }  // namespace rmgs::sim

@@ -49,6 +49,12 @@ const std::array<std::uint8_t, kToneSize>& tone_table() {
   return table;
 }
 
+// Clips linear radiance to [0, 1] and encodes it to 8 bit.
+std::uint8_t tone_byte(float L) {
+  const float v = std::min(1.0f, std::max(0.0f, L));
+  return tone_table()[static_cast<int>(v * (kToneSize - 1) + 0.5f)];
+}
+
 Vector3f sky(const Vector3f& d, float brightness) {
   const Vector3f horizon(0.78f, 0.85f, 0.95f), zenith(0.22f, 0.42f, 0.85f);
   if (d.z() < 0) return horizon * (0.85f * brightness);  // below the horizon, past the ground
@@ -57,6 +63,11 @@ Vector3f sky(const Vector3f& d, float brightness) {
 }
 
 }  // namespace
+
+CameraRenderer::RowPose CameraRenderer::row_pose(const core::SE3& T_world_camera) {
+  return {T_world_camera.rotation().matrix().cast<float>(),
+          T_world_camera.translation().cast<float>()};
+}
 
 CameraRenderer::CameraRenderer(const RayCaster& caster, const sensors::CameraIntrinsics& intrinsics,
                                int supersample)
@@ -127,15 +138,49 @@ cv::Mat CameraRenderer::render(const core::SE3& T_world_camera,
 
 cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingParams& shading,
                                cv::Mat* depth) const {
+  cv::Mat image;
+  trace({row_pose(T_world_camera)}, shading, &image, nullptr, depth);
+  return image;
+}
+
+cv::Mat CameraRenderer::render_linear(const std::vector<core::SE3>& T_world_camera_rows,
+                                      const ShadingParams& shading) const {
+  if (T_world_camera_rows.size() != 1 && T_world_camera_rows.size() != K_.height)
+    throw std::invalid_argument("CameraRenderer: give one pose or one per image row");
+  std::vector<RowPose> rows;
+  rows.reserve(T_world_camera_rows.size());
+  for (const core::SE3& T : T_world_camera_rows)
+    rows.push_back(row_pose(T));
+  cv::Mat linear;
+  trace(rows, shading, nullptr, &linear, nullptr);
+  return linear;
+}
+
+cv::Mat CameraRenderer::tone_map(const cv::Mat& linear) {
+  CV_Assert(linear.type() == CV_32FC3);
+  cv::Mat image(linear.rows, linear.cols, CV_8UC3);
+  for (int row = 0; row < linear.rows; ++row) {
+    const cv::Vec3f* in = linear.ptr<cv::Vec3f>(row);
+    cv::Vec3b* out = image.ptr<cv::Vec3b>(row);
+    for (int col = 0; col < linear.cols; ++col)
+      for (int ch = 0; ch < 3; ++ch)
+        out[col][ch] = tone_byte(in[col][ch]);
+  }
+  return image;
+}
+
+void CameraRenderer::trace(const std::vector<RowPose>& row_poses, const ShadingParams& shading,
+                           cv::Mat* image, cv::Mat* linear, cv::Mat* depth) const {
   const int W = static_cast<int>(K_.width), H = static_cast<int>(K_.height);
   const int s = supersample_, ns = s * s;
-  cv::Mat image(H, W, CV_8UC3);
+  if (image) image->create(H, W, CV_8UC3);
+  if (linear) linear->create(H, W, CV_32FC3);
   if (depth) depth->create(H, W, CV_32FC1);
-  const Eigen::Matrix3f R = T_world_camera.rotation().matrix().cast<float>();
-  const Vector3f origin = T_world_camera.translation().cast<float>();
+  const auto pose_of = [&](int row) -> const RowPose& {
+    return row_poses[row_poses.size() == 1 ? 0 : static_cast<std::size_t>(row)];
+  };
   const Vector3f sun = shading.sun_direction.normalized();
   const float pixel_angle = 1.0f / (static_cast<float>(std::sqrt(K_.fx * K_.fy)) * s);
-  const auto& tone = tone_table();
   const bool centre_depth = depth && s > 1;  // sub-samples miss the centre: cast it too
 
   // Bands of 4 rows, traced as 4 x 4 pixel tiles: each 16-ray packet is spatially
@@ -156,10 +201,11 @@ cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingPar
           const int r0 = band * kTile, r1 = std::min(H, r0 + kTile);
           rays.clear();
           pixels.clear();
-          auto push = [&](const Vector3f& cam) {
+          auto push = [&](const Vector3f& cam, int row) {
+            const RowPose& pose = pose_of(row);
             Ray ray;
-            ray.origin = origin;
-            ray.direction = cam.squaredNorm() > 0 ? Vector3f(R * cam) : Vector3f::UnitZ();
+            ray.origin = pose.origin;
+            ray.direction = cam.squaredNorm() > 0 ? Vector3f(pose.R * cam) : Vector3f::UnitZ();
             ray.max_range = cam.squaredNorm() > 0 ? 1e30f : -1.0f;  // inactive where undefined
             rays.push_back(ray);
           };
@@ -169,14 +215,14 @@ cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingPar
                 const std::size_t i = static_cast<std::size_t>(row) * W + col;
                 pixels.emplace_back(col, row);
                 for (int k = 0; k < ns; ++k)
-                  push(s > 1 ? sub_rays_[i * ns + k] : pixel_rays_[i]);
+                  push(s > 1 ? sub_rays_[i * ns + k] : pixel_rays_[i], row);
               }
             }
           }
           const std::size_t n_shade = rays.size();
           if (centre_depth) {
             for (const auto& px : pixels)
-              push(pixel_rays_[static_cast<std::size_t>(px.y()) * W + px.x()]);
+              push(pixel_rays_[static_cast<std::size_t>(px.y()) * W + px.x()], px.y());
           }
           hits.resize(rays.size());
           caster_.cast(rays.data(), rays.size(), hits.data(), true);
@@ -224,10 +270,11 @@ cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingPar
             }
             const Vector3f L = sum * (shading.exposure / static_cast<float>(ns));
             const int col = pixels[g].x(), row = pixels[g].y();
-            cv::Vec3b& out = image.at<cv::Vec3b>(row, col);
-            for (int ch = 0; ch < 3; ++ch) {
-              const float v = std::min(1.0f, std::max(0.0f, L[ch]));
-              out[ch] = tone[static_cast<int>(v * (kToneSize - 1) + 0.5f)];
+            if (linear) linear->at<cv::Vec3f>(row, col) = cv::Vec3f(L[0], L[1], L[2]);
+            if (image) {
+              cv::Vec3b& out = image->at<cv::Vec3b>(row, col);
+              for (int ch = 0; ch < 3; ++ch)
+                out[ch] = tone_byte(L[ch]);
             }
             if (depth) {
               const std::size_t k = centre_depth ? n_shade + g : g;
@@ -237,7 +284,6 @@ cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingPar
           }
         }
       });
-  return image;
 }
 
 }  // namespace rmgs::sim

@@ -36,6 +36,14 @@ class CameraRenderer {
   // pixel centre ray to *depth (CV_32FC1) when depth is not null.
   cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading,
                  cv::Mat* depth) const;
+  // Linear radiance (CV_32FC3, R first; exposure applied, not clipped) with row r seen from
+  // T_world_camera_rows[r]: a rolling shutter's rows, each from the pose at its own time.
+  // One pose: every row from it. tone_map(render_linear({T}, shading)) == render(T, shading),
+  // byte for byte. Throws std::invalid_argument unless 1 or height poses are given.
+  cv::Mat render_linear(const std::vector<core::SE3>& T_world_camera_rows,
+                        const ShadingParams& shading) const;
+  // The renderer's tone curve: clip linear radiance (CV_32FC3) to [0, 1], sRGB-encode to 8 bit.
+  static cv::Mat tone_map(const cv::Mat& linear);
 
   // Pixel coordinates of a camera-frame point under the distortion model; false if behind.
   // Pixel centres are at integer coordinates (cv::projectPoints convention).
@@ -52,6 +60,16 @@ class CameraRenderer {
   int supersample() const { return supersample_; }
 
  private:
+  struct RowPose {
+    Eigen::Matrix3f R;  // camera to world
+    Eigen::Vector3f origin;
+  };
+  static RowPose row_pose(const core::SE3& T_world_camera);
+  // Traces every pixel; writes the 8-bit image, the linear radiance and the depth where the
+  // pointer is not null. rows: one pose, or one per image row.
+  void trace(const std::vector<RowPose>& rows, const ShadingParams& shading, cv::Mat* image,
+             cv::Mat* linear, cv::Mat* depth) const;
+
   const RayCaster& caster_;
   sensors::CameraIntrinsics K_;
   int supersample_ = 1;

@@ -84,11 +84,13 @@ sensors::SensorConfig make_sensor_config(const SimPreset& preset, bool camera) {
   c.accel_unit = accel_unit(preset);
   c.lidar_time_offset_ns = 0;  // one clock for all simulated sensors
   c.camera_time_offset_ns = 0;
+  c.camera_rolling_shutter_readout_ns = std::llround(preset.camera.effects.rolling_shutter_readout_ms * 1e6);
   c.lidar_blind_range_m = 0.8;  // FAST-LIVO2 Avia: blind 0.8 m
   return c;
 }
 
 SimPreset apply_overrides(SimPreset preset, const GeneratorOptions& options) {
+  preset.camera.effects = options.realism.camera;  // validated by CameraModel
   if (options.seed) {
     preset.seed = *options.seed;
     preset.layout.seed = *options.seed;

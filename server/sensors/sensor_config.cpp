@@ -99,6 +99,9 @@ SensorConfig parse_sensor_config(const core::ConfigNode& root) {
         K.distortion[i] = d[i];
     }
   }
+  // A readout beyond a second is no camera's: treat it as a typo (or a µs / ns mix-up).
+  c.camera_rolling_shutter_readout_ns =
+      cam.get_in_range<std::int64_t>("rolling_shutter_readout_ns", 0, 0, 1'000'000'000);
   cam.check_no_unknown_keys();
 
   const core::ConfigNode ext = root.child("extrinsics");
@@ -160,6 +163,10 @@ std::string sensor_config_to_yaml(const SensorConfig& c) {
     for (double d : K.distortion)
       e << num(d);
     e << YAML::EndSeq;
+    // Only a rolling shutter writes the key: a global-shutter rig's file is as before.
+    if (c.camera_rolling_shutter_readout_ns != 0)
+      e << YAML::Key << "rolling_shutter_readout_ns" << YAML::Value
+        << c.camera_rolling_shutter_readout_ns;
   }
   e << YAML::EndMap;
   e << YAML::Key << "extrinsics" << YAML::Value << YAML::BeginMap;

@@ -43,6 +43,10 @@ struct SensorConfig {
   AccelUnit accel_unit = AccelUnit::kUnknown;
   core::TimeNs lidar_time_offset_ns = 0;  // added to LiDAR stamps to reach the IMU clock
   core::TimeNs camera_time_offset_ns = 0;
+  // Rolling shutter: the camera's readout time, first row to last, ns (YAML
+  // camera.rolling_shutter_readout_ns): row r of H is exposed at stamp + r · readout / H, the
+  // stamp being the first row's time. 0: a global shutter (the key is then not written).
+  core::TimeNs camera_rolling_shutter_readout_ns = 0;
   double lidar_blind_range_m = 0.8;  // FAST-LIVO2 Avia: blind 0.8 m
 };
 

@@ -106,6 +106,7 @@ std::vector<RigKey> rig_keys() {
          return double(c.accel_unit == sensors::AccelUnit::kMetersPerSecond2);
        }},
       FIELD("time_offsets.camera_ns", 2000, camera_time_offset_ns),
+      FIELD("camera.rolling_shutter_readout_ns", 30000000, camera_rolling_shutter_readout_ns),
   };
 }
 

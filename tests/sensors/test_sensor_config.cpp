@@ -68,6 +68,27 @@ TEST(SensorConfig, YamlRoundTripIsExact) {
   expect_same(c, sensors::parse_sensor_config(core::ConfigNode::from_string(yaml, "rt.yaml")));
 }
 
+// The readout is written only for a rolling shutter (a global-shutter file is as before),
+// reads back exactly, and a negative or over-a-second one is an error naming the key.
+TEST(SensorConfig, RollingShutterReadoutRoundTripsAndIsValidated) {
+  SensorConfig c = sample_config();
+  EXPECT_EQ(sensors::sensor_config_to_yaml(c).find("rolling_shutter"), std::string::npos);
+  c.camera_rolling_shutter_readout_ns = 29'500'000;
+  const std::string yaml = sensors::sensor_config_to_yaml(c);
+  EXPECT_NE(yaml.find("rolling_shutter_readout_ns: 29500000"), std::string::npos);
+  EXPECT_EQ(sensors::parse_sensor_config(core::ConfigNode::from_string(yaml, "rt.yaml"))
+                .camera_rolling_shutter_readout_ns,
+            29'500'000);
+  std::string y = kMinimal;
+  const std::size_t at = y.find("fx: 600, ");
+  ASSERT_NE(at, std::string::npos);
+  for (const char* bad : {"rolling_shutter_readout_ns: -1, ", "rolling_shutter_readout_ns: 2000000000, "}) {
+    std::string b = y;
+    b.insert(at, bad);
+    EXPECT_NE(error_of(b).find("'camera.rolling_shutter_readout_ns'"), std::string::npos) << bad;
+  }
+}
+
 TEST(SensorConfig, ProtoRoundTripIsExact) {
   const SensorConfig c = sample_config();
   expect_same(c, sensors::from_proto(sensors::to_proto(c)));
