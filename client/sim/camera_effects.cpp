@@ -22,8 +22,8 @@ double cos4(double radius_px, double focal_px) {
 
 bool any_camera_effect(const CameraEffects& e) {
   return e.rolling_shutter_readout_ms != 0 || e.exposure_time_ms != 0 ||
-         e.auto_exposure_step_db != 0 || e.vignetting_corner_falloff != 0 ||
-         e.jpeg_quality != 0 || e.sky_gain != 0;
+         e.auto_exposure_step_db != 0 || e.vignetting_corner_falloff != 0 || e.jpeg_quality != 0 ||
+         e.sky_gain != 0;
 }
 
 void validate_camera_effects(const CameraEffects& e, double frame_period_s) {
@@ -35,8 +35,7 @@ void validate_camera_effects(const CameraEffects& e, double frame_period_s) {
           "rolling_shutter_readout_ms must be in [0, the frame period " +
               std::to_string(period_ms) + " ms]");
   require(in(e.exposure_time_ms, 0, period_ms),
-          "exposure_time_ms must be in [0, the frame period " + std::to_string(period_ms) +
-              " ms]");
+          "exposure_time_ms must be in [0, the frame period " + std::to_string(period_ms) + " ms]");
   require(in(e.auto_exposure_step_db, 0, 20), "auto_exposure_step_db must be in [0, 20] dB");
   require(std::isfinite(e.vignetting_corner_falloff) && e.vignetting_corner_falloff >= 0 &&
               e.vignetting_corner_falloff < 1,

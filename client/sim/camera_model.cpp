@@ -9,7 +9,10 @@
 namespace rmgs::sim {
 
 namespace {
-constexpr double kNearestSceneM = 2.0;  // blur_px: the translation's image motion
+// blur_px: the translation's image motion is taken against a scene this far away. The ground
+// at the image bottom is >= 3.8 m from a camera 1.5 m up (half field of view 21.6°), and
+// forward motion moves it by less than f · v / d there: nearer objects get up to 2 px steps.
+constexpr double kNearestSceneM = 4.0;
 }  // namespace
 
 CameraModel::CameraModel(const RayCaster& caster, const CameraParams& params,
@@ -20,7 +23,8 @@ CameraModel::CameraModel(const RayCaster& caster, const CameraParams& params,
       auto_exposure_(params.effects.auto_exposure_step_db) {
   validate_camera_effects(params_.effects, 1.0 / params_.rate_hz);
   if (params_.effects.vignetting_corner_falloff > 0) {
-    const cv::Mat f = vignetting_factors(params_.intrinsics, params_.effects.vignetting_corner_falloff);
+    const cv::Mat f =
+        vignetting_factors(params_.intrinsics, params_.effects.vignetting_corner_falloff);
     cv::merge(std::vector<cv::Mat>{f, f, f}, vignetting_);
   }
 }

@@ -63,7 +63,7 @@ class CameraModel {
   // The camera's pose for every row at time t (one pose under a global shutter).
   std::vector<core::SE3> row_poses(const Trajectory& trajectory, double t) const;
   // Image motion over the exposure at t, pixels: rotation plus translation against a
-  // scene 2 m away (the nearest objects the camera passes).
+  // scene 4 m away (kNearestSceneM: the ground at the image bottom).
   double blur_px(const Trajectory& trajectory, double t) const;
 
   CameraParams params_;

@@ -84,7 +84,8 @@ sensors::SensorConfig make_sensor_config(const SimPreset& preset, bool camera) {
   c.accel_unit = accel_unit(preset);
   c.lidar_time_offset_ns = 0;  // one clock for all simulated sensors
   c.camera_time_offset_ns = 0;
-  c.camera_rolling_shutter_readout_ns = std::llround(preset.camera.effects.rolling_shutter_readout_ms * 1e6);
+  c.camera_rolling_shutter_readout_ns =
+      std::llround(preset.camera.effects.rolling_shutter_readout_ms * 1e6);
   c.lidar_blind_range_m = 0.8;  // FAST-LIVO2 Avia: blind 0.8 m
   return c;
 }

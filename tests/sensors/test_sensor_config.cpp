@@ -82,7 +82,8 @@ TEST(SensorConfig, RollingShutterReadoutRoundTripsAndIsValidated) {
   std::string y = kMinimal;
   const std::size_t at = y.find("fx: 600, ");
   ASSERT_NE(at, std::string::npos);
-  for (const char* bad : {"rolling_shutter_readout_ns: -1, ", "rolling_shutter_readout_ns: 2000000000, "}) {
+  for (const char* bad :
+       {"rolling_shutter_readout_ns: -1, ", "rolling_shutter_readout_ns: 2000000000, "}) {
     std::string b = y;
     b.insert(at, bad);
     EXPECT_NE(error_of(b).find("'camera.rolling_shutter_readout_ns'"), std::string::npos) << bad;

@@ -10,7 +10,6 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 
 #include "core/error.hpp"
 #include "sim/camera_model.hpp"
@@ -71,8 +70,8 @@ struct EdgePlate {
     right = Vector3d(R(0, 0), R(1, 0), 0).normalized();
     edge = T_wc.translation() + depth * ahead;
     const Vector3d c = edge + 3.0 * right;
-    scene.add_box({c.x(), c.y(), edge.z() - 5}, {0.01, 6.0, 10.0},
-                  std::atan2(ahead.y(), ahead.x()), white(scene));
+    scene.add_box({c.x(), c.y(), edge.z() - 5}, {0.01, 6.0, 10.0}, std::atan2(ahead.y(), ahead.x()),
+                  white(scene));
   }
   // The (sub-pixel) column where row `row` of a camera at T_wc sees the edge.
   double column(const CameraRenderer& cam, const core::SE3& T_wc, int row) const {
@@ -102,26 +101,44 @@ double to_linear(std::uint8_t v) {
   return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
 }
 
-TEST(CameraEffects, RollingShutterRowIsExposedAtItsOwnTime) {
-  const Rig rig;
-  const double t = rig.fastest_turn();
+// The edge plate 6 m ahead of the camera in small_loop's fastest turn, flat lit.
+struct TurningEdge {
+  Rig rig;
+  double t = rig.fastest_turn();
   Scene scene;
-  const EdgePlate plate(rig.T_world_camera(t), 6.0, scene);
-  const RayCaster caster(scene);
+  EdgePlate plate{rig.T_world_camera(t), 6.0, scene};
+  RayCaster caster{scene};
   CameraParams params = flat_camera(rig.preset, 0.5f);
-  params.effects.rolling_shutter_readout_ms = 30;
-  CameraModel rolling(caster, params, rig.preset.T_imu_camera);
-  params.effects.rolling_shutter_readout_ms = 0;
-  params.effects.sky_gain = 1;  // neutral: the effects path with a global shutter
-  CameraModel global(caster, params, rig.preset.T_imu_camera);
-  const cv::Mat rs = rolling.develop(rig.trajectory, t), gs = global.develop(rig.trajectory, t);
-  const CameraRenderer cam(caster, params.intrinsics);
+  CameraRenderer cam{caster, params.intrinsics};
+
+  // The image at t with `effects`; *sub_exposures: the motion blur's renders.
+  cv::Mat develop(const CameraEffects& effects, int* sub_exposures = nullptr) {
+    CameraParams p = params;
+    p.effects = effects;
+    CameraModel camera(caster, p, rig.preset.T_imu_camera);
+    cv::Mat image = camera.develop(rig.trajectory, t);
+    if (sub_exposures) *sub_exposures = camera.sub_exposures();
+    return image;
+  }
+  // Where `row` sees the edge from the camera pose at `time`.
+  double column(int row, double time) const {
+    return plate.column(cam, rig.T_world_camera(time), row);
+  }
+};
+
+TEST(CameraEffects, RollingShutterRowIsExposedAtItsOwnTime) {
+  TurningEdge edge;
+  const double t = edge.t;
+  CameraEffects rolling, global;
+  rolling.rolling_shutter_readout_ms = 30;
+  global.sky_gain = 1;  // neutral: the effects path with a global shutter
+  const cv::Mat rs = edge.develop(rolling), gs = edge.develop(global);
   const int H = rs.rows;
   double worst_rs = 0, worst_gs = 0, last_shift = 0;
   std::vector<double> rows, shifts;
   for (int row = 0; row < H; row += 8) {
-    const double at_row = plate.column(cam, rig.T_world_camera(t + 0.030 * row / H), row);
-    const double at_stamp = plate.column(cam, rig.T_world_camera(t), row);
+    const double at_row = edge.column(row, t + 0.030 * row / H);
+    const double at_stamp = edge.column(row, t);
     worst_rs = std::max(worst_rs, std::abs(first_lit_column(rs, row) - at_row));
     worst_gs = std::max(worst_gs, std::abs(first_lit_column(gs, row) - at_stamp));
     rows.push_back(row);
@@ -164,27 +181,19 @@ double edge_width(const cv::Mat& rgb, double plate_level) {
 }
 
 TEST(CameraEffects, MotionBlurWidensAnEdgeBySpeedTimesExposure) {
-  const Rig rig;
-  const double t = rig.fastest_turn();
-  Scene scene;
-  const EdgePlate plate(rig.T_world_camera(t), 6.0, scene);
-  const RayCaster caster(scene);
-  CameraParams params = flat_camera(rig.preset, 0.5f);
-  params.effects.sky_gain = 1;
-  CameraModel sharp(caster, params, rig.preset.T_imu_camera);
-  params.effects.exposure_time_ms = 30;
-  CameraModel blurred(caster, params, rig.preset.T_imu_camera);
-  const cv::Mat a = sharp.develop(rig.trajectory, t), b = blurred.develop(rig.trajectory, t);
-  EXPECT_EQ(sharp.sub_exposures(), 1);
+  TurningEdge edge;
+  CameraEffects sharp, blurred;
+  sharp.sky_gain = 1;
+  blurred.exposure_time_ms = 30;
+  int n_sharp = 0, n_blurred = 0;
+  const cv::Mat a = edge.develop(sharp, &n_sharp), b = edge.develop(blurred, &n_blurred);
+  EXPECT_EQ(n_sharp, 1);
   // The edge's image speed at the middle row, px/s, times the exposure.
-  const CameraRenderer cam(caster, params.intrinsics);
   const double dt = 1e-3;
-  const double speed = (plate.column(cam, rig.T_world_camera(t + dt), 256) -
-                        plate.column(cam, rig.T_world_camera(t - dt), 256)) /
-                       (2 * dt);
+  const double speed = (edge.column(256, edge.t + dt) - edge.column(256, edge.t - dt)) / (2 * dt);
   const double motion = std::abs(speed) * 0.030;
   ASSERT_GT(motion, 3.0) << "the test needs a visible blur";
-  EXPECT_EQ(blurred.sub_exposures(), std::min(kMaxSubExposures, int(std::ceil(motion))));
+  EXPECT_EQ(n_blurred, std::min(kMaxSubExposures, int(std::ceil(motion))));
   const double level = to_linear(a.at<cv::Vec3b>(256, 600)[1]);
   EXPECT_LT(edge_width(a, level), 0.3);
   EXPECT_NEAR(edge_width(b, level), motion, 0.15 * motion + 0.3);
@@ -295,8 +304,8 @@ TEST(CameraEffects, JpegQualityTradesSizeForError) {
   const Scene scene = build_campus(p.layout);
   const RayCaster caster(scene);
   CameraParams params = preset.camera;
-  const sensors::CameraImage ideal = CameraModel(caster, params, preset.T_imu_camera)
-                                         .capture(traj, 0, 60);
+  const sensors::CameraImage ideal =
+      CameraModel(caster, params, preset.T_imu_camera).capture(traj, 0, 60);
   params.effects.jpeg_quality = params.jpeg_quality;  // the preset's quality: the same bytes
   EXPECT_EQ(CameraModel(caster, params, preset.T_imu_camera).capture(traj, 0, 60).data, ideal.data);
   CameraModel reference(caster, preset.camera, preset.T_imu_camera);
@@ -307,9 +316,11 @@ TEST(CameraEffects, JpegQualityTradesSizeForError) {
   double prev_error = 1e9;
   for (const int q : {20, 50, 80, 95}) {
     params.effects.jpeg_quality = q;
-    const sensors::CameraImage img = CameraModel(caster, params, preset.T_imu_camera).capture(traj, 0, 60);
+    const sensors::CameraImage img =
+        CameraModel(caster, params, preset.T_imu_camera).capture(traj, 0, 60);
     const cv::Mat decoded = cv::imdecode(img.data, cv::IMREAD_COLOR);
-    const double error = cv::norm(decoded, sharp_bgr, cv::NORM_L2) / std::sqrt(double(sharp.total()));
+    const double error =
+        cv::norm(decoded, sharp_bgr, cv::NORM_L2) / std::sqrt(double(sharp.total()));
     EXPECT_GT(img.data.size(), prev_size) << q;
     EXPECT_LT(error, prev_error) << q;
     prev_size = img.data.size();
