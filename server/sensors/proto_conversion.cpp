@@ -263,6 +263,10 @@ SensorConfig from_proto(const v1::SensorConfig& in) {
               in.lidar_blind_range_m() <= 100,
           "lidar_blind_range_m", "out of range [0, 100]");
   c.lidar_blind_range_m = in.lidar_blind_range_m();
+  require(in.camera_rolling_shutter_readout_ns() >= 0 &&
+              in.camera_rolling_shutter_readout_ns() <= core::kNsPerSecond,
+          "camera_rolling_shutter_readout_ns", "out of range [0, 1 s]");
+  c.camera_rolling_shutter_readout_ns = in.camera_rolling_shutter_readout_ns();
   return c;
 }
 
@@ -355,6 +359,7 @@ v1::SensorConfig to_proto(const SensorConfig& c) {
   out.set_lidar_time_offset_ns(c.lidar_time_offset_ns);
   out.set_camera_time_offset_ns(c.camera_time_offset_ns);
   out.set_lidar_blind_range_m(c.lidar_blind_range_m);
+  out.set_camera_rolling_shutter_readout_ns(c.camera_rolling_shutter_readout_ns);
   return out;
 }
 

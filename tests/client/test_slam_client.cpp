@@ -41,6 +41,7 @@ sensors::SensorConfig sample_rig() {
   c.accel_unit = sensors::AccelUnit::kG;
   c.lidar_time_offset_ns = 1234;
   c.camera_time_offset_ns = -5678;
+  c.camera_rolling_shutter_readout_ns = 30'000'000;
   c.lidar_blind_range_m = 0.5;
   return c;
 }
@@ -90,8 +91,15 @@ TEST(SlamClient, CreateSessionPassesTheSensorConfigThrough) {
   EXPECT_EQ(s.lidar_time_offset_ns(), 1234);
   EXPECT_EQ(s.camera_time_offset_ns(), -5678);
   EXPECT_DOUBLE_EQ(s.lidar_blind_range_m(), 0.5);
+  EXPECT_EQ(s.camera_rolling_shutter_readout_ns(), 30'000'000);
   // And what the server would load from it is the rig sent.
   const sensors::SensorConfig back = sensors::from_proto(s);
+  EXPECT_EQ(back.camera_rolling_shutter_readout_ns, 30'000'000);
+  v1::SensorConfig bad = s;
+  bad.set_camera_rolling_shutter_readout_ns(-1);
+  EXPECT_THROW(sensors::from_proto(bad), core::InputError);
+  bad.set_camera_rolling_shutter_readout_ns(2 * core::kNsPerSecond);
+  EXPECT_THROW(sensors::from_proto(bad), core::InputError);
   expect_near(back.T_imu_lidar, rig.T_imu_lidar);
   expect_near(back.T_imu_camera, rig.T_imu_camera);
 }
