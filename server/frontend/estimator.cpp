@@ -35,7 +35,8 @@ Estimator::Estimator(const FrontendConfig& config, const sensors::SensorConfig& 
       undistorter_(rig.camera) {
   status_.init_message = init_.status().message;
   if (config_.mode == FrontendMode::kLivo)
-    visual_ = std::make_unique<VisualUpdate>(config_.visual, rig.camera, rig.T_imu_camera);
+    visual_ = std::make_unique<VisualUpdate>(config_.visual, rig.camera, rig.T_imu_camera,
+                                             rig.camera_rolling_shutter_readout_ns * 1e-9);
 }
 
 Estimator::~Estimator() {
@@ -170,6 +171,12 @@ void Estimator::check_divergence(FrontendFrame& f, bool lio_diverged, core::Time
     recover(f, "position uncertainty beyond max_position_std_m");
 }
 
+// The rate at the update time, for a rolling shutter's rows: the last sample at or before it
+// (imu_ keeps it), bias removed.
+core::Vec3 Estimator::body_rate() const {
+  return imu_.empty() ? core::Vec3::Zero() : core::Vec3(imu_.front().gyro - belief_.x.gyro_bias);
+}
+
 void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   last_update_ = r.t;
   if (!have_belief_ || r.t <= belief_.x.stamp) {
@@ -234,7 +241,7 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
     // Held-out views are evaluation data: the front-end does not track on them either.
     if (visual_ && !f.recovered && !r.image->held_out) {
       const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
-      const VisualUpdateStats vs = visual_->update(rgb, belief_, depth_mat);
+      const VisualUpdateStats vs = visual_->update(rgb, belief_, depth_mat, body_rate());
       f.visual_applied = vs.applied;
       if (vs.applied) ++status_.visual_applied;
       f.timing.visual = lap();
@@ -269,7 +276,7 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
     attach_frame_image(f, rgb, std::move(depth), out_world, r.image->held_out, rig_,
                        config_.color_occlusion_m);
     if (visual_ && !r.image->held_out)
-      visual_->add_frame(rgb, belief_.x, out_world);  // new map points, bookkeeping
+      visual_->add_frame(rgb, belief_.x, out_world, body_rate());  // new map points
     f.timing.output += lap();
   }
   ++status_.frames;

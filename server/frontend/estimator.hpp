@@ -79,6 +79,7 @@ class Estimator {
   void count_imu_trouble(const PropagationResult& prop, core::TimeNs t);
   // Resets to the last good state (recover) when an update or the state looks diverged.
   void check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t);
+  core::Vec3 body_rate() const;  // rad/s, IMU frame, bias removed, at the last update
   void join_map_update();
 
   FrontendConfig config_;

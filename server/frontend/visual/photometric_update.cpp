@@ -34,13 +34,14 @@ void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCam
   cands_.clear();
   const bool use_depth = !depth.empty() && depth.type() == CV_32FC1 && depth.cols == pyr.width() &&
                          depth.rows == pyr.height();
-  const core::SE3 T_cw = camera.T_camera_world(x);
   const int gw = (pyr.width() + kZCell - 1) / kZCell, gh = (pyr.height() + kZCell - 1) / kZCell;
   zbuf_.assign(static_cast<std::size_t>(gw * gh), std::numeric_limits<float>::infinity());
   const auto& pts = map.points();
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    const core::Vec3 p_c = T_cw * pts[i].p_world;
-    if (!(p_c.z() >= config_.min_depth_m) || !(pts[i].level_mask & 1u)) continue;
+    if (!(pts[i].level_mask & 1u)) continue;
+    const core::Vec3 p_c =
+        camera.T_camera_imu() * point_at_row(camera, motion_, x, pts[i].p_world).p_i;
+    if (!(p_c.z() >= config_.min_depth_m)) continue;
     const Eigen::Vector2d u = camera.project(p_c);
     if (!patch_fits(pyr.level(0), u.x(), u.y())) continue;
     if (use_depth && hidden_by_depth(depth, u, p_c.z(), config_.occlusion_margin_m)) {
@@ -66,6 +67,8 @@ void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCam
   // point fronto-parallel to the reference camera (the same at every level).
   if (warped_.size() < cands_.size() * kMaxPyramidLevels * kPatchArea)
     warped_.resize(cands_.size() * kMaxPyramidLevels * kPatchArea);
+  // The warp's shape hardly depends on the row's few ms of motion: the stamp's pose.
+  const core::SE3 T_cw = camera.T_camera_world(x);
   std::size_t n = 0;
   constexpr double h = 4.0;  // finite-difference step, level-0 px (A is affine: exact for it)
   for (std::size_t ci = 0; ci < cands_.size(); ++ci) {
@@ -122,9 +125,8 @@ int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camer
   *sum_sq = 0;
   *pixels = 0;
   const cv::Mat& img = pyr.level(level);
-  const core::Mat3 R_iw = x.R_world_imu.matrix().transpose();
   const core::SE3& T_ci = camera.T_camera_imu();
-  const core::Mat3 R_cw = T_ci.rotation().matrix() * R_iw;
+  const core::Mat3 R_ci = T_ci.rotation().matrix();
   const double scale = 1.0 / double(1 << level);
   const double tau = x.inv_exposure;
   const double w0 = 1.0 / config_.img_point_cov;
@@ -140,7 +142,8 @@ int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camer
     const std::size_t ci = static_cast<std::size_t>(&c - cands_.data());
     const VisualMapPoint& p = pts[static_cast<std::size_t>(c.point)];
     if (!(c.level_mask & bit)) continue;
-    const core::Vec3 p_i = R_iw * (p.p_world - x.p_world_imu);
+    const RowPoint row = point_at_row(camera, motion_, x, p.p_world);
+    const core::Vec3& p_i = row.p_i;
     const core::Vec3 p_c = T_ci * p_i;
     if (!(p_c.z() >= config_.min_depth_m)) continue;
     const Eigen::Vector2d ul = to_level(camera.project(p_c), level);
@@ -170,7 +173,9 @@ int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camer
     s.m00 = m00, s.m01 = m01, s.m02 = m02, s.m11 = m11, s.m12 = m12, s.m22 = m22;
     s.b0 = b0, s.b1 = b1, s.b2 = b2, s.wrr = wrr, s.pixels = kPatchArea;
     const double sq = sqf;
-    const Mat26 J = camera.pose_jacobian(p_i, p_c, R_cw) * scale;
+    // The row's rotation in place of the stamp's (equal without a rolling shutter); the
+    // perturbation is still the stamp's state's, which differs by O(ω dt · δθ).
+    const Mat26 J = camera.pose_jacobian(p_i, p_c, R_ci * row.R_iw) * scale;
     add_patch_rows(s, J, expo, eq);
     c.in_last_build = true;
     c.mean_sq_error = sq / kPatchArea;
@@ -200,7 +205,9 @@ int PhotometricUpdate::mark_outliers() {
 }
 
 VisualUpdateStats PhotometricUpdate::update(const ImagePyramid& pyr, const PinholeCamera& camera,
-                                            VisualMap& map, Belief& belief, const cv::Mat& depth) {
+                                            VisualMap& map, Belief& belief, const cv::Mat& depth,
+                                            const RowMotion& motion) {
+  motion_ = motion;
   VisualUpdateStats st;
   st.map_points = static_cast<int>(map.size());
   if (pyr.empty()) return st;  // kNoImage

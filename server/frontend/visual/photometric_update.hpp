@@ -17,6 +17,7 @@
 #include "frontend/ieskf_update.hpp"
 #include "frontend/visual/image_pyramid.hpp"
 #include "frontend/visual/pinhole_camera.hpp"
+#include "frontend/visual/rolling_shutter.hpp"
 #include "frontend/visual/visual_map.hpp"
 
 namespace rmgs::frontend {
@@ -59,9 +60,12 @@ class PhotometricUpdate {
   // Writes the posterior into `belief` only when the outcome is kApplied; otherwise belief
   // is untouched. When applied, marks each tested map point as inlier/outlier of frame
   // map.frame_index() (last_update_*, last_seen_frame, consecutive_outliers).
-  // Allocates only when the number of visible points grows beyond earlier calls.
+  // Allocates only when the number of visible points grows beyond earlier calls. With a
+  // rolling shutter (motion.readout_s > 0) every point is projected from the pose of the
+  // row it lands on (rolling_shutter.hpp), the prior's and every iterate's.
   VisualUpdateStats update(const ImagePyramid& pyr, const PinholeCamera& camera, VisualMap& map,
-                           Belief& belief, const cv::Mat& depth = cv::Mat());
+                           Belief& belief, const cv::Mat& depth = cv::Mat(),
+                           const RowMotion& motion = {});
 
  private:
   struct Candidate {
@@ -87,6 +91,7 @@ class PhotometricUpdate {
   int mark_outliers();
 
   VisualConfig config_;
+  RowMotion motion_;  // of the update() in progress
   std::vector<Candidate> cands_;
   std::vector<float> zbuf_;
   std::vector<double> rms_scratch_;

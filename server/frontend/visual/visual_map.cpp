@@ -44,12 +44,16 @@ std::size_t VisualMap::evict_least_recent(std::size_t count) {
 
 VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCamera& camera,
                                        const NavState& x, const core::Vec3* world_points,
-                                       std::size_t n) {
+                                       std::size_t n, const RowMotion& motion) {
   VisualMapAddStats st;
   const std::int64_t frame = frame_index_++;
   if (pyr.empty() || camera.width() <= 0) return st;
   const core::SE3 T_cw = camera.T_camera_world(x);
   const core::Vec3 centre = T_cw.inverse().translation();
+  // Where the row that saw p_w saw it (the stamp's projection without a rolling shutter).
+  const auto seen_at = [&](const core::Vec3& p_w) {
+    return camera.project(camera.T_camera_imu() * point_at_row(camera, motion, x, p_w).p_i);
+  };
 
   // Points rejected too often in a row are dropped.
   const auto drop_it = std::remove_if(points_.begin(), points_.end(), [&](const auto& p) {
@@ -84,7 +88,7 @@ VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCam
     if (ratio < config_.refresh_depth_ratio && ratio > 1.0 / config_.refresh_depth_ratio &&
         d_now.dot(d_ref) >= cos_refresh)
       continue;
-    if (sample_reference(pyr, u, &p)) {
+    if (sample_reference(pyr, seen_at(p.p_world), &p)) {
       p.ref_inv_exposure = x.inv_exposure;
       p.ref_T_camera_world = T_cw;
       p.ref_camera_centre = centre;
@@ -158,7 +162,7 @@ VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCam
     const core::Vec3 p_c = T_cw * p_w;
     VisualMapPoint p;
     p.p_world = p_w;
-    if (!sample_reference(pyr, camera.project(p_c), &p)) continue;
+    if (!sample_reference(pyr, seen_at(p_w), &p)) continue;
     p.ref_inv_exposure = x.inv_exposure;
     p.ref_T_camera_world = T_cw;
     p.ref_camera_centre = centre;

@@ -14,6 +14,7 @@
 #include "frontend/state.hpp"
 #include "frontend/visual/image_pyramid.hpp"
 #include "frontend/visual/pinhole_camera.hpp"
+#include "frontend/visual/rolling_shutter.hpp"
 #include "frontend/visual/visual_config.hpp"
 
 namespace rmgs::frontend {
@@ -74,9 +75,11 @@ class VisualMap {
   // depth edge (depth_edge_ratio) and whose level-0 window fits — evicting the least recently seen
   // points to stay within max_map_points. A cell is taken when a map point projects into it and was
   // not an outlier in this frame's update. Then advances frame_index(). Allocates only when the map
-  // grows.
+  // grows. With a rolling shutter (motion, rolling_shutter.hpp) a reference patch is sampled
+  // where the point's row saw it; cells and candidates are found at the stamp's pose.
   VisualMapAddStats add_frame(const ImagePyramid& pyr, const PinholeCamera& camera,
-                              const NavState& x, const core::Vec3* world_points, std::size_t n);
+                              const NavState& x, const core::Vec3* world_points, std::size_t n,
+                              const RowMotion& motion = {});
 
   void clear() { points_.clear(); }
 

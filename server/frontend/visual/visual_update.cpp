@@ -1,12 +1,21 @@
 #include "frontend/visual/visual_update.hpp"
 
+#include <stdexcept>
+
 #include <opencv2/imgproc.hpp>
 
 namespace rmgs::frontend {
 
 VisualUpdate::VisualUpdate(const VisualConfig& config, const sensors::CameraIntrinsics& intrinsics,
-                           const core::SE3& T_imu_camera)
-    : config_(config), camera_(intrinsics, T_imu_camera), map_(config), photometric_(config) {}
+                           const core::SE3& T_imu_camera, double readout_s)
+    : readout_s_(readout_s),
+      config_(config),
+      camera_(intrinsics, T_imu_camera),
+      map_(config),
+      photometric_(config) {
+  if (!(readout_s >= 0 && readout_s <= 1))
+    throw std::invalid_argument("VisualUpdate: rolling-shutter readout must be in [0, 1] s");
+}
 
 bool VisualUpdate::prepare(const cv::Mat& image) {
   const bool gray = image.type() == CV_8UC1 || image.type() == CV_32FC1;
@@ -27,23 +36,27 @@ bool VisualUpdate::prepare(const cv::Mat& image) {
   return true;
 }
 
-VisualUpdateStats VisualUpdate::update(const cv::Mat& image, Belief& belief, const cv::Mat& depth) {
+VisualUpdateStats VisualUpdate::update(const cv::Mat& image, Belief& belief, const cv::Mat& depth,
+                                       const core::Vec3& omega_imu) {
   if (!prepare(image)) {
     VisualUpdateStats st;
     st.map_points = static_cast<int>(map_.size());
     return st;
   }
-  VisualUpdateStats st = photometric_.update(pyr_, camera_, map_, belief, depth);
+  VisualUpdateStats st =
+      photometric_.update(pyr_, camera_, map_, belief, depth, RowMotion{readout_s_, omega_imu});
   return st;
 }
 
 VisualMapAddStats VisualUpdate::add_frame(const cv::Mat& image, const NavState& x,
-                                          const std::vector<core::Vec3>& world_points) {
+                                          const std::vector<core::Vec3>& world_points,
+                                          const core::Vec3& omega_imu) {
   if (!prepare(image)) {
     map_.add_frame(ImagePyramid(), camera_, x, nullptr, 0);  // still ends the frame
     return {};
   }
-  VisualMapAddStats st = map_.add_frame(pyr_, camera_, x, world_points.data(), world_points.size());
+  VisualMapAddStats st = map_.add_frame(pyr_, camera_, x, world_points.data(), world_points.size(),
+                                        RowMotion{readout_s_, omega_imu});
   pyr_data_ = nullptr;  // the caller may reuse the buffer for the next frame
   return st;
 }

@@ -23,31 +23,38 @@ namespace rmgs::frontend {
 class VisualUpdate {
  public:
   // Throws std::invalid_argument on an invalid config or camera (see PinholeCamera).
+  // readout_s: the rolling shutter's first to last row time (0: a global shutter).
   VisualUpdate(const VisualConfig& config, const sensors::CameraIntrinsics& intrinsics,
-               const core::SE3& T_imu_camera);
+               const core::SE3& T_imu_camera, double readout_s = 0);
 
   // Builds the pyramid of `image` and runs PhotometricUpdate::update on `belief` (replaced
   // by the posterior only when stats.applied). `depth` is the optional depth image of the
   // frame (CV_32FC1, metres along camera z, ≤ 0 = none, image size; sparse LiDAR depth is
   // fine: a 5×5 window is searched). An empty image, another type, or one whose size differs
   // from the intrinsics' is not used (outcome kNoImage). Never throws on image content.
-  VisualUpdateStats update(const cv::Mat& image, Belief& belief, const cv::Mat& depth = cv::Mat());
+  // omega_imu: the bias-corrected angular rate at the image time (rad/s, IMU frame), for the
+  // rows of a rolling shutter.
+  VisualUpdateStats update(const cv::Mat& image, Belief& belief, const cv::Mat& depth = cv::Mat(),
+                           const core::Vec3& omega_imu = core::Vec3::Zero());
 
   // Ends the frame: adds map points from world_points at the state x (the belief after
   // update()), see VisualMap::add_frame. Reuses the pyramid of update() when `image` is the
   // same cv::Mat (same data and size) as there, otherwise builds it.
   VisualMapAddStats add_frame(const cv::Mat& image, const NavState& x,
-                              const std::vector<core::Vec3>& world_points);
+                              const std::vector<core::Vec3>& world_points,
+                              const core::Vec3& omega_imu = core::Vec3::Zero());
 
   const VisualMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
   const VisualConfig& config() const { return config_; }
+  double readout_s() const { return readout_s_; }
   void reset() { map_.clear(); }
 
  private:
   // False when the image cannot be used; otherwise pyr_ holds its pyramid.
   bool prepare(const cv::Mat& image);
 
+  double readout_s_ = 0;
   VisualConfig config_;
   PinholeCamera camera_;
   VisualMap map_;
