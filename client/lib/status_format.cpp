@@ -49,6 +49,13 @@ std::string status_line(const v1::SessionStatus& s) {
   line += " gaussians " + human_count(static_cast<double>(s.gaussians()));
   line += " rtf " + printf_string("%.2f", s.real_time_factor());
   if (s.loop_closures() > 0) line += " loops " + std::to_string(s.loop_closures());
+  if (s.has_tracking() && s.tracking().frames() > 0) {
+    const auto& t = s.tracking();
+    line += " track p99 " + printf_string("%.0f", t.latency_p99_ms()) + "ms";
+    if (t.frames_late() > 0) line += " late " + std::to_string(t.frames_late());
+    if (t.resets() > 0) line += " resets " + std::to_string(t.resets());
+    if (t.shed_level() > 0) line += " shed " + std::to_string(t.shed_level());
+  }
   if (s.queues_size() > 0) {
     line += " queues";
     for (const auto& q : s.queues())
@@ -79,6 +86,20 @@ std::string format_report(const v1::SessionReport& r) {
   row("segments", std::to_string(s.segments()));
   row("gaussians", std::to_string(s.gaussians()));
   row("loop closures", std::to_string(s.loop_closures()));
+  if (s.has_tracking()) {
+    const auto& t = s.tracking();
+    row("tracking latency", printf_string("p50 %.1f / p90 %.1f / p99 %.1f / max %.1f ms",
+                                          t.latency_p50_ms(), t.latency_p90_ms(),
+                                          t.latency_p99_ms(), t.latency_max_ms()));
+    row("tracking frames", std::to_string(t.frames()) + " poses, " +
+                               std::to_string(t.frames_late()) + " late, " +
+                               std::to_string(t.frames_dropped()) + " dropped, " +
+                               std::to_string(t.resets()) + " resets");
+    row("mapping shed", "max level " + std::to_string(t.shed_max_level()) + ", " +
+                            std::to_string(t.optimizer_iterations_shed()) +
+                            " optimizer iterations, " + std::to_string(t.keyframes_shed()) +
+                            " keyframes");
+  }
   if (s.aligned_to_stored_map()) row("aligned", "to the stored map");
   row("sensor time", printf_string("%.2f s", r.duration_s()));
   row("processing time", printf_string("%.2f s", r.processing_s()));

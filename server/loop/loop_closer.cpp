@@ -104,13 +104,16 @@ void LoopCloser::add_stored(const LoopframeEvent& e) {
   has_stored_ = true;
 }
 
-void LoopCloser::start() {
+void LoopCloser::start(std::function<void()> on_thread) {
   if (thread_.joinable()) return;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = false;
   }
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this, on_thread = std::move(on_thread)] {
+    if (on_thread) on_thread();
+    run();
+  });
 }
 
 void LoopCloser::post(LoopframeEvent e) {

@@ -143,7 +143,9 @@ class LoopCloser {
 
   // A loopframe of a stored map (before start()): a candidate, fixed in the graph.
   void add_stored(const LoopframeEvent& e);
-  void start();
+  // Starts the closer's thread; `on_thread` (may be empty) runs first on it (e.g. to lower
+  // its priority below tracking's).
+  void start(std::function<void()> on_thread = {});
   // Queues a closed segment (any thread; events are handled in order).
   void post(LoopframeEvent e);
   // Blocks until every event posted so far is handled (or the thread failed).

@@ -57,6 +57,13 @@ void KeyframePolicy::move_world(const core::SE3& T) {
   if (last_frame_) last_frame_->T_world_imu = T * last_frame_->T_world_imu;
 }
 
+void KeyframePolicy::set_gap_scale(int scale) {
+  if (scale < 1)
+    throw std::invalid_argument("KeyframePolicy::set_gap_scale: scale must be at least 1, got " +
+                                std::to_string(scale));
+  gap_scale_ = static_cast<std::uint64_t>(scale);
+}
+
 KeyframeDecision KeyframePolicy::add(const FrameSummary& f) {
   if (finished_) throw std::logic_error("KeyframePolicy::add after finish()");
   if (last_frame_) {
@@ -86,9 +93,19 @@ KeyframeDecision KeyframePolicy::add(const FrameSummary& f) {
     return d;
   }
 
-  const std::uint64_t gap = static_cast<std::uint64_t>(config_.keyframe_gap);
-  if (last_training_frame_id_ && f.frame_id - *last_training_frame_id_ < gap) return d;
+  const auto gap = static_cast<std::uint64_t>(config_.keyframe_gap);
+  if (last_training_frame_id_) {
+    const std::uint64_t since = f.frame_id - *last_training_frame_id_;
+    if (since < gap * gap_scale_) {
+      if (since >= gap && f.frame_id - last_shed_mark_ >= gap) {
+        ++shed_;  // the configured gap would have made this one a keyframe
+        last_shed_mark_ = f.frame_id;
+      }
+      return d;
+    }
+  }
   last_training_frame_id_ = f.frame_id;
+  last_shed_mark_ = f.frame_id;
 
   d.keyframe = true;
   d.keyframe_id = next_keyframe_id_++;

@@ -91,6 +91,15 @@ class KeyframePolicy {
   // frames with move too, so the jump is not taken for motion.
   void move_world(const core::SE3& T);
 
+  // Shedding mapping work under load (issue 19, service/mapping_shedding.hpp): the gap
+  // between training keyframes becomes `scale` × keyframe_gap (scale >= 1; 1 restores it)
+  // from the next frame on. Held-out keyframes are never shed, and a loopframe is only
+  // delayed to the next keyframe, so segments still close. std::invalid_argument for < 1.
+  void set_gap_scale(int scale);
+  // Training keyframes the configured gap would have made but the scaled gap did not:
+  // one per keyframe_gap frames passed beyond it.
+  std::uint64_t keyframes_shed() const { return shed_; }
+
   // The segment being filled, if any.
   const std::optional<map::Segment>& open_segment() const { return open_; }
   const KeyframePolicyConfig& config() const { return config_; }
@@ -102,6 +111,8 @@ class KeyframePolicy {
   bool finished_ = false;
   std::optional<FrameSummary> last_frame_;
   std::optional<std::uint64_t> last_training_frame_id_;
+  std::uint64_t gap_scale_ = 1, shed_ = 0;
+  std::uint64_t last_shed_mark_ = 0;  // frame id of the last keyframe made or shed
   core::SE3 T_world_last_loopframe_;
   std::uint64_t next_keyframe_id_ = 0;
   std::uint64_t next_segment_id_ = 0;

@@ -73,10 +73,43 @@ MapActor::~MapActor() {
   stop();
 }
 
-void MapActor::start() {
+void MapActor::start(std::function<void()> on_thread) {
   if (thread_.joinable()) return;
   stop_requested_ = false;
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this, on_thread = std::move(on_thread)] {
+    if (on_thread) on_thread();
+    run();
+  });
+}
+
+void MapActor::set_idle_slots(int slots) {
+  if (slots < 0)
+    throw std::invalid_argument("MapActor::set_idle_slots: slots must not be negative, got " +
+                                std::to_string(slots));
+  idle_slots_ = slots;
+}
+
+void MapActor::idle_after(double iteration_s) {
+  const int slots = idle_slots_;
+  if (slots == 0) return;
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    stats_.iterations_shed += std::uint64_t(slots);
+  }
+  const auto until = std::chrono::steady_clock::now() +
+                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(iteration_s * slots));
+  // A command cuts the idle short: it is applied (a snapshot must not wait out the idle)
+  // and the rest of the idle is kept.
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(queue_mutex_);
+      if (!queue_cv_.wait_until(lock, until, [&] { return stop_requested_ || !queue_.empty(); }))
+        return;  // timed out: the idle is over
+      if (stop_requested_) return;
+    }
+    apply_pending();
+  }
 }
 
 void MapActor::stop() {
@@ -177,11 +210,15 @@ void MapActor::run() {
     while (!stop_requested_) {
       apply_pending();
       double loss = 0;
+      const auto t0 = std::chrono::steady_clock::now();
       if (iterate(&loss)) {
-        std::lock_guard<std::mutex> lock(stats_mutex_);
-        if (stats_.iterations == 0) stats_.first_loss = loss;
-        ++stats_.iterations;
-        stats_.last_loss = loss;
+        {
+          std::lock_guard<std::mutex> lock(stats_mutex_);
+          if (stats_.iterations == 0) stats_.first_loss = loss;
+          ++stats_.iterations;
+          stats_.last_loss = loss;
+        }
+        idle_after(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         continue;
       }
       // Nothing to train: sleep until a command or stop() arrives.

@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <future>
 #include <map>
 #include <memory>
@@ -95,6 +96,9 @@ struct MapActorStats {
   std::size_t keyframes = 0;  // trainable
   std::size_t held_out = 0;   // kept for evaluation, never trained on
   std::size_t pruned = 0;     // total removed by pruning
+  // Live iteration slots given up to tracking (set_idle_slots): the optimizer idled for
+  // that many iterations' time.
+  std::uint64_t iterations_shed = 0;
   std::string error;          // non-empty when the actor thread stopped on an exception
 };
 
@@ -113,11 +117,18 @@ class MapActor {
   // start(), stop(), running() and refine() belong to one controlling thread (the owner);
   // the commands and the readers below may be called from any thread.
   // Starts the optimizer thread; no-op while it runs. May be called again after stop().
-  void start();
+  // `on_thread` (may be empty) runs first on the new thread (e.g. to lower its priority).
+  void start(std::function<void()> on_thread = {});
   // Asks the thread to finish its current iteration and joins it. Idempotent; safe when
   // never started. Commands still queued stay queued (a later start()/refine() applies them).
   void stop();
   bool running() const { return thread_.joinable(); }
+
+  // Load shedding (issue 19), any thread: after each live iteration of duration d the
+  // thread idles `slots` × d (commands and stop() still wake it), so it runs 1/(slots+1)
+  // of the time and each iteration counts `slots` in stats().iterations_shed. 0 (the
+  // default) idles never; refine() ignores it. std::invalid_argument below 0.
+  void set_idle_slots(int slots);
 
   // Commands: callable from any thread, applied by the actor between iterations in order.
   // Inserts `gaussians` tagged `segment_id` and the keyframes as training views (held-out
@@ -215,6 +226,7 @@ class MapActor {
   // views drawn uniformly over all keyframes instead of by window.
   bool iterate(double* loss, bool uniform = false);
   void prune();
+  void idle_after(double iteration_s);  // actor thread: set_idle_slots' wait
   void publish_map_stats();  // caller holds stats_mutex_
 
   std::unique_ptr<render::Backend> backend_;
@@ -235,6 +247,7 @@ class MapActor {
   std::set<std::uint32_t> accepted_segments_;  // ids ever queued, to reject duplicates
   std::exception_ptr failed_;                  // set when the thread died on an exception
   std::atomic<bool> stop_requested_{false};
+  std::atomic<int> idle_slots_{0};
   std::thread thread_;
 
   mutable std::mutex stats_mutex_;

@@ -118,6 +118,7 @@ void Mapper::add(MapperFrame f) {
   s.has_image = f.has_image();
   KeyframeDecision d = policy_.add(s);  // validates the order
   ++stats_.frames;
+  stats_.keyframes_shed = policy_.keyframes_shed();
 
   std::optional<map::Keyframe> kf;
   if (d.keyframe) {

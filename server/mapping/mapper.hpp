@@ -114,6 +114,7 @@ struct MapperStats {
   std::uint64_t frames = 0;
   std::uint64_t keyframes = 0, held_out_keyframes = 0, loopframes = 0;
   std::uint64_t segments = 0;  // sent to the sink
+  std::uint64_t keyframes_shed = 0;  // under load (set_keyframe_gap_scale)
   std::uint64_t points = 0, uncolored_dropped = 0;
   std::uint64_t candidates = 0, inserted = 0, duplicates = 0, sky = 0;
   std::uint64_t model = 0, pca = 0, heuristic = 0;
@@ -151,6 +152,9 @@ class Mapper {
   // keyframes before the first keyframe) and the keyframe policy's poses move by T, so the
   // segment lands in the corrected frame as its later frames do.
   void move_world(const core::SE3& T);
+  // Fewer keyframes while the machine cannot keep up (KeyframePolicy::set_gap_scale).
+  void set_keyframe_gap_scale(int scale) { policy_.set_gap_scale(scale); }
+
   // The segment a frame added now would go to (nullopt before the first keyframe: segment
   // of the first loopframe then).
   std::optional<std::uint64_t> open_segment_id() const {

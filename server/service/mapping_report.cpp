@@ -93,6 +93,27 @@ RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& s, 
   return out;
 }
 
+nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingFigures& shed,
+                             std::uint64_t optimizer_iterations_shed,
+                             std::uint64_t keyframes_shed) {
+  return {{"frames", t.frames},
+          {"latency_ms",
+           {{"p50", t.p50_ms},
+            {"p90", t.p90_ms},
+            {"p99", t.p99_ms},
+            {"max", t.max_ms},
+            {"mean", t.mean_ms}}},
+          {"late", t.late},
+          {"dropped", t.dropped},
+          {"resets", t.resets},
+          {"shed",
+           {{"max_level", shed.max_level_reached},
+            {"frames_shedding", shed.frames_shedding},
+            {"raises", shed.raises},
+            {"optimizer_iterations", optimizer_iterations_shed},
+            {"keyframes", keyframes_shed}}}};
+}
+
 nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMappingResult& r,
                                    const eval::HeldoutReport* heldout) {
   using nlohmann::json;
@@ -141,6 +162,7 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
                     {"gaussians", r.gaussians.size()},
                     {"pruned", a.pruned},
                     {"training_keyframes", a.keyframes}};
+  j["tracking"] = tracking_json(r.tracking, r.shedding, a.iterations_shed, m.keyframes_shed);
   const RevisitSummary rv = summarize_revisits(r.segments);
   j["revisits"] = {{"segments", rv.revisit_segments},
                    {"candidates", rv.candidates},

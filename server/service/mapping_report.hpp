@@ -43,6 +43,11 @@ struct RevisitSummary {
 RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& segments,
                                   double radius_m = 3.0, std::size_t min_gap = 10);
 
+// report.json's "tracking" object (docs/service.md, "Tracking first"): the front-end's
+// latency percentiles (ms), late and dropped frames, resets, and the mapping work shed.
+nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingFigures& shed,
+                             std::uint64_t optimizer_iterations_shed, std::uint64_t keyframes_shed);
+
 nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMappingResult& r,
                                    const eval::HeldoutReport* heldout);
 

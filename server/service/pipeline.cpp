@@ -7,7 +7,9 @@
 #include <utility>
 
 #include "core/error.hpp"
+#include "core/log.hpp"
 #include "core/process_memory.hpp"
+#include "core/thread_priority.hpp"
 #include "frontend/estimator.hpp"
 #include "loop/source_set.hpp"
 #include "mapping/ffm/ffm_runner.hpp"
@@ -77,6 +79,7 @@ class Pipeline::FrameSource {
                 : "given poses";
   }
   std::uint64_t recoveries() const { return est_ ? est_->status().recoveries : 0; }
+  std::uint64_t images_dropped() const { return est_ ? est_->status().images_dropped : 0; }
   // Why the stream gave no frame, for the error.
   std::string no_frame_reason() const {
     if (est_)
@@ -95,7 +98,10 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
                    std::vector<frontend::PoseSample> poses, SegmentObserver observer, MapSeed seed)
     : observer_(std::move(observer)),
       T_map_first_imu_(seed.T_map_first_imu),
-      ingest_(config.ingest_capacity, config.ingest_capacity_mib << 20, sensors::packet_bytes),
+      tracking_config_(config.tracking),
+      tracking_(config.tracking),
+      ingest_(config.ingest_capacity, config.ingest_capacity_mib << 20,
+              [](const Arrival& a) { return sensors::packet_bytes(a.packet); }),
       frames_(config.frame_capacity),
       t_start_(Clock::now()) {
   // Mapping needs images: a LiDAR-only rig, or the front-end in lio mode (updates at scan
@@ -143,7 +149,7 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
     }
   }
   status_.state = PipelineState::kInitializing;
-  if (actor_) actor_->start();
+  if (actor_) actor_->start([this] { yield_to_tracking("optimizer"); });
   frontend_thread_ = std::thread([this] { frontend_loop(); });
   mapper_thread_ = std::thread([this] { mapper_loop(); });
 }
@@ -156,6 +162,13 @@ Pipeline::~Pipeline() {
   // Before the optimizer: the loop closer may be waiting for a snapshot from it.
   if (loop_) loop_->stop();
   if (actor_) actor_->stop();
+}
+
+void Pipeline::yield_to_tracking(const char* thread_name) const {
+  const std::string why = core::raise_thread_niceness(tracking_config_.mapping_nice);
+  if (!why.empty())
+    spdlog::warn("tracking.mapping_nice {}: the {} thread keeps tracking's priority ({})",
+                 tracking_config_.mapping_nice, thread_name, why);
 }
 
 double Pipeline::wall_s() const {
@@ -174,6 +187,7 @@ void Pipeline::fail(const std::string& stage, const std::string& what) {
 }
 
 bool Pipeline::push(sensors::SensorPacket packet, std::string* reject_reason) {
+  const Clock::time_point arrival = Clock::now();
   const auto reject = [&](const std::string& why) {
     std::lock_guard<std::mutex> lock(status_mutex_);
     ++status_.packets_rejected;
@@ -188,7 +202,7 @@ bool Pipeline::push(sensors::SensorPacket packet, std::string* reject_reason) {
     return reject(e.what());
   }
   const core::TimeNs s = sensors::packet_stamp(packet);
-  if (!ingest_.push(std::move(packet)))
+  if (!ingest_.push({std::move(packet), arrival}))
     return reject(status().state == PipelineState::kFailed ? "pipeline failed"
                                                            : "session finished");
   std::lock_guard<std::mutex> lock(status_mutex_);
@@ -217,8 +231,15 @@ void Pipeline::frontend_loop() {
       out.clear();
     };
     while (auto p = ingest_.pop()) {
-      source_->push(*p, &out);
+      source_->push(p->packet, &out);
       if (out.empty()) continue;
+      const double latency_ms =
+          std::chrono::duration<double, std::milli>(Clock::now() - p->at).count();
+      int level = 0;
+      for (const frontend::FrontendFrame& f : out)
+        level = tracking_.frame_out(f.stamp, latency_ms);
+      if (actor_) actor_->set_idle_slots(level);
+      tracking_.set_counts(source_->images_dropped(), source_->recoveries());
       const bool degraded = source_->recoveries() > recoveries;
       recoveries = source_->recoveries();
       {
@@ -237,10 +258,13 @@ void Pipeline::frontend_loop() {
   } catch (const std::exception& e) {
     fail("front-end", e.what());
   }
+  tracking_.set_counts(source_->images_dropped(), source_->recoveries());
+  if (actor_) actor_->set_idle_slots(0);  // no tracking left to make room for
   frames_.close();
 }
 
 void Pipeline::mapper_loop() {
+  yield_to_tracking("mapper");
   try {
     double next_growth = 0;
     while (auto f = frames_.pop()) {
@@ -274,6 +298,7 @@ void Pipeline::mapper_loop() {
       frame_index_[frame_id] = frames_seen_.size();
       frames_seen_.push_back(rec);
       if (mapper_) {
+        mapper_->set_keyframe_gap_scale(1 + tracking_.level());
         mapper_->add(std::move(m));
         frames_seen_.back().segment = mapper_->open_segment_id();
       }
@@ -283,6 +308,7 @@ void Pipeline::mapper_loop() {
       if (mapper_) {
         status_.keyframes = mapper_->stats().keyframes;
         status_.segments = mapper_->stats().segments;
+        status_.keyframes_shed = mapper_->stats().keyframes_shed;
       }
       status_.latest_pose = pose;
       status_.sensor_time_ns = pose.stamp;
@@ -310,8 +336,11 @@ PipelineStatus Pipeline::status() const {
   }
   s.queues = {{"ingest", ingest_.size(), ingest_.capacity()},
               {"frames", frames_.size(), frames_.capacity()}};
+  s.tracking = tracking_.tracking();
+  s.shedding = tracking_.shedding();
   if (!actor_) return s;
   const mapping::MapActorStats a = actor_->stats();
+  s.optimizer_iterations_shed = a.iterations_shed;
   s.gaussians = a.gaussians;
   s.optimizer_iterations = a.iterations + a.refine_iterations;
   s.last_loss = a.refine_iterations > 0 ? a.refine_last_loss : a.last_loss;
@@ -372,6 +401,8 @@ PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
   raise_if_failed();
   PipelineResult res;
   res.source = source_->name();
+  res.tracking = tracking_.tracking();
+  res.shedding = tracking_.shedding();
   res.ffm_note = ffm_note_;
   res.backend_name = backend_name_;
   if (actor_) {
@@ -491,7 +522,7 @@ void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& s
     e.intrinsics = {sg.intrinsics.fx, sg.intrinsics.fy, sg.intrinsics.cx, sg.intrinsics.cy};
     loop_->add_stored(e);
   }
-  loop_->start();
+  loop_->start([this] { yield_to_tracking("loop closure"); });
 }
 
 void Pipeline::post_loopframe(std::uint32_t segment, const std::vector<map::Keyframe>& keyframes,

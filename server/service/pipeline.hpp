@@ -38,6 +38,8 @@
 #include "sensors/stream_order.hpp"
 #include "sensors/types.hpp"
 #include "service/map_seed.hpp"
+#include "service/mapping_shedding.hpp"
+#include "service/tracking_monitor.hpp"
 #include "storage/tum_trajectory.hpp"
 
 namespace rmgs::service {
@@ -49,6 +51,8 @@ struct PipelineConfig {
   mapping::FfmConfig ffm;  // model_path empty: no model
   render::BackendConfig render;
   loop::LoopClosureConfig loop;  // runs in mapping sessions with loop.enabled
+  // Tracking first (issue 19): the mapping threads' priority and load shedding.
+  TrackingFirstConfig tracking;
   // Non-empty: every loop registration's inputs are written here (service/loop_trials.hpp;
   // rmgs run --loop-trials), for rmgs-bench-loop-register.
   std::string loop_trials_dir;
@@ -92,6 +96,11 @@ struct PipelineStatus {
   double real_time_factor = 0;
   std::optional<storage::StampedPose> latest_pose;  // T_world_imu of the latest frame
   core::TimeNs sensor_time_ns = 0;                  // stamp of the latest processed frame
+  // How tracking kept up: latency from a packet's push() to the poses it completed.
+  frontend::TrackingFigures tracking;
+  SheddingFigures shedding;                 // the shed level now and over the session
+  std::uint64_t optimizer_iterations_shed = 0;  // MapActorStats::iterations_shed
+  std::uint64_t keyframes_shed = 0;             // MapperStats::keyframes_shed
   std::vector<std::string> errors;
 };
 
@@ -117,6 +126,8 @@ struct PipelineResult {
   double refine_wall_s = 0, eval_wall_s = 0;
   std::uint64_t packets = 0, rejected = 0;
   mapping::MapperStats mapper;
+  frontend::TrackingFigures tracking;  // the front-end's latency, late/dropped frames, resets
+  SheddingFigures shedding;
   std::vector<mapping::SegmentReport> segments;
   mapping::MapActorStats actor;  // after refinement
   mapping::RefineReport refine;
@@ -158,7 +169,8 @@ class Pipeline {
 
   // Accepts one packet (any thread, one at a time): false with the reason counted when it
   // breaks its stream's stamp order (the stream goes on), or after finish()/a failure.
-  // Waits while the ingest queue is full.
+  // Waits while the ingest queue is full. The call's start is the packet's arrival, from
+  // which the latency of the poses it completes is measured.
   bool push(sensors::SensorPacket packet, std::string* reject_reason = nullptr);
   // Counts a packet the caller rejected before it could be converted (e.g. a malformed
   // wire message), so the status shows every rejection by reason.
@@ -195,7 +207,13 @@ class Pipeline {
 
  private:
   class FrameSource;
+  struct Arrival {
+    sensors::SensorPacket packet;
+    std::chrono::steady_clock::time_point at;  // when push() was called
+  };
   void frontend_loop();
+  // Lowers the calling mapping thread's priority below tracking's (tracking.mapping_nice).
+  void yield_to_tracking(const char* thread_name) const;
   void mapper_loop();
   void start_loop_closure(const PipelineConfig& config, const MapSeed& seed);
   // The loop closer's event for a segment just sent to the optimizer (mapper thread).
@@ -232,7 +250,9 @@ class Pipeline {
   std::map<std::uint64_t, std::size_t> frame_index_;  // frame id → frames_seen_ slot
 
   sensors::StreamOrderCheck order_;  // push() side
-  core::BoundedQueue<sensors::SensorPacket> ingest_;
+  TrackingFirstConfig tracking_config_;
+  TrackingMonitor tracking_;
+  core::BoundedQueue<Arrival> ingest_;
   core::BoundedQueue<frontend::FrontendFrame> frames_;
   std::thread frontend_thread_, mapper_thread_;
   std::atomic<bool> finished_{false};

@@ -15,6 +15,7 @@ void read_pipeline_sections(const core::ConfigNode& root, PipelineConfig& pc) {
   }
   if (auto s = root.optional_child("render")) pc.render = render::parse_backend_config(*s);
   if (auto s = root.optional_child("loop")) pc.loop = loop::parse_loop_closure_config(*s);
+  if (auto s = root.optional_child("tracking")) pc.tracking = parse_tracking_first_config(*s);
 }
 
 }  // namespace rmgs::service

@@ -57,6 +57,20 @@ v1::SessionStatus session_status_to_proto(const Session& session, const Pipeline
     p.add_errors(core::without_paths(e));  // sent to remote clients
   p.set_aligned_to_stored_map(false);
   p.set_sensor_time_ns(s.sensor_time_ns);
+  v1::TrackingStatus* t = p.mutable_tracking();
+  t->set_frames(s.tracking.frames);
+  t->set_latency_p50_ms(s.tracking.p50_ms);
+  t->set_latency_p90_ms(s.tracking.p90_ms);
+  t->set_latency_p99_ms(s.tracking.p99_ms);
+  t->set_latency_max_ms(s.tracking.max_ms);
+  t->set_latency_last_ms(s.tracking.last_ms);
+  t->set_frames_late(s.tracking.late);
+  t->set_frames_dropped(s.tracking.dropped);
+  t->set_resets(s.tracking.resets);
+  t->set_shed_level(std::uint32_t(s.shedding.level));
+  t->set_shed_max_level(std::uint32_t(s.shedding.max_level_reached));
+  t->set_optimizer_iterations_shed(s.optimizer_iterations_shed);
+  t->set_keyframes_shed(s.keyframes_shed);
   return p;
 }
 

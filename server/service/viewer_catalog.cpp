@@ -123,7 +123,19 @@ json viewer_status_json(const PipelineStatus& s) {
           {"optimizer_iterations", s.optimizer_iterations},
           {"packets_accepted", s.packets_accepted},
           {"packets_rejected", s.packets_rejected},
-          {"queues", queues}};
+          {"queues", queues},
+          {"tracking",
+           {{"frames", s.tracking.frames},
+            {"latency_p50_ms", s.tracking.p50_ms},
+            {"latency_p99_ms", s.tracking.p99_ms},
+            {"latency_max_ms", s.tracking.max_ms},
+            {"latency_last_ms", s.tracking.last_ms},
+            {"late", s.tracking.late},
+            {"dropped", s.tracking.dropped},
+            {"resets", s.tracking.resets},
+            {"shed_level", s.shedding.level},
+            {"optimizer_iterations_shed", s.optimizer_iterations_shed},
+            {"keyframes_shed", s.keyframes_shed}}}};
 }
 
 json viewer_session_json(const Session& s) {

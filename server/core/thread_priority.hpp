@@ -1,0 +1,20 @@
+// Per-thread CPU priority (Linux niceness). Tracking must never wait for mapping on the
+// same machine (issue 19): the pipeline raises the niceness of its mapping, optimizer and
+// loop-closure threads rather than lowering the front-end's, because an unprivileged
+// process may only raise a niceness, never lower it again.
+#pragma once
+
+#include <string>
+
+namespace rmgs::core {
+
+// Raises the calling thread's niceness by `increment` (1..19; the result is capped at 19,
+// the lowest priority). Threads the caller creates afterwards inherit it. Returns "" on
+// success, otherwise why it could not be applied (the thread keeps its priority). An
+// increment of 0 changes nothing and succeeds. std::invalid_argument outside [0, 19].
+std::string raise_thread_niceness(int increment);
+
+// The calling thread's niceness (-20..19).
+int thread_niceness();
+
+}  // namespace rmgs::core

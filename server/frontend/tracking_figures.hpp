@@ -1,0 +1,54 @@
+// How well tracking kept up (issue 19): per-frame front-end latency from the arrival of the
+// data that completed a frame to its pose, frames late and dropped, and resets. The
+// service's pipeline and rmgs-odometry record the same figures, so the front-end alone and
+// inside the full pipeline compare one to one.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/time.hpp"
+
+namespace rmgs::frontend {
+
+struct TrackingFigures {
+  std::uint64_t frames = 0;  // poses out
+  // Latency percentiles (nearest rank) in milliseconds, to the histogram's resolution: 0.1 ms
+  // below 100 ms, 1 ms below 1 s, 10 ms beyond (the upper edge of the bin is reported);
+  // max_ms is exact. All 0 before the first frame.
+  double p50_ms = 0, p90_ms = 0, p99_ms = 0, max_ms = 0, mean_ms = 0;
+  double last_ms = 0;  // the latest frame's, exact
+  // Frames whose latency exceeded their period (the stamp gap to the frame before): the
+  // pose came out after the next frame's data could have been there. The first frame has
+  // no period and is never late.
+  std::uint64_t late = 0;
+  // Camera images that never became a frame (before the IMU initialized, or older than the
+  // state): the pipeline never skips a frame on purpose, so this is the front-end's own count.
+  std::uint64_t dropped = 0;
+  // Divergences reset to the last good state (EstimatorStatus::recoveries).
+  std::uint64_t resets = 0;
+};
+
+// Accumulates latencies in a fixed histogram, so memory stays bounded over any session
+// length. Not thread-safe: one recording thread; copy figures() out under the caller's lock.
+class TrackingRecorder {
+ public:
+  TrackingRecorder();
+  // One frame's pose out at `latency_ms` (>= 0; negative is clamped to 0) after its data
+  // arrived; `stamp` (sensor time) gives its period against the previous frame's.
+  void add_frame(core::TimeNs stamp, double latency_ms);
+  // The front-end's own counts, copied from its status (monotone; the latest wins).
+  void set_counts(std::uint64_t dropped, std::uint64_t resets);
+  TrackingFigures figures() const;
+
+ private:
+  double percentile(double q) const;
+
+  std::vector<std::uint32_t> bins_;
+  TrackingFigures f_;
+  double sum_ms_ = 0;
+  core::TimeNs last_stamp_ = 0;
+  bool have_stamp_ = false;
+};
+
+}  // namespace rmgs::frontend

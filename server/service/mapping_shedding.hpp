@@ -1,0 +1,65 @@
+// Tracking first (issue 19): when the front-end falls behind, the pipeline sheds mapping
+// work, never tracking. The policy watches each front-end frame's latency (arrival of its
+// data to its pose) and keeps a shed level L in [0, max_level]:
+//   - a frame slower than shed_above_ms raises L by one (at most max_level);
+//   - calm_frames frames in a row faster than calm_below_ms lower it by one;
+//   - anything in between holds L and restarts the calm count.
+// At level L the optimizer idles L times each live iteration's duration after it (it runs
+// 1/(L+1) of the time: L iteration slots shed per iteration run) and the keyframe gap is
+// (L+1)× the configured one (loopframes and held-out keyframes are kept; see
+// mapping::KeyframePolicy::set_gap_scale). The level depends only on the latencies it is
+// given, so the policy is tested with made-up latencies and no clock.
+#pragma once
+
+#include <cstdint>
+
+#include "core/config_node.hpp"
+
+namespace rmgs::service {
+
+// The `tracking:` section of a pipeline config (config/mapping.yaml, server.yaml).
+struct TrackingFirstConfig {
+  // Chosen: nice 10 gives a CFS weight of 110 against tracking's 1024, so a busy mapper gets
+  // ~10 % of a core that tracking wants; 0 keeps every thread at the same priority.
+  int mapping_nice = 10;
+  // Shedding on. Runs with no recorded rate to keep (rmgs run / rmgs-map --rate max feed
+  // packets as fast as the front-end takes them, so every frame waits in the queue) turn it
+  // off: their latency measures the queue, not the machine.
+  bool shed = true;
+  // Chosen from the front-end alone on 2 cores (docs/benchmarks.md: p99 20-34 ms, median
+  // 11-16 ms): above 40 ms a frame was held up, below 25 ms it was not.
+  double shed_above_ms = 40;
+  double calm_below_ms = 25;
+  int calm_frames = 20;  // chosen: 2 s at a 10 Hz camera before giving mapping time back
+  int max_level = 3;     // chosen: the optimizer keeps at least 1/4 of its time
+
+  void check() const;  // std::invalid_argument naming the bad value
+};
+
+// Reads mapping_nice [0, 19], shed, shed_above_ms (0, 1e4], calm_below_ms (0, 1e4] (below
+// shed_above_ms), calm_frames [1, 1e5], max_level [0, 100] of a `tracking` section;
+// core::ConfigError naming the key otherwise (unknown keys included).
+TrackingFirstConfig parse_tracking_first_config(const core::ConfigNode& section);
+
+struct SheddingFigures {
+  int level = 0;                    // now
+  int max_level_reached = 0;        // over the session
+  std::uint64_t frames_shedding = 0;  // front-end frames seen at a level above 0
+  std::uint64_t raises = 0;           // times the level went up
+};
+
+class MappingShedPolicy {
+ public:
+  explicit MappingShedPolicy(const TrackingFirstConfig& config);  // config.check()
+  // One front-end frame's latency (ms); returns the level mapping should work at now.
+  // With config.shed false the level stays 0 (the frames are still counted).
+  int observe(double latency_ms);
+  const SheddingFigures& figures() const { return f_; }
+
+ private:
+  TrackingFirstConfig config_;
+  SheddingFigures f_;
+  int calm_ = 0;
+};
+
+}  // namespace rmgs::service
