@@ -65,3 +65,10 @@ render:
     lr_sh_dc: 2.5e-3
     lr_sh_rest: 1.25e-4
   background: [0, 0, 0]
+tracking:                     # tracking first (docs/service.md): mapping yields to the front-end
+  mapping_nice: 10            # niceness added to the mapper, optimizer and loop-closure threads
+  shed: true                  # shed mapping work when the front-end falls behind (--rate max: off)
+  shed_above_ms: 40           # a pose later than this after its data raises the shed level
+  calm_below_ms: 25           # calm_frames poses in a row faster than this lower it
+  calm_frames: 20
+  max_level: 3                # level L: optimizer runs 1/(L+1) of the time, keyframe gap x (L+1)

@@ -1,9 +1,13 @@
-// rmgs-odometry: the front-end alone on a bag, as fast as possible: writes the estimated
-// IMU trajectory (TUM) and prints per-frame timing and memory.
+// rmgs-odometry: the front-end alone on a bag, as fast as possible or paced at a multiple of
+// the recorded rate: writes the estimated IMU trajectory (TUM) and prints per-frame timing,
+// memory and the tracking figures the pipeline reports (frontend/tracking_figures.hpp), so
+// the front-end alone compares with the front-end inside `rmgs run`.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bag/bag_reader.hpp"
@@ -16,6 +20,7 @@
 #include "core/process_memory.hpp"
 #include "core/progress_bar.hpp"
 #include "frontend/estimator.hpp"
+#include "frontend/tracking_figures.hpp"
 #include "sensors/sensor_config.hpp"
 #include "storage/tum_trajectory.hpp"
 
@@ -26,7 +31,8 @@ using namespace rmgs;
 void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: rmgs-odometry BAG --dataset D.yaml --sensors S.yaml --out est.tum\n"
-               "                     [--mode lio|livo] [--config F.yaml] [--log-level L]\n"
+               "                     [--mode lio|livo] [--config F.yaml] [--rate R|max]\n"
+               "                     [--log-level L]\n"
                "  BAG          ROS1 bag with the dataset's IMU, LiDAR and camera topics\n"
                "  --dataset    topic configuration (config/datasets/*.yaml)\n"
                "  --sensors    rig calibration (config/sensors/*.yaml)\n"
@@ -34,11 +40,13 @@ void usage(std::FILE* f) {
                "  --mode       lio: LiDAR-inertial, updates at scan ends; livo (default):\n"
                "               LiDAR-inertial-visual, updates at image times\n"
                "  --config     YAML with a `frontend:` section (defaults: FAST-LIVO2 Avia)\n"
+               "  --rate       R x the recorded rate, or max (default) = as fast as possible\n"
                "  --log-level  trace|debug|info|warn|error (default info)\n");
 }
 
 struct Options {
   std::string bag, dataset, sensors, out, mode, config, log_level = "info";
+  double rate = 0;  // 0: as fast as possible
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -68,6 +76,16 @@ int main(int argc, char** argv) {
       o.config = value();
     else if (a == "--log-level")
       o.log_level = value();
+    else if (a == "--rate") {
+      const std::string v = value();
+      char* end = nullptr;
+      o.rate = v == "max" ? 0.0 : std::strtod(v.c_str(), &end);
+      if (v != "max" && (end == v.c_str() || *end != '\0' || !(o.rate > 0))) {
+        std::fprintf(stderr, "rmgs-odometry: --rate wants a positive number or max, got %s\n",
+                     v.c_str());
+        return 2;
+      }
+    }
     else if (a == "-h" || a == "--help") {
       usage(stdout);
       return 0;
@@ -123,12 +141,21 @@ int main(int argc, char** argv) {
     const auto t0 = clock::now();
     std::uint64_t n = 0;
     core::TimeNs first = 0, last = 0;
+    frontend::TrackingRecorder tracking;
     while (auto p = reader.next()) {
       const core::TimeNs s = sensors::packet_stamp(*p);
       if (n == 0) first = s;
       last = std::max(last, s);
+      if (o.rate > 0)  // as run_offline_mapping paces: stream time s at wall time s / rate
+        std::this_thread::sleep_until(t0 + std::chrono::duration_cast<clock::duration>(
+                                               std::chrono::duration<double>(
+                                                   double(last - first) * 1e-9 / o.rate)));
       const auto a = clock::now();
       est.push(*p, &frames);
+      // The packet arrives when it is read: the latency of the poses it completes is the
+      // push's time, as the pipeline measures from its push().
+      for (const auto& f : frames)
+        tracking.add_frame(f.stamp, ms(clock::now() - a));
       if (!frames.empty()) take(ms(clock::now() - a));
       if (++n % 200 == 0) bar.update(n, "frames " + std::to_string(est.status().frames));
     }
@@ -167,6 +194,13 @@ int main(int argc, char** argv) {
         (unsigned long long)st.visual_applied, (unsigned long long)st.images_dropped,
         (unsigned long long)st.lidar_only_updates, (unsigned long long)st.imu_long_gaps,
         (unsigned long long)st.imu_skipped);
+    tracking.set_counts(st.images_dropped, st.recoveries);
+    const frontend::TrackingFigures t = tracking.figures();
+    std::printf(
+        "tracking: %llu poses, latency p50 %.1f / p90 %.1f / p99 %.1f / max %.1f ms, late %llu, "
+        "dropped %llu, resets %llu\n",
+        (unsigned long long)t.frames, t.p50_ms, t.p90_ms, t.p99_ms, t.max_ms,
+        (unsigned long long)t.late, (unsigned long long)t.dropped, (unsigned long long)t.resets);
     std::printf("trajectory: %s (%zu poses)\n", o.out.c_str(), traj.size());
   } catch (const core::ConfigError& e) {
     std::fprintf(stderr, "rmgs-odometry: %s\n", e.what());

@@ -236,6 +236,9 @@ nlohmann::json write_mapping_outputs(const std::string& dir, const RunDescriptio
   storage::write_tum_trajectory(path("trajectory.tum"), r.trajectory);
   if (r.loop.accepted > 0)  // the poses before the loop corrections, for comparison
     storage::write_tum_trajectory(path("trajectory_odometry.tum"), r.trajectory_as_mapped);
+  // The front-end's own poses (no loop correction, no stored map's frame): its ATE inside
+  // the pipeline compares with rmgs-odometry's on the same bag.
+  storage::write_tum_trajectory(path("trajectory_frontend.tum"), r.trajectory_frontend);
   nlohmann::json report = mapping_report_json(d, r, heldout);
   report.update(extra);
   open_out(path("report.json")) << report.dump(2) << "\n";

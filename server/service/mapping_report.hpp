@@ -1,6 +1,7 @@
 // The outputs of a mapping run (rmgs-map --out DIR):
 //   map.ply          the final Gaussians, INRIA 3DGS layout
 //   trajectory.tum   T_world_imu per front-end frame
+//   trajectory_frontend.tum  the front-end's own T_world_imu (odometry frame, no correction)
 //   report.json      run settings, timings, real-time factor, mapper / optimizer counts,
 //                    per-segment insertion, map growth, held-out PSNR / SSIM per view
 //   heldout.md       the per-view table and the means (eval/heldout_report.hpp)

@@ -426,8 +426,11 @@ PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
     res.loop = loop_->stats();
   }
   res.trajectory_as_mapped.reserve(frames_seen_.size());
-  for (const FrameRecord& r : frames_seen_)
+  res.trajectory_frontend.reserve(frames_seen_.size());
+  for (const FrameRecord& r : frames_seen_) {
     res.trajectory_as_mapped.push_back({r.stamp, r.T_mapped});
+    res.trajectory_frontend.push_back({r.stamp, r.T_odom});
+  }
   res.trajectory = loop_ ? corrected_trajectory() : res.trajectory_as_mapped;
   if (!actor_) {  // tracking only
     std::lock_guard<std::mutex> lock(status_mutex_);

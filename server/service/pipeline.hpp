@@ -137,6 +137,7 @@ struct PipelineResult {
   // pose (without loop closure: the poses as mapped).
   storage::TumTrajectory trajectory;
   storage::TumTrajectory trajectory_as_mapped;             // the poses when each frame was mapped
+  storage::TumTrajectory trajectory_frontend;  // the front-end's own (no seed move, no loops)
   loop::LoopClosureStats loop;                             // empty when loop closure did not run
   map::Gaussians gaussians;                                // the final map
   std::vector<std::uint32_t> gaussian_segments;            // segment id of each Gaussian

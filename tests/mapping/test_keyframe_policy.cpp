@@ -255,6 +255,39 @@ TEST(KeyframePolicy, FinishClosesTheLastSegmentOnce) {
   EXPECT_FALSE(empty.finish().has_value()) << "no training keyframe, no segment";
 }
 
+// Shedding under load (issue 19): a scaled gap makes fewer training keyframes, counts each
+// one the configured gap would have made, never drops a held-out keyframe, and a moving
+// frame still opens a segment at the next keyframe the scaled gap allows.
+TEST(KeyframePolicy, ScaledGapShedsTrainingKeyframesAndCountsThem) {
+  KeyframePolicy p(config(3, 1.0));
+  EXPECT_THROW(p.set_gap_scale(0), std::invalid_argument);
+  std::vector<FrameSummary> fs;
+  std::vector<KeyframeDecision> ds;
+  const auto add = [&](FrameSummary f) {
+    fs.push_back(f);
+    ds.push_back(p.add(f));
+  };
+  for (std::uint64_t i = 0; i <= 6; ++i)  // gap 3: keyframes 0, 3, 6
+    add(frame(i));
+  EXPECT_EQ(p.keyframes_shed(), 0u);
+  p.set_gap_scale(3);  // gap 9: the next keyframe is 15; 9 and 12 are shed
+  for (std::uint64_t i = 7; i <= 15; ++i)
+    add(frame(i, SE3(), /*held_out=*/i == 10));
+  EXPECT_EQ(p.keyframes_shed(), 2u);
+  p.set_gap_scale(2);  // gap 6: 18 shed, 21 a keyframe, and a loopframe since it moved 2 m
+  for (std::uint64_t i = 16; i <= 21; ++i)
+    add(frame(i, at_x(i >= 19 ? 2.0 : 0.0)));
+  EXPECT_EQ(p.keyframes_shed(), 3u);
+  p.set_gap_scale(1);  // back to gap 3: 24
+  for (std::uint64_t i = 22; i <= 24; ++i)
+    add(frame(i, at_x(2.0)));
+  EXPECT_EQ(p.keyframes_shed(), 3u);
+  EXPECT_EQ(frames_where(ds, fs, [](auto& d) { return d.keyframe && !d.held_out; }),
+            (Ids{0, 3, 6, 15, 21, 24}));
+  EXPECT_EQ(frames_where(ds, fs, [](auto& d) { return d.held_out; }), (Ids{10}));
+  EXPECT_EQ(frames_where(ds, fs, [](auto& d) { return d.loopframe; }), (Ids{0, 21}));
+}
+
 TEST(KeyframePolicy, RejectsOutOfOrderFrames) {
   KeyframePolicy p(config(1));
   p.add(frame(5));

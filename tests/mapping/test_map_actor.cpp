@@ -306,6 +306,37 @@ TEST(MapActor, StopIsCleanAndIdempotentAndCommandsAreChecked) {
   EXPECT_TRUE(actor->stats().error.empty());
 }
 
+// Tracking first (issue 19): idle slots give the optimizer's time away, counted per
+// iteration; the hook runs on the actor's own thread; a snapshot is answered mid-idle.
+TEST(MapActor, IdleSlotsAreCountedPerIterationAndCommandsStillGetThrough) {
+  const map::Gaussians truth = plane(8, 6, -1.f, 1.f, 3);
+  auto actor = make_actor(actor_config());
+  EXPECT_THROW(actor->set_idle_slots(-1), std::invalid_argument);
+  std::thread::id hook_thread;
+  actor->set_idle_slots(3);
+  actor->start([&] { hook_thread = std::this_thread::get_id(); });
+  actor->insert_segment(perturbed(truth, 4), 0, {keyframe(0, 0.0, truth)}, intrinsics());
+  ASSERT_TRUE(wait_for([&] { return actor->stats().iterations >= 3; },
+                       60.0));  // a hang guard: returns as soon as it holds
+  EXPECT_EQ(actor->request_snapshot().get().size(), truth.size());
+  actor->stop();
+  MapActorStats s = actor->stats();
+  EXPECT_TRUE(s.error.empty()) << s.error;
+  EXPECT_EQ(s.iterations_shed, 3 * s.iterations);
+  EXPECT_NE(hook_thread, std::thread::id());
+  EXPECT_NE(hook_thread, std::this_thread::get_id());
+
+  actor->set_idle_slots(0);  // back to full time: no more slots shed
+  const std::uint64_t before = s.iterations;
+  actor->start();
+  ASSERT_TRUE(wait_for([&] { return actor->stats().iterations >= before + 2; },
+                       60.0));  // a hang guard: returns as soon as it holds
+  actor->stop();
+  EXPECT_EQ(actor->stats().iterations_shed, 3 * before);
+  EXPECT_EQ(actor->refine({2, 0}).iterations, 2u);
+  EXPECT_EQ(actor->stats().iterations_shed, 3 * before) << "refinement never idles";
+}
+
 TEST(MapActor, AFailedActorReportsAndDoesNotBlockReaders) {
   auto actor = make_actor(actor_config());
   actor->start();

@@ -1,5 +1,5 @@
 // Every key of the pipeline's sections (config/mapping.yaml: mapping with actor and ffm,
-// render; the loop section) and of config/server.yaml changes its typed field in the
+// render, tracking; the loop section) and of config/server.yaml changes its typed field in the
 // PipelineConfig / ServerConfig that the tools and the server build their runs from; every
 // key of the shipped files is in a table. A session's front-end mode follows server.yaml.
 #include <gtest/gtest.h>
@@ -44,6 +44,12 @@ using ServerKey = KeyCase<ServerConfig>;
 
 std::vector<PipelineKey> mapping_keys() {
   return {
+      PIPE("tracking.mapping_nice", 5, tracking.mapping_nice),
+      PIPE("tracking.shed", false, tracking.shed),
+      PIPE("tracking.shed_above_ms", 60.0, tracking.shed_above_ms),
+      PIPE("tracking.calm_below_ms", 15.0, tracking.calm_below_ms),
+      PIPE("tracking.calm_frames", 7, tracking.calm_frames),
+      PIPE("tracking.max_level", 2, tracking.max_level),
       PIPE("mapping.train_scale", 0.25, mapper.train_scale),
       PIPE("mapping.drop_uncolored", false, mapper.drop_uncolored),
       {"mapping.init_variant", "no_pca", 1.0,
@@ -174,6 +180,7 @@ std::vector<ServerKey> server_keys() {
       SERVER("mapping.actor.prune_every", 60, pipeline.actor.prune_every),
       SERVER("render.loss.lambda_depth", 0.3, pipeline.render.training.weights.depth),
       SERVER("loop.max_attempts", 9, pipeline.loop.max_attempts),
+      SERVER("tracking.max_level", 5, pipeline.tracking.max_level),
   };
 }
 

@@ -155,6 +155,21 @@ OfflineMappingResult result() {
     v.images.depth.assign(std::size_t(w) * h, 2.f);
     r.held_out.push_back(std::move(v));
   }
+  r.tracking.frames = 195;
+  r.tracking.p50_ms = 14.1;
+  r.tracking.p90_ms = 21.3;
+  r.tracking.p99_ms = 38.7;
+  r.tracking.max_ms = 61.25;
+  r.tracking.mean_ms = 15.5;
+  r.tracking.late = 2;
+  r.tracking.dropped = 5;
+  r.tracking.resets = 1;
+  r.shedding.max_level_reached = 2;
+  r.shedding.frames_shedding = 30;
+  r.shedding.raises = 4;
+  r.actor.iterations_shed = 77;
+  r.mapper.keyframes_shed = 6;
+  r.trajectory_frontend = {{100'000'000, core::SE3(core::SO3(), Eigen::Vector3d(0, 1, 0))}};
   r.peak_rss_mib = 321;
   return r;
 }
@@ -222,6 +237,22 @@ TEST(MappingReportJson, HoldsTheRunAndItsNumbers) {
   EXPECT_DOUBLE_EQ(j["growth"][0]["stream_s"].get<double>(), 2.5);
   EXPECT_TRUE(j["heldout"].is_null());
   EXPECT_FALSE(j.contains("psnr_mean"));
+  // How tracking kept up (issue 19).
+  const nlohmann::json& t = j["tracking"];
+  EXPECT_EQ(t["frames"], 195);
+  EXPECT_DOUBLE_EQ(t["latency_ms"]["p50"].get<double>(), 14.1);
+  EXPECT_DOUBLE_EQ(t["latency_ms"]["p90"].get<double>(), 21.3);
+  EXPECT_DOUBLE_EQ(t["latency_ms"]["p99"].get<double>(), 38.7);
+  EXPECT_DOUBLE_EQ(t["latency_ms"]["max"].get<double>(), 61.25);
+  EXPECT_DOUBLE_EQ(t["latency_ms"]["mean"].get<double>(), 15.5);
+  EXPECT_EQ(t["late"], 2);
+  EXPECT_EQ(t["dropped"], 5);
+  EXPECT_EQ(t["resets"], 1);
+  EXPECT_EQ(t["shed"]["max_level"], 2);
+  EXPECT_EQ(t["shed"]["frames_shedding"], 30);
+  EXPECT_EQ(t["shed"]["raises"], 4);
+  EXPECT_EQ(t["shed"]["optimizer_iterations"], 77);
+  EXPECT_EQ(t["shed"]["keyframes"], 6);
 
   RunDescription d = description();
   d.poses = "poses.tum";
@@ -273,6 +304,11 @@ TEST(WriteMappingOutputs, WritesEveryFileReadableBack) {
   ASSERT_EQ(t.size(), 3u);
   EXPECT_EQ(t[2].stamp, 300'000'000);
   EXPECT_LT((t[2].T_world_body.translation() - Eigen::Vector3d(2, 0, 0)).norm(), 1e-9);
+
+  const storage::TumTrajectory fe =
+      storage::read_tum_trajectory((dir / "trajectory_frontend.tum").string());
+  ASSERT_EQ(fe.size(), 1u);
+  EXPECT_LT((fe[0].T_world_body.translation() - Eigen::Vector3d(0, 1, 0)).norm(), 1e-9);
 
   std::ifstream jf(dir / "report.json");
   const nlohmann::json j = nlohmann::json::parse(jf);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "../storage/map_store_test_util.hpp"
+#include "service/session_status_proto.hpp"
 #include "service/viewer_catalog.hpp"
 
 namespace {
@@ -109,6 +110,55 @@ TEST_F(ViewerCatalogTest, AFinishedSessionShowsItsStoredMap) {
   EXPECT_EQ(snap.gaussians->size(), 50u);
   EXPECT_EQ(snap.status["frames"], 77);
   EXPECT_FALSE(snap.live);
+}
+
+// The status message tells the viewer how tracking kept up (issue 19), and the wire's
+// SessionStatus carries the same figures.
+TEST(ViewerStatus, CarriesTheTrackingFigures) {
+  rmgs::service::PipelineStatus st;
+  st.tracking.frames = 120;
+  st.tracking.p50_ms = 12.5;
+  st.tracking.p99_ms = 44.25;
+  st.tracking.max_ms = 80;
+  st.tracking.last_ms = 11;
+  st.tracking.late = 3;
+  st.tracking.dropped = 2;
+  st.tracking.resets = 1;
+  st.tracking.p90_ms = 30.5;
+  st.shedding.level = 2;
+  st.shedding.max_level_reached = 3;
+  st.optimizer_iterations_shed = 40;
+  st.keyframes_shed = 4;
+  const nlohmann::json t = rmgs::service::viewer_status_json(st)["tracking"];
+  EXPECT_EQ(t["frames"], 120);
+  EXPECT_DOUBLE_EQ(t["latency_p50_ms"].get<double>(), 12.5);
+  EXPECT_DOUBLE_EQ(t["latency_p99_ms"].get<double>(), 44.25);
+  EXPECT_DOUBLE_EQ(t["latency_max_ms"].get<double>(), 80);
+  EXPECT_DOUBLE_EQ(t["latency_last_ms"].get<double>(), 11);
+  EXPECT_EQ(t["late"], 3);
+  EXPECT_EQ(t["dropped"], 2);
+  EXPECT_EQ(t["resets"], 1);
+  EXPECT_EQ(t["shed_level"], 2);
+  EXPECT_EQ(t["optimizer_iterations_shed"], 40);
+  EXPECT_EQ(t["keyframes_shed"], 4);
+
+  rmgs::service::Session session;
+  session.id = "ses-1";
+  const rmgs::v1::TrackingStatus p =
+      rmgs::service::session_status_to_proto(session, st).tracking();
+  EXPECT_EQ(p.frames(), 120u);
+  EXPECT_DOUBLE_EQ(p.latency_p50_ms(), 12.5);
+  EXPECT_DOUBLE_EQ(p.latency_p90_ms(), 30.5);
+  EXPECT_DOUBLE_EQ(p.latency_p99_ms(), 44.25);
+  EXPECT_DOUBLE_EQ(p.latency_max_ms(), 80);
+  EXPECT_DOUBLE_EQ(p.latency_last_ms(), 11);
+  EXPECT_EQ(p.frames_late(), 3u);
+  EXPECT_EQ(p.frames_dropped(), 2u);
+  EXPECT_EQ(p.resets(), 1u);
+  EXPECT_EQ(p.shed_level(), 2u);
+  EXPECT_EQ(p.shed_max_level(), 3u);
+  EXPECT_EQ(p.optimizer_iterations_shed(), 40u);
+  EXPECT_EQ(p.keyframes_shed(), 4u);
 }
 
 }  // namespace
