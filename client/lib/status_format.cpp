@@ -88,9 +88,10 @@ std::string format_report(const v1::SessionReport& r) {
   row("loop closures", std::to_string(s.loop_closures()));
   if (s.has_tracking()) {
     const auto& t = s.tracking();
-    row("tracking latency", printf_string("p50 %.1f / p90 %.1f / p99 %.1f / max %.1f ms",
-                                          t.latency_p50_ms(), t.latency_p90_ms(),
-                                          t.latency_p99_ms(), t.latency_max_ms()));
+    row("tracking latency", "p50 " + printf_string("%.1f", t.latency_p50_ms()) + " / p90 " +
+                                printf_string("%.1f", t.latency_p90_ms()) + " / p99 " +
+                                printf_string("%.1f", t.latency_p99_ms()) + " / max " +
+                                printf_string("%.1f", t.latency_max_ms()) + " ms");
     row("tracking frames", std::to_string(t.frames()) + " poses, " +
                                std::to_string(t.frames_late()) + " late, " +
                                std::to_string(t.frames_dropped()) + " dropped, " +

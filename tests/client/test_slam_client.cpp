@@ -381,6 +381,31 @@ TEST(StatusFormat, NamesAndCounts) {
   const std::string line = status_line(s);
   EXPECT_NE(line.find("tracking frames 5"), std::string::npos) << line;
   EXPECT_NE(line.find("ingest 3/64"), std::string::npos) << line;
+  EXPECT_EQ(line.find("track p99"), std::string::npos) << "no tracking figures yet: " << line;
+
+  // How tracking kept up (issue 19): the line shows p99 and what went wrong; the report all.
+  auto* t = s.mutable_tracking();
+  t->set_frames(5);
+  t->set_latency_p99_ms(61.4);
+  t->set_frames_late(2);
+  t->set_resets(1);
+  t->set_shed_level(2);
+  const std::string with = status_line(s);
+  EXPECT_NE(with.find("track p99 61ms late 2 resets 1 shed 2"), std::string::npos) << with;
+  v1::SessionReport r;
+  *r.mutable_status() = s;
+  t = r.mutable_status()->mutable_tracking();
+  t->set_latency_p50_ms(12.5);
+  t->set_frames_dropped(3);
+  t->set_optimizer_iterations_shed(40);
+  t->set_keyframes_shed(4);
+  t->set_shed_max_level(3);
+  const std::string report = format_report(r);
+  EXPECT_NE(report.find("p50 12.5 / p90 0.0 / p99 61.4 / max 0.0 ms"), std::string::npos)
+      << report;
+  EXPECT_NE(report.find("5 poses, 2 late, 3 dropped, 1 resets"), std::string::npos) << report;
+  EXPECT_NE(report.find("max level 3, 40 optimizer iterations, 4 keyframes"), std::string::npos)
+      << report;
 }
 
 }  // namespace
