@@ -15,6 +15,22 @@ export interface TileLatency {
   max: number;
 }
 
+/** How the server's front-end kept up (PROTOCOL.md, issue 19): latency from a packet's
+ * arrival to its pose, frames late / dropped, resets, and the mapping work shed. */
+export interface Tracking {
+  frames: number;
+  latencyP50Ms: number;
+  latencyP99Ms: number;
+  latencyMaxMs: number;
+  latencyLastMs: number;
+  late: number;
+  dropped: number;
+  resets: number;
+  shedLevel: number;
+  optimizerIterationsShed: number;
+  keyframesShed: number;
+}
+
 /** 0x03 status (PROTOCOL.md); fields the server may omit are null. */
 export interface Status {
   state: string | null;
@@ -32,6 +48,7 @@ export interface Status {
   live: boolean | null;
   tiles: number | null;
   tileLatencyMs: TileLatency | null;
+  tracking: Tracking | null;
 }
 
 const utf8 = new TextDecoder("utf-8", { fatal: true });
@@ -56,6 +73,17 @@ export function parseStatus(frame: Uint8Array): Status {
     const l = asObject(o["tile_latency_ms"], "status tile_latency_ms");
     tileLatencyMs = { count: reqNumber(l, "count", W), p50: reqNumber(l, "p50", W), p95: reqNumber(l, "p95", W), max: reqNumber(l, "max", W) };
   }
+  let tracking: Tracking | null = null;
+  if (o["tracking"] !== undefined && o["tracking"] !== null) {
+    const t = asObject(o["tracking"], "status tracking");
+    const n = (k: string) => reqNumber(t, k, W);
+    tracking = {
+      frames: n("frames"), latencyP50Ms: n("latency_p50_ms"), latencyP99Ms: n("latency_p99_ms"),
+      latencyMaxMs: n("latency_max_ms"), latencyLastMs: n("latency_last_ms"), late: n("late"),
+      dropped: n("dropped"), resets: n("resets"), shedLevel: n("shed_level"),
+      optimizerIterationsShed: n("optimizer_iterations_shed"), keyframesShed: n("keyframes_shed"),
+    };
+  }
   return {
     state: optString(o, "state", W),
     frames: optNumber(o, "frames", W),
@@ -72,5 +100,6 @@ export function parseStatus(frame: Uint8Array): Status {
     live: optBool(o, "live", W),
     tiles: optNumber(o, "tiles", W),
     tileLatencyMs,
+    tracking,
   };
 }

@@ -13,6 +13,7 @@ export class StatsPanel {
     for (const [id, label] of [
       ["target", "view"], ["state", "state"], ["frames", "frames"], ["keyframes", "keyframes"],
       ["gaussians", "Gaussians"], ["loops", "loop closures"], ["rtf", "real-time factor"],
+      ["tracking", "tracking latency"], ["trackingTrouble", "tracking late / resets"], ["shed", "mapping shed"],
       ["tiles", "tiles shown"], ["latency", "tile latency"], ["fps", "viewer fps"], ["faults", "bad frames"],
     ] as const) {
       const row = el("div", "row");
@@ -38,6 +39,10 @@ export class StatsPanel {
     this.set("gaussians", n(s.gaussians));
     this.set("loops", n(s.loopClosures));
     this.set("rtf", s.realTimeFactor === null ? "–" : s.realTimeFactor.toFixed(2));
+    const t = s.tracking;
+    this.set("tracking", t && t.frames > 0 ? `p50 ${t.latencyP50Ms.toFixed(0)} ms, p99 ${t.latencyP99Ms.toFixed(0)} ms, max ${t.latencyMaxMs.toFixed(0)} ms` : "–");
+    this.set("trackingTrouble", t ? `${t.late} late, ${t.dropped} dropped, ${t.resets} resets` : "–");
+    this.set("shed", t ? `level ${t.shedLevel}: ${t.optimizerIterationsShed} iterations, ${t.keyframesShed} keyframes` : "–");
     const l = s.tileLatencyMs;
     this.set("latency", l ? `p50 ${l.p50.toFixed(0)} ms, p95 ${l.p95.toFixed(0)} ms (${l.count})` : "–");
     if (s.realTimeFactor !== null) this.plot.push(s.realTimeFactor);
