@@ -85,8 +85,7 @@ int main(int argc, char** argv) {
                      v.c_str());
         return 2;
       }
-    }
-    else if (a == "-h" || a == "--help") {
+    } else if (a == "-h" || a == "--help") {
       usage(stdout);
       return 0;
     } else if (!a.empty() && a[0] == '-') {
@@ -147,9 +146,9 @@ int main(int argc, char** argv) {
       if (n == 0) first = s;
       last = std::max(last, s);
       if (o.rate > 0)  // as run_offline_mapping paces: stream time s at wall time s / rate
-        std::this_thread::sleep_until(t0 + std::chrono::duration_cast<clock::duration>(
-                                               std::chrono::duration<double>(
-                                                   double(last - first) * 1e-9 / o.rate)));
+        std::this_thread::sleep_until(
+            t0 + std::chrono::duration_cast<clock::duration>(
+                     std::chrono::duration<double>(double(last - first) * 1e-9 / o.rate)));
       const auto a = clock::now();
       est.push(*p, &frames);
       // The packet arrives when it is read: the latency of the poses it completes is the

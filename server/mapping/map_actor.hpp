@@ -99,7 +99,7 @@ struct MapActorStats {
   // Live iteration slots given up to tracking (set_idle_slots): the optimizer idled for
   // that many iterations' time.
   std::uint64_t iterations_shed = 0;
-  std::string error;          // non-empty when the actor thread stopped on an exception
+  std::string error;  // non-empty when the actor thread stopped on an exception
 };
 
 class MapActor {
@@ -227,7 +227,7 @@ class MapActor {
   bool iterate(double* loss, bool uniform = false);
   void prune();
   void idle_after(double iteration_s);  // actor thread: set_idle_slots' wait
-  void publish_map_stats();  // caller holds stats_mutex_
+  void publish_map_stats();             // caller holds stats_mutex_
 
   std::unique_ptr<render::Backend> backend_;
   const MapActorConfig config_;

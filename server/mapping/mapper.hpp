@@ -113,7 +113,7 @@ struct SegmentReport {
 struct MapperStats {
   std::uint64_t frames = 0;
   std::uint64_t keyframes = 0, held_out_keyframes = 0, loopframes = 0;
-  std::uint64_t segments = 0;  // sent to the sink
+  std::uint64_t segments = 0;        // sent to the sink
   std::uint64_t keyframes_shed = 0;  // under load (set_keyframe_gap_scale)
   std::uint64_t points = 0, uncolored_dropped = 0;
   std::uint64_t candidates = 0, inserted = 0, duplicates = 0, sky = 0;

@@ -5,7 +5,6 @@
 #include <stdexcept>
 #include <string>
 
-
 namespace rmgs::service {
 
 void TrackingFirstConfig::check() const {
@@ -29,8 +28,8 @@ TrackingFirstConfig parse_tracking_first_config(const core::ConfigNode& s) {
   c.max_level = s.get_in_range<int>("max_level", c.max_level, 0, 100);
   s.check_no_unknown_keys();
   if (!(c.calm_below_ms < c.shed_above_ms))
-    s.fail("calm_below_ms", "must be below shed_above_ms (" +
-                                core::format_number(c.shed_above_ms) + ")");
+    s.fail("calm_below_ms",
+           "must be below shed_above_ms (" + core::format_number(c.shed_above_ms) + ")");
   return c;
 }
 

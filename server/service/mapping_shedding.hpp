@@ -42,8 +42,8 @@ struct TrackingFirstConfig {
 TrackingFirstConfig parse_tracking_first_config(const core::ConfigNode& section);
 
 struct SheddingFigures {
-  int level = 0;                    // now
-  int max_level_reached = 0;        // over the session
+  int level = 0;                      // now
+  int max_level_reached = 0;          // over the session
   std::uint64_t frames_shedding = 0;  // front-end frames seen at a level above 0
   std::uint64_t raises = 0;           // times the level went up
 };

@@ -98,7 +98,7 @@ struct PipelineStatus {
   core::TimeNs sensor_time_ns = 0;                  // stamp of the latest processed frame
   // How tracking kept up: latency from a packet's push() to the poses it completed.
   frontend::TrackingFigures tracking;
-  SheddingFigures shedding;                 // the shed level now and over the session
+  SheddingFigures shedding;                     // the shed level now and over the session
   std::uint64_t optimizer_iterations_shed = 0;  // MapActorStats::iterations_shed
   std::uint64_t keyframes_shed = 0;             // MapperStats::keyframes_shed
   std::vector<std::string> errors;
@@ -136,11 +136,11 @@ struct PipelineResult {
   // odometry pose relative to its segment's loopframe, attached to that loopframe's final
   // pose (without loop closure: the poses as mapped).
   storage::TumTrajectory trajectory;
-  storage::TumTrajectory trajectory_as_mapped;             // the poses when each frame was mapped
-  storage::TumTrajectory trajectory_frontend;  // the front-end's own (no seed move, no loops)
-  loop::LoopClosureStats loop;                             // empty when loop closure did not run
-  map::Gaussians gaussians;                                // the final map
-  std::vector<std::uint32_t> gaussian_segments;            // segment id of each Gaussian
+  storage::TumTrajectory trajectory_as_mapped;   // the poses when each frame was mapped
+  storage::TumTrajectory trajectory_frontend;    // the front-end's own (no seed move, no loops)
+  loop::LoopClosureStats loop;                   // empty when loop closure did not run
+  map::Gaussians gaussians;                      // the final map
+  std::vector<std::uint32_t> gaussian_segments;  // segment id of each Gaussian
   std::vector<mapping::MapActor::HeldOutRender> held_out;  // at training resolution
 };
 

@@ -1,6 +1,7 @@
 // The pipeline's sections of a config file, shared by rmgs-server (config/server.yaml) and
 // the offline tools (config/mapping.yaml): frontend:, mapping: (with actor: and ffm:),
-// render:, loop: and tracking:. Each is optional (defaults otherwise) and checked by its own parser.
+// render:, loop: and tracking:. Each is optional (defaults otherwise) and checked by its own
+// parser.
 #pragma once
 
 #include "core/config_node.hpp"

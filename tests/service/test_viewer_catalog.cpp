@@ -144,8 +144,7 @@ TEST(ViewerStatus, CarriesTheTrackingFigures) {
 
   rmgs::service::Session session;
   session.id = "ses-1";
-  const rmgs::v1::TrackingStatus p =
-      rmgs::service::session_status_to_proto(session, st).tracking();
+  const rmgs::v1::TrackingStatus p = rmgs::service::session_status_to_proto(session, st).tracking();
   EXPECT_EQ(p.frames(), 120u);
   EXPECT_DOUBLE_EQ(p.latency_p50_ms(), 12.5);
   EXPECT_DOUBLE_EQ(p.latency_p90_ms(), 30.5);
