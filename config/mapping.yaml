@@ -67,7 +67,7 @@ render:
   background: [0, 0, 0]
 tracking:                     # tracking first (docs/service.md): mapping yields to the front-end
   mapping_nice: 10            # niceness added to the mapper, optimizer and loop-closure threads
-  shed: true                  # shed mapping work when the front-end falls behind (--rate max: off)
+  shed: true                  # shed mapping work when a live stream's front-end falls behind
   shed_above_ms: 40           # a pose later than this after its data raises the shed level
   calm_below_ms: 25           # calm_frames poses in a row faster than this lower it
   calm_frames: 20

@@ -166,9 +166,6 @@ int rmgs::app::run_map_command(int argc, char** argv, int first, const char* too
     if (o.train_scale > 0) opt.pipeline.mapper.train_scale = o.train_scale;
     opt.pipeline.loop_trials_dir = o.loop_trials;
     opt.rate = o.rate;
-    // As fast as possible, every frame waits in the ingest queue by design: its latency is
-    // the queue's, not the machine's, and nothing real-time is there to protect.
-    if (o.rate == 0) opt.pipeline.tracking.shed = false;
     opt.refine.seconds = o.refine_s;
     opt.refine.iterations = o.refine_iters;
     opt.bag_path = o.bag;

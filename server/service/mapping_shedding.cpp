@@ -37,26 +37,33 @@ MappingShedPolicy::MappingShedPolicy(const TrackingFirstConfig& config) : config
   config_.check();
 }
 
-int MappingShedPolicy::observe(double latency_ms) {
-  if (config_.shed) {
-    if (latency_ms > config_.shed_above_ms) {
-      calm_ = 0;
-      if (f_.level < config_.max_level) {
-        ++f_.level;
-        ++f_.raises;
-      }
-    } else if (latency_ms < config_.calm_below_ms) {
-      if (f_.level > 0 && ++calm_ >= config_.calm_frames) {
-        --f_.level;
-        calm_ = 0;
-      }
-    } else {
-      calm_ = 0;
-    }
+int MappingShedPolicy::observe(double latency_ms, bool paced) {
+  if (config_.shed && paced) {
+    step(latency_ms);
+  } else {
+    f_.level = 0;
+    calm_ = 0;
   }
   f_.max_level_reached = std::max(f_.max_level_reached, f_.level);
   if (f_.level > 0) ++f_.frames_shedding;
   return f_.level;
+}
+
+void MappingShedPolicy::step(double latency_ms) {
+  if (latency_ms > config_.shed_above_ms) {
+    calm_ = 0;
+    if (f_.level < config_.max_level) {
+      ++f_.level;
+      ++f_.raises;
+    }
+  } else if (latency_ms < config_.calm_below_ms) {
+    if (f_.level > 0 && ++calm_ >= config_.calm_frames) {
+      --f_.level;
+      calm_ = 0;
+    }
+  } else {
+    calm_ = 0;  // held up a little: not calm, not yet slow
+  }
 }
 
 }  // namespace rmgs::service

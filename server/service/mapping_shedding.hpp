@@ -3,7 +3,10 @@
 // data to its pose) and keeps a shed level L in [0, max_level]:
 //   - a frame slower than shed_above_ms raises L by one (at most max_level);
 //   - calm_frames frames in a row faster than calm_below_ms lower it by one;
-//   - anything in between holds L and restarts the calm count.
+//   - anything in between holds L and restarts the calm count;
+//   - a stream that is not live-paced (sensor time arriving faster than wall time: a bag
+//     uploaded or run as fast as possible) sets L to 0: its frames wait in the ingest queue
+//     by design, so their latency is the queue's, and no real-time deadline is at stake.
 // At level L the optimizer idles L times each live iteration's duration after it (it runs
 // 1/(L+1) of the time: L iteration slots shed per iteration run) and the keyframe gap is
 // (L+1)× the configured one (loopframes and held-out keyframes are kept; see
@@ -22,9 +25,7 @@ struct TrackingFirstConfig {
   // Chosen: nice 10 gives a CFS weight of 110 against tracking's 1024, so a busy mapper gets
   // ~10 % of a core that tracking wants; 0 keeps every thread at the same priority.
   int mapping_nice = 10;
-  // Shedding on. Runs with no recorded rate to keep (rmgs run / rmgs-map --rate max feed
-  // packets as fast as the front-end takes them, so every frame waits in the queue) turn it
-  // off: their latency measures the queue, not the machine.
+  // Shedding on (it still stays off while the stream is not live-paced, see above).
   bool shed = true;
   // Chosen from the front-end alone on 2 cores (docs/benchmarks.md: p99 20-34 ms, median
   // 11-16 ms): above 40 ms a frame was held up, below 25 ms it was not.
@@ -51,12 +52,14 @@ struct SheddingFigures {
 class MappingShedPolicy {
  public:
   explicit MappingShedPolicy(const TrackingFirstConfig& config);  // config.check()
-  // One front-end frame's latency (ms); returns the level mapping should work at now.
-  // With config.shed false the level stays 0 (the frames are still counted).
-  int observe(double latency_ms);
+  // One front-end frame's latency (ms) and whether the stream feeding it is live-paced;
+  // returns the level mapping should work at now. With config.shed false the level stays 0.
+  int observe(double latency_ms, bool paced = true);
   const SheddingFigures& figures() const { return f_; }
 
  private:
+  void step(double latency_ms);  // the level rules for a paced stream
+
   TrackingFirstConfig config_;
   SheddingFigures f_;
   int calm_ = 0;

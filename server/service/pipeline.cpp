@@ -171,6 +171,15 @@ void Pipeline::yield_to_tracking(const char* thread_name) const {
                  tracking_config_.mapping_nice, thread_name, why);
 }
 
+bool Pipeline::stream_paced() const {
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  if (!have_stamp_) return true;
+  const double stream = double(last_stamp_ - first_stamp_) * 1e-9;
+  // Chosen: a live stream covers at most its wall time, plus a second of network burst and
+  // 25 % of clock disagreement; an upload at 2x or as fast as possible soon covers more.
+  return stream <= 1.25 * seconds_since(first_push_) + 1.0;
+}
+
 double Pipeline::wall_s() const {
   return seconds_since(t_start_);
 }
@@ -207,7 +216,10 @@ bool Pipeline::push(sensors::SensorPacket packet, std::string* reject_reason) {
                                                            : "session finished");
   std::lock_guard<std::mutex> lock(status_mutex_);
   ++status_.packets_accepted;
-  if (!have_stamp_) first_stamp_ = s;
+  if (!have_stamp_) {
+    first_stamp_ = s;
+    first_push_ = arrival;
+  }
   have_stamp_ = true;
   last_stamp_ = std::max(last_stamp_, s);
   return true;
@@ -235,9 +247,10 @@ void Pipeline::frontend_loop() {
       if (out.empty()) continue;
       const double latency_ms =
           std::chrono::duration<double, std::milli>(Clock::now() - p->at).count();
+      const bool paced = stream_paced();
       int level = 0;
       for (const frontend::FrontendFrame& f : out)
-        level = tracking_.frame_out(f.stamp, latency_ms);
+        level = tracking_.frame_out(f.stamp, latency_ms, paced);
       if (actor_) actor_->set_idle_slots(level);
       tracking_.set_counts(source_->images_dropped(), source_->recoveries());
       const bool degraded = source_->recoveries() > recoveries;

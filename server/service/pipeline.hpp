@@ -223,6 +223,9 @@ class Pipeline {
   storage::TumTrajectory corrected_trajectory() const;  // after the loop closer stopped
   void fail(const std::string& stage, const std::string& what);
   double wall_s() const;
+  // Whether the packets arrive live (sensor time covered within about the wall time since
+  // the first push): shedding protects a real-time deadline only then.
+  bool stream_paced() const;
 
   std::optional<mapping::MapperCamera> camera_;
   std::mutex viewer_mutex_;                     // viewer_request_
@@ -263,6 +266,7 @@ class Pipeline {
   mutable std::mutex status_mutex_;
   PipelineStatus status_;
   core::TimeNs first_stamp_ = 0, last_stamp_ = 0;
+  std::chrono::steady_clock::time_point first_push_;  // with first_stamp_
   bool have_stamp_ = false;
   std::vector<GrowthSample> growth_;  // mapper thread
 };

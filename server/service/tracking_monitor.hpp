@@ -16,12 +16,13 @@ class TrackingMonitor {
  public:
   explicit TrackingMonitor(const TrackingFirstConfig& config) : policy_(config) {}
 
-  // A pose out `latency_ms` after its data arrived (front-end thread). Returns the shed
-  // level mapping should work at from now on (also readable as level()).
-  int frame_out(core::TimeNs stamp, double latency_ms) {
+  // A pose out `latency_ms` after its data arrived (front-end thread); `paced`: the stream
+  // arrives live (MappingShedPolicy::observe). Returns the shed level mapping should work
+  // at from now on (also readable as level()).
+  int frame_out(core::TimeNs stamp, double latency_ms, bool paced = true) {
     std::lock_guard<std::mutex> lock(mutex_);
     recorder_.add_frame(stamp, latency_ms);
-    level_ = policy_.observe(latency_ms);
+    level_ = policy_.observe(latency_ms, paced);
     return level_;
   }
   // The front-end's own counts (images dropped, resets), monotone.

@@ -26,3 +26,21 @@ for run in gt frontend; do
   echo "$run: $last (bound psnr >= $min_psnr)"
   awk -v p="$psnr" -v m="$min_psnr" 'BEGIN { exit !(p >= m) }' || { echo "FAIL: $run PSNR $psnr < $min_psnr"; exit 1; }
 done
+# Tracking first (issue 19): the front-end run reports how tracking kept up and writes the
+# front-end's own poses, whose ATE is the front-end's inside the pipeline.
+python3 - "$work/map_frontend/report.json" "$work/map_gt/report.json" <<'PY' || exit 1
+import json, sys
+fe, gt = (json.load(open(p))["tracking"] for p in sys.argv[1:3])
+ms = fe["latency_ms"]
+ok = (fe["frames"] > 100 and 0 < ms["p50"] <= ms["p90"] <= ms["p99"] <= ms["max"]
+      and fe["resets"] == 0 and fe["shed"]["max_level"] == 0)  # --rate max: never shed
+print("tracking:", fe)
+if not ok:
+    sys.exit("FAIL: the front-end run's tracking figures: %s" % fe)
+if gt["frames"] == 0 or gt["resets"] != 0:
+    sys.exit("FAIL: given poses: %s" % gt)
+PY
+ate=$("$bin/rmgs-eval" ate --gt "$work/groundtruth.tum" --est "$work/map_frontend/trajectory_frontend.tum" |
+  sed -n 's/^ate_rmse_m=//p')
+echo "front-end inside the pipeline: ATE $ate m (bound 6 mm, as integration.odometry_ate)"
+awk -v a="$ate" 'BEGIN { exit !(a > 0 && a < 0.006) }' || { echo "FAIL: ATE $ate"; exit 1; }

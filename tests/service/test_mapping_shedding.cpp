@@ -62,6 +62,20 @@ TEST(MappingShedPolicy, OffMeansLevelZeroWhateverTheLatency) {
   EXPECT_EQ(levels(none, {100, 500}), (std::vector<int>{0, 0}));
 }
 
+// A stream arriving faster than real time (a bag uploaded as fast as possible) waits in
+// the queue by design: no shedding, and the level it had is given back at once.
+TEST(MappingShedPolicy, AStreamThatIsNotLivePacedShedsNothing) {
+  MappingShedPolicy p(config());
+  EXPECT_EQ(p.observe(100), 1);
+  EXPECT_EQ(p.observe(100), 2);
+  EXPECT_EQ(p.observe(100, /*paced=*/false), 0);
+  EXPECT_EQ(p.observe(500, false), 0);
+  EXPECT_EQ(p.observe(10), 0);
+  EXPECT_EQ(p.observe(100), 1) << "paced again: the rules apply again";
+  EXPECT_EQ(p.figures().max_level_reached, 2);
+  EXPECT_EQ(p.figures().raises, 3u);
+}
+
 TEST(MappingShedPolicy, RejectsABadConfig) {
   TrackingFirstConfig c = config();
   c.calm_below_ms = 40;
@@ -117,6 +131,9 @@ TEST(TrackingMonitor, RecordsEveryPoseAndTracksTheLevel) {
   EXPECT_EQ(t.dropped, 2u);
   EXPECT_EQ(t.resets, 1u);
   EXPECT_EQ(m.shedding().raises, 1u);
+  EXPECT_EQ(m.frame_out(200'000'000, 150, /*paced=*/false), 0);
+  EXPECT_EQ(m.level(), 0);
+  EXPECT_EQ(m.tracking().frames, 3u) << "recorded whatever the pace";
 }
 
 }  // namespace
