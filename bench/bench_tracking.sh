@@ -64,7 +64,7 @@ for p in "${list[@]}"; do
       "$bin/rmgs-odometry" "$dir/$p.bag" --dataset "$dir/dataset.yaml" --sensors "$dir/sensors.yaml" \
         --out "$out/$p-alone.tum" --rate "$rate" --log-level warn > "$log" 2>&1
       est=$out/$p-alone.tum
-      extra="- - - - -"
+      extra="- - - - - -"
     else
       cfg=$out/$p-$k.yaml
       printf 'loop:\n  in_session_loops: true\n' > "$cfg"
@@ -77,8 +77,9 @@ for p in "${list[@]}"; do
 import json, sys
 r = json.load(open(sys.argv[1]))
 s = r["tracking"]["shed"]
-print(s["max_level"], s["optimizer_iterations"], s["keyframes"], r["optimizer"]["live_iterations"],
-      "%.2f" % (r.get("psnr_mean") or 0))' "$out/$p-$k/report.json")
+t = r["tracking"]
+print("%.0f" % t["waited_on_mapper_ms"], s["max_level"], s["optimizer_iterations"], s["keyframes"],
+      r["optimizer"]["live_iterations"], "%.2f" % (r.get("psnr_mean") or 0))' "$out/$p-$k/report.json")
     fi
     echo "$p $k $(tracking_fields "$log") $(ate "$dir/groundtruth.tum" "$est") $extra" >> "$rows"
   done
@@ -99,12 +100,12 @@ for r in rows:
     if r[1] == "alone":
         alone[r[0]] = float(r[10])
 print("| sequence | run | poses | p50 ms | p90 ms | p99 ms | max ms | late | dropped | resets "
-      "| ATE m | ATE vs alone | shed max level | iterations shed | keyframes shed "
-      "| live iterations | PSNR dB |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+      "| ATE m | ATE vs alone | waited on mapper ms | shed max level | iterations shed "
+      "| keyframes shed | live iterations | PSNR dB |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for r in rows:
     p, k, poses, p50, p90, p99, mx, late, dropped, resets, ate = r[:11]
-    extra = r[11:16]
+    extra = r[11:17]
     rel = "-" if k == "alone" or p not in alone else "%+.0f %%" % (100 * (float(ate) / alone[p] - 1))
     print("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %.4f | %s | %s |" % (
         p, names.get(k, k), poses, p50, p90, p99, mx, late, dropped, resets, float(ate), rel,

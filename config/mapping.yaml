@@ -66,7 +66,8 @@ render:
     lr_sh_rest: 1.25e-4
   background: [0, 0, 0]
 tracking:                     # tracking first (docs/service.md): mapping yields to the front-end
-  mapping_nice: 10            # niceness added to the mapper, optimizer and loop-closure threads
+  mapping_nice: 10            # niceness added to the optimizer and loop-closure threads
+  mapper_nice: 0              # ... to the mapper's (niced, it holds tracking up: service.md)
   shed: true                  # shed mapping work when a live stream's front-end falls behind
   shed_above_ms: 40           # a pose later than this after its data raises the shed level
   calm_below_ms: 25           # calm_frames poses in a row faster than this lower it

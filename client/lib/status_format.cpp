@@ -100,6 +100,8 @@ std::string format_report(const v1::SessionReport& r) {
                             std::to_string(t.optimizer_iterations_shed()) +
                             " optimizer iterations, " + std::to_string(t.keyframes_shed()) +
                             " keyframes");
+    row("waited on mapper", printf_string("%.0f ms", t.waited_on_mapper_ms()) + " in " +
+                                std::to_string(t.waits_on_mapper()) + " waits");
   }
   if (s.aligned_to_stored_map()) row("aligned", "to the stored map");
   row("sensor time", printf_string("%.2f s", r.duration_s()));

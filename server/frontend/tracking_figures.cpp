@@ -42,6 +42,12 @@ void TrackingRecorder::add_frame(core::TimeNs stamp, double latency_ms) {
   have_stamp_ = true;
 }
 
+void TrackingRecorder::add_wait(double ms) {
+  if (!(ms > 1.0)) return;
+  f_.waited_ms += ms;
+  ++f_.waits;
+}
+
 void TrackingRecorder::set_counts(std::uint64_t dropped, std::uint64_t resets) {
   f_.dropped = dropped;
   f_.resets = resets;

@@ -27,6 +27,11 @@ struct TrackingFigures {
   std::uint64_t dropped = 0;
   // Divergences reset to the last good state (EstimatorStatus::recoveries).
   std::uint64_t resets = 0;
+  // Inside the pipeline: how long the front-end waited for the mapper to take its frames
+  // (the bounded frame queue full), in total and how often. Tracking that waits on mapping
+  // shows here; rmgs-odometry has no mapper and leaves them 0.
+  double waited_ms = 0;
+  std::uint64_t waits = 0;
 };
 
 // Accumulates latencies in a fixed histogram, so memory stays bounded over any session
@@ -37,6 +42,9 @@ class TrackingRecorder {
   // One frame's pose out at `latency_ms` (>= 0; negative is clamped to 0) after its data
   // arrived; `stamp` (sensor time) gives its period against the previous frame's.
   void add_frame(core::TimeNs stamp, double latency_ms);
+  // The front-end waited `ms` to hand a frame on (counted when over 1 ms: a queue push that
+  // did not wait takes microseconds).
+  void add_wait(double ms);
   // The front-end's own counts, copied from its status (monotone; the latest wins).
   void set_counts(std::uint64_t dropped, std::uint64_t resets);
   TrackingFigures figures() const;

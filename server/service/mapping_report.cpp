@@ -106,6 +106,8 @@ nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingF
           {"late", t.late},
           {"dropped", t.dropped},
           {"resets", t.resets},
+          {"waited_on_mapper_ms", t.waited_ms},
+          {"waits_on_mapper", t.waits},
           {"shed",
            {{"max_level", shed.max_level_reached},
             {"frames_shedding", shed.frames_shedding},

@@ -22,9 +22,14 @@ namespace rmgs::service {
 
 // The `tracking:` section of a pipeline config (config/mapping.yaml, server.yaml).
 struct TrackingFirstConfig {
-  // Chosen: nice 10 gives a CFS weight of 110 against tracking's 1024, so a busy mapper gets
-  // ~10 % of a core that tracking wants; 0 keeps every thread at the same priority.
+  // The optimizer's and the loop closer's. Chosen: nice 10 gives a CFS weight of 110 against
+  // tracking's 1024, so a busy optimizer gets ~10 % of a core that tracking wants; 0 keeps
+  // them at tracking's priority.
   int mapping_nice = 10;
+  // The mapper's (keyframes, segment initialization). Chosen 0: the mapper takes the
+  // front-end's frames through a bounded queue, so a mapper slowed by its priority makes
+  // tracking wait on the full queue (measured on long_drive: docs/benchmarks.md).
+  int mapper_nice = 0;
   // Shedding on (it still stays off while the stream is not live-paced, see above).
   bool shed = true;
   // Chosen from the front-end alone on 2 cores (docs/benchmarks.md: p99 20-34 ms, median
@@ -37,8 +42,8 @@ struct TrackingFirstConfig {
   void check() const;  // std::invalid_argument naming the bad value
 };
 
-// Reads mapping_nice [0, 19], shed, shed_above_ms (0, 1e4], calm_below_ms (0, 1e4] (below
-// shed_above_ms), calm_frames [1, 1e5], max_level [0, 100] of a `tracking` section;
+// Reads mapping_nice [0, 19], mapper_nice [0, 19], shed, shed_above_ms (0, 1e4], calm_below_ms (0,
+// 1e4] (below shed_above_ms), calm_frames [1, 1e5], max_level [0, 100] of a `tracking` section;
 // core::ConfigError naming the key otherwise (unknown keys included).
 TrackingFirstConfig parse_tracking_first_config(const core::ConfigNode& section);
 

@@ -149,7 +149,8 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
     }
   }
   status_.state = PipelineState::kInitializing;
-  if (actor_) actor_->start([this] { yield_to_tracking("optimizer"); });
+  if (actor_)
+    actor_->start([this] { yield_to_tracking("optimizer", tracking_config_.mapping_nice); });
   frontend_thread_ = std::thread([this] { frontend_loop(); });
   mapper_thread_ = std::thread([this] { mapper_loop(); });
 }
@@ -164,11 +165,13 @@ Pipeline::~Pipeline() {
   if (actor_) actor_->stop();
 }
 
-void Pipeline::yield_to_tracking(const char* thread_name) const {
-  const std::string why = core::raise_thread_niceness(tracking_config_.mapping_nice);
+void Pipeline::yield_to_tracking(const char* thread_name, int nice) const {
+  const std::string why = core::raise_thread_niceness(nice);
   if (!why.empty())
-    spdlog::warn("tracking.mapping_nice {}: the {} thread keeps tracking's priority ({})",
-                 tracking_config_.mapping_nice, thread_name, why);
+    spdlog::warn(
+        "tracking: niceness {} for the {} thread not applied, it keeps tracking's "
+        "priority ({})",
+        nice, thread_name, why);
 }
 
 bool Pipeline::stream_paced() const {
@@ -237,7 +240,9 @@ void Pipeline::frontend_loop() {
     std::uint64_t recoveries = 0, emitted = 0;
     const auto forward = [&] {
       for (frontend::FrontendFrame& f : out) {
+        const auto t = Clock::now();
         if (!frames_.push(std::move(f))) break;  // closed: a later stage failed
+        tracking_.frame_wait(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
         ++emitted;
       }
       out.clear();
@@ -277,7 +282,7 @@ void Pipeline::frontend_loop() {
 }
 
 void Pipeline::mapper_loop() {
-  yield_to_tracking("mapper");
+  yield_to_tracking("mapper", tracking_config_.mapper_nice);
   try {
     double next_growth = 0;
     while (auto f = frames_.pop()) {
@@ -538,7 +543,7 @@ void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& s
     e.intrinsics = {sg.intrinsics.fx, sg.intrinsics.fy, sg.intrinsics.cx, sg.intrinsics.cy};
     loop_->add_stored(e);
   }
-  loop_->start([this] { yield_to_tracking("loop closure"); });
+  loop_->start([this] { yield_to_tracking("loop closure", tracking_config_.mapping_nice); });
 }
 
 void Pipeline::post_loopframe(std::uint32_t segment, const std::vector<map::Keyframe>& keyframes,

@@ -71,6 +71,8 @@ v1::SessionStatus session_status_to_proto(const Session& session, const Pipeline
   t->set_shed_max_level(std::uint32_t(s.shedding.max_level_reached));
   t->set_optimizer_iterations_shed(s.optimizer_iterations_shed);
   t->set_keyframes_shed(s.keyframes_shed);
+  t->set_waited_on_mapper_ms(s.tracking.waited_ms);
+  t->set_waits_on_mapper(s.tracking.waits);
   return p;
 }
 

@@ -25,6 +25,11 @@ class TrackingMonitor {
     level_ = policy_.observe(latency_ms, paced);
     return level_;
   }
+  // The front-end waited `ms` for the mapper to take a frame.
+  void frame_wait(double ms) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    recorder_.add_wait(ms);
+  }
   // The front-end's own counts (images dropped, resets), monotone.
   void set_counts(std::uint64_t dropped, std::uint64_t resets) {
     std::lock_guard<std::mutex> lock(mutex_);

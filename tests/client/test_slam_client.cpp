@@ -400,11 +400,14 @@ TEST(StatusFormat, NamesAndCounts) {
   t->set_optimizer_iterations_shed(40);
   t->set_keyframes_shed(4);
   t->set_shed_max_level(3);
+  t->set_waited_on_mapper_ms(120.4);
+  t->set_waits_on_mapper(2);
   const std::string report = format_report(r);
   EXPECT_NE(report.find("p50 12.5 / p90 0.0 / p99 61.4 / max 0.0 ms"), std::string::npos) << report;
   EXPECT_NE(report.find("5 poses, 2 late, 3 dropped, 1 resets"), std::string::npos) << report;
   EXPECT_NE(report.find("max level 3, 40 optimizer iterations, 4 keyframes"), std::string::npos)
       << report;
+  EXPECT_NE(report.find("120 ms in 2 waits"), std::string::npos) << report;
 }
 
 }  // namespace

@@ -67,10 +67,13 @@ TEST(TrackingRecorder, LateAgainstEachFramesPeriod) {
   EXPECT_EQ(r.figures().late, 2u);
 }
 
-TEST(TrackingRecorder, BadLatenciesCountAsZeroAndCountsAreCopied) {
+TEST(TrackingRecorder, BadLatenciesCountAsZeroCountsAreCopiedWaitsSummed) {
   TrackingRecorder r;
   r.add_frame(0, -3);
   r.add_frame(100 * kMs, std::numeric_limits<double>::quiet_NaN());
+  r.add_wait(0.2);  // a push that did not wait
+  r.add_wait(30);
+  r.add_wait(12.5);
   r.set_counts(4, 1);
   r.set_counts(5, 2);  // the latest wins
   const TrackingFigures f = r.figures();
@@ -78,6 +81,8 @@ TEST(TrackingRecorder, BadLatenciesCountAsZeroAndCountsAreCopied) {
   EXPECT_EQ(f.max_ms, 0.0);
   EXPECT_EQ(f.dropped, 5u);
   EXPECT_EQ(f.resets, 2u);
+  EXPECT_EQ(f.waits, 2u);
+  EXPECT_DOUBLE_EQ(f.waited_ms, 42.5);
 }
 
 }  // namespace

@@ -164,6 +164,8 @@ OfflineMappingResult result() {
   r.tracking.late = 2;
   r.tracking.dropped = 5;
   r.tracking.resets = 1;
+  r.tracking.waited_ms = 250.5;
+  r.tracking.waits = 3;
   r.shedding.max_level_reached = 2;
   r.shedding.frames_shedding = 30;
   r.shedding.raises = 4;
@@ -248,6 +250,8 @@ TEST(MappingReportJson, HoldsTheRunAndItsNumbers) {
   EXPECT_EQ(t["late"], 2);
   EXPECT_EQ(t["dropped"], 5);
   EXPECT_EQ(t["resets"], 1);
+  EXPECT_DOUBLE_EQ(t["waited_on_mapper_ms"].get<double>(), 250.5);
+  EXPECT_EQ(t["waits_on_mapper"], 3);
   EXPECT_EQ(t["shed"]["max_level"], 2);
   EXPECT_EQ(t["shed"]["frames_shedding"], 30);
   EXPECT_EQ(t["shed"]["raises"], 4);

@@ -93,9 +93,11 @@ TEST(TrackingFirstConfig, ParsesAndNamesTheBadKey) {
     return parse_tracking_first_config(core::ConfigNode::from_string(yaml, "t.yaml"));
   };
   const TrackingFirstConfig c = parse(
-      "mapping_nice: 4\nshed: false\nshed_above_ms: 80\ncalm_below_ms: 30\ncalm_frames: 9\n"
+      "mapping_nice: 4\nmapper_nice: 2\nshed: false\nshed_above_ms: 80\ncalm_below_ms: "
+      "30\ncalm_frames: 9\n"
       "max_level: 5\n");
   EXPECT_EQ(c.mapping_nice, 4);
+  EXPECT_EQ(c.mapper_nice, 2);
   EXPECT_FALSE(c.shed);
   EXPECT_DOUBLE_EQ(c.shed_above_ms, 80);
   EXPECT_DOUBLE_EQ(c.calm_below_ms, 30);
@@ -111,6 +113,7 @@ TEST(TrackingFirstConfig, ParsesAndNamesTheBadKey) {
   };
   fails_naming("mapping_nice: 20\n", "mapping_nice");
   fails_naming("mapping_nice: -1\n", "mapping_nice");
+  fails_naming("mapper_nice: 20\n", "mapper_nice");
   fails_naming("calm_below_ms: 50\n", "calm_below_ms");  // not below shed_above_ms (40)
   fails_naming("shed_above_ms: 0\n", "shed_above_ms");
   fails_naming("calm_frames: 0\n", "calm_frames");

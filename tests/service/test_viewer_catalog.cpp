@@ -129,6 +129,8 @@ TEST(ViewerStatus, CarriesTheTrackingFigures) {
   st.shedding.max_level_reached = 3;
   st.optimizer_iterations_shed = 40;
   st.keyframes_shed = 4;
+  st.tracking.waited_ms = 75.5;
+  st.tracking.waits = 6;
   const nlohmann::json t = rmgs::service::viewer_status_json(st)["tracking"];
   EXPECT_EQ(t["frames"], 120);
   EXPECT_DOUBLE_EQ(t["latency_p50_ms"].get<double>(), 12.5);
@@ -158,6 +160,8 @@ TEST(ViewerStatus, CarriesTheTrackingFigures) {
   EXPECT_EQ(p.shed_max_level(), 3u);
   EXPECT_EQ(p.optimizer_iterations_shed(), 40u);
   EXPECT_EQ(p.keyframes_shed(), 4u);
+  EXPECT_DOUBLE_EQ(p.waited_on_mapper_ms(), 75.5);
+  EXPECT_EQ(p.waits_on_mapper(), 6u);
 }
 
 }  // namespace
