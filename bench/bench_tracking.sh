@@ -34,12 +34,7 @@ for t in rmgs-sim rmgs rmgs-odometry rmgs-eval; do
 done
 mkdir -p "$out"
 
-prepare() {  # preset -> DATA/preset with a held-out list
-  local dir=$data/$1
-  [ -s "$dir/$1.bag" ] || { echo "generating $dir" >&2; "$bin/rmgs-sim" --preset "$1" --out "$dir" > /dev/null; }
-  grep -q '^evaluation:' "$dir/dataset.yaml" ||
-    printf 'evaluation:\n  held_out_stamps: held_out.txt\n' >> "$dir/dataset.yaml"
-}
+. "$(dirname "$0")/preset_data.sh"
 
 ate() {  # gt est -> metres
   "$bin/rmgs-eval" ate --gt "$1" --est "$2" | sed -n 's/^ate_rmse_m=//p'
@@ -55,7 +50,7 @@ rows=$out/rows.txt
 IFS=, read -r -a list <<< "$presets"
 IFS=, read -r -a kinds <<< "$runs"
 for p in "${list[@]}"; do
-  prepare "$p"
+  prepare_preset "$data" "$bin" "$p"
   dir=$data/$p
   for k in "${kinds[@]}"; do
     log=$out/$p-$k.log

@@ -52,12 +52,7 @@ done
 [ -z "$lpips" ] || [ -s "$lpips" ] || { echo "paper_tables.sh: no model $lpips" >&2; exit 1; }
 mkdir -p "$out"
 
-prepare() {  # preset -> data/preset with a held-out list
-  local dir=$data/$1
-  [ -s "$dir/$1.bag" ] || { echo "generating $dir" >&2; "$bin/rmgs-sim" --preset "$1" --out "$dir" > /dev/null; }
-  grep -q '^evaluation:' "$dir/dataset.yaml" ||
-    printf 'evaluation:\n  held_out_stamps: held_out.txt\n' >> "$dir/dataset.yaml"
-}
+. "$(dirname "$0")/preset_data.sh"
 
 # run PRESET VARIANT INIT LOOP(on|off): one `rmgs run` into $out/PRESET-VARIANT
 run() {
@@ -89,7 +84,7 @@ ate() {  # gt est -> metres
 
 IFS=, read -r -a list <<< "$presets"
 IFS=, read -r -a abl <<< "$ablation"
-for p in "${list[@]}" "${abl[@]}"; do prepare "$p"; run "$p" full full on; done
+for p in "${list[@]}" "${abl[@]}"; do prepare_preset "$data" "$bin" "$p"; run "$p" full full on; done
 for p in "${abl[@]}"; do
   run "$p" points points on
   run "$p" no_ffm no_ffm on
