@@ -93,6 +93,29 @@ RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& s, 
   return out;
 }
 
+nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingFigures& shed,
+                             std::uint64_t optimizer_iterations_shed,
+                             std::uint64_t keyframes_shed) {
+  return {{"frames", t.frames},
+          {"latency_ms",
+           {{"p50", t.p50_ms},
+            {"p90", t.p90_ms},
+            {"p99", t.p99_ms},
+            {"max", t.max_ms},
+            {"mean", t.mean_ms}}},
+          {"late", t.late},
+          {"dropped", t.dropped},
+          {"resets", t.resets},
+          {"waited_on_mapper_ms", t.waited_ms},
+          {"waits_on_mapper", t.waits},
+          {"shed",
+           {{"max_level", shed.max_level_reached},
+            {"frames_shedding", shed.frames_shedding},
+            {"raises", shed.raises},
+            {"optimizer_iterations", optimizer_iterations_shed},
+            {"keyframes", keyframes_shed}}}};
+}
+
 nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMappingResult& r,
                                    const eval::HeldoutReport* heldout) {
   using nlohmann::json;
@@ -141,6 +164,7 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
                     {"gaussians", r.gaussians.size()},
                     {"pruned", a.pruned},
                     {"training_keyframes", a.keyframes}};
+  j["tracking"] = tracking_json(r.tracking, r.shedding, a.iterations_shed, m.keyframes_shed);
   const RevisitSummary rv = summarize_revisits(r.segments);
   j["revisits"] = {{"segments", rv.revisit_segments},
                    {"candidates", rv.candidates},
@@ -214,6 +238,9 @@ nlohmann::json write_mapping_outputs(const std::string& dir, const RunDescriptio
   storage::write_tum_trajectory(path("trajectory.tum"), r.trajectory);
   if (r.loop.accepted > 0)  // the poses before the loop corrections, for comparison
     storage::write_tum_trajectory(path("trajectory_odometry.tum"), r.trajectory_as_mapped);
+  // The front-end's own poses (no loop correction, no stored map's frame): its ATE inside
+  // the pipeline compares with rmgs-odometry's on the same bag.
+  storage::write_tum_trajectory(path("trajectory_frontend.tum"), r.trajectory_frontend);
   nlohmann::json report = mapping_report_json(d, r, heldout);
   report.update(extra);
   open_out(path("report.json")) << report.dump(2) << "\n";
