@@ -229,6 +229,8 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   // The dataset declares its evaluation views, so tools reading the bag mark them held out.
   bag::DatasetConfig dataset = sim_dataset_config(accel_unit(preset));
   dataset.held_out_stamps_path = "held_out.txt";
+  // Without images the bag has no camera topic; declaring one makes readers refuse the bag.
+  if (!options.camera) dataset.camera_topic.clear();
   write_text_file((dir / "dataset.yaml").string(), bag::dataset_config_to_yaml(dataset));
   write_text_file((dir / "manifest.json").string(),
                   make_manifest(preset, options, traj, sum).dump(2) + "\n");

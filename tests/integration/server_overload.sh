@@ -28,23 +28,9 @@ duration=${3:-90}
 rm -rf "$work" && mkdir -p "$work"
 t_start=$(date +%s.%N)
 
-# rmgs-sim --no-camera still lists the camera topic in dataset.yaml: write the dataset
-# config for the LiDAR and IMU topics only.
+# Without images the generated dataset.yaml declares only the LiDAR and IMU topics.
 "$bin/rmgs-sim" --preset small_loop --duration "$duration" --no-camera --out "$work/sim" \
   > "$work/sim.log" 2>&1 || { tail -5 "$work/sim.log"; echo "FAIL: rmgs-sim"; exit 1; }
-cat > "$work/sim/dataset_lio.yaml" <<'EOF'
-name: sim_lio
-reorder_window_s: 0.2
-lidar:
-  topic: /livox/lidar
-  type: livox_ros_driver/CustomMsg
-  time_field: auto
-  time_unit: auto
-imu:
-  topic: /livox/imu
-  type: sensor_msgs/Imu
-  accel_unit: g
-EOF
 bag="$work/sim/small_loop.bag"
 bag_kib=$(( $(stat -c %s "$bag") / 1024 ))
 
@@ -82,7 +68,7 @@ echo "server at $addr, idle RSS $((idle_kib / 1024)) MiB; bag $((bag_kib / 1024)
 ) > "$work/rss.txt" &
 sampler=$!
 
-"$bin/rmgs-upload" "$bag" --server "$addr" --dataset "$work/sim/dataset_lio.yaml" \
+"$bin/rmgs-upload" "$bag" --server "$addr" --dataset "$work/sim/dataset.yaml" \
   --sensors "$work/sim/sensors.yaml" --rate max --refine-iters 1 \
   > "$work/upload.log" 2> "$work/upload.err" &
 upload=$!

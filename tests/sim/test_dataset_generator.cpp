@@ -161,6 +161,11 @@ TEST(DatasetGenerator, ManifestSensorsAndDatasetLoadBack) {
   EXPECT_GT(R.col(2).x(), 0.99);
   EXPECT_GT(-R.col(1).z(), 0.99);
   EXPECT_FALSE(sensors::load_sensor_config((r.c / "sensors.yaml").string()).has_camera);
+  // Without images the dataset declares no camera topic, and the bag opens with it (a
+  // declared topic that is not in the bag is refused).
+  const bag::DatasetConfig no_camera = bag::load_dataset_config((r.c / "dataset.yaml").string());
+  EXPECT_TRUE(no_camera.camera_topic.empty());
+  EXPECT_NO_THROW(bag::BagReader((r.c / "small_loop.bag").string(), no_camera));
 
   const bag::DatasetConfig d = bag::load_dataset_config((r.a / "dataset.yaml").string());
   EXPECT_EQ(d.lidar_topic, "/livox/lidar");
