@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.hpp"
+#include "sim/manifest_json.hpp"
 #include "sim/noise.hpp"
 
 namespace rmgs::sim {
@@ -79,12 +80,9 @@ void validate(const ImuErrors& e, double rate_hz) {
   }
 }
 
-nlohmann::json vec(const Eigen::Vector3d& v) {
-  return nlohmann::json::array({v.x(), v.y(), v.z()});
-}
-
 nlohmann::json rows(const Eigen::Matrix3d& m) {
-  return nlohmann::json::array({vec(m.row(0)), vec(m.row(1)), vec(m.row(2))});
+  return nlohmann::json::array(
+      {vector_json(m.row(0)), vector_json(m.row(1)), vector_json(m.row(2))});
 }
 
 nlohmann::json tones_json(const AxisVibration& v) {
@@ -135,14 +133,14 @@ Eigen::Vector3d vibration(const AxisVibration& v, double t) {
 
 nlohmann::json imu_errors_json(const RealizedImuErrors& e) {
   return {{"reading", "matrix * true + turn_on_bias + vibration(t), before bias walk and noise"},
-          {"gyro_scale_factors", vec(Eigen::Vector3d::Ones() + e.gyro_scale)},
-          {"accel_scale_factors", vec(Eigen::Vector3d::Ones() + e.accel_scale)},
+          {"gyro_scale_factors", vector_json(Eigen::Vector3d::Ones() + e.gyro_scale)},
+          {"accel_scale_factors", vector_json(Eigen::Vector3d::Ones() + e.accel_scale)},
           {"gyro_sensing_axes_imu", rows(e.gyro_axes)},
           {"accel_sensing_axes_imu", rows(e.accel_axes)},
           {"gyro_matrix", rows(e.gyro_matrix)},
           {"accel_matrix", rows(e.accel_matrix)},
-          {"turn_on_gyro_bias_radps", vec(e.turn_on_gyro_bias)},
-          {"turn_on_accel_bias_mps2", vec(e.turn_on_accel_bias)},
+          {"turn_on_gyro_bias_radps", vector_json(e.turn_on_gyro_bias)},
+          {"turn_on_accel_bias_mps2", vector_json(e.turn_on_accel_bias)},
           {"gyro_vibration_radps", tones_json(e.gyro_vibration)},
           {"accel_vibration_mps2", tones_json(e.accel_vibration)}};
 }

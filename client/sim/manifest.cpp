@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "sim/imu_errors.hpp"
+#include "sim/manifest_json.hpp"
 #include "sim/presets.hpp"
 #include "sim/true_calibration.hpp"
 
@@ -16,16 +17,6 @@ using nlohmann::json;
 // A float parameter as the decimal it was written as (0.35f, not 0.3499999940395355).
 double dec(float x) {
   return std::round(static_cast<double>(x) * 1e6) / 1e6;
-}
-
-json vec(const Eigen::Vector3d& v) {
-  return json::array({v.x(), v.y(), v.z()});
-}
-
-json pose(const core::SE3& T) {
-  const auto q = T.rotation().wxyz();
-  return {{"translation", vec(T.translation())},
-          {"rotation_wxyz", json::array({q[0], q[1], q[2], q[3]})}};
 }
 
 json road_trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
@@ -49,7 +40,7 @@ json road_trajectory_json(const TrajectoryParams& p, const Trajectory& traj) {
           {"roll_wavelength_m", p.roll_wavelength},
           {"loop_length_m", traj.loop_length()},
           {"cruise_speed_mps", traj.cruise_speed()},
-          {"T_scene_world", pose(traj.T_scene_world())}};
+          {"T_scene_world", pose_json(traj.T_scene_world())}};
 }
 
 // The hand-held motion channels and the ground slope are written only when set, so the
@@ -76,8 +67,8 @@ json imu_json(const ImuParams& p) {
           {"accel_noise_density", p.noise.accel_noise_density},
           {"gyro_bias_random_walk", p.noise.gyro_bias_random_walk},
           {"accel_bias_random_walk", p.noise.accel_bias_random_walk},
-          {"initial_gyro_bias", vec(p.initial_gyro_bias)},
-          {"initial_accel_bias", vec(p.initial_accel_bias)},
+          {"initial_gyro_bias", vector_json(p.initial_gyro_bias)},
+          {"initial_accel_bias", vector_json(p.initial_accel_bias)},
           {"report_in_g", p.report_in_g},
           {"gravity_mps2", sensors::kStandardGravity}};
 }
@@ -223,8 +214,8 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);
   j["camera_model"] = camera_json(preset.camera);
-  j["T_imu_lidar"] = pose(preset.T_imu_lidar);
-  j["T_imu_camera"] = pose(preset.T_imu_camera);
+  j["T_imu_lidar"] = pose_json(preset.T_imu_lidar);
+  j["T_imu_camera"] = pose_json(preset.T_imu_camera);
   return j;
 }
 

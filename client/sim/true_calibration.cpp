@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "sim/manifest_json.hpp"
 #include "sim/noise.hpp"
 #include "sim/realism.hpp"
 
@@ -37,16 +38,11 @@ TrueExtrinsic perturbed(const core::SE3& nominal, double rotation_deg, double tr
   return e;
 }
 
-nlohmann::json vec(const Eigen::Vector3d& v) {
-  return nlohmann::json::array({v.x(), v.y(), v.z()});
-}
-
 nlohmann::json extrinsic_json(const TrueExtrinsic& e) {
-  const auto q = e.T_imu_sensor.rotation().wxyz();
-  return {{"translation", vec(e.T_imu_sensor.translation())},
-          {"rotation_wxyz", nlohmann::json::array({q[0], q[1], q[2], q[3]})},
-          {"rotation_error_axis_imu", vec(e.rotation_axis)},
-          {"translation_error_direction_imu", vec(e.translation_dir)}};
+  nlohmann::json j = pose_json(e.T_imu_sensor);
+  j["rotation_error_axis_imu"] = vector_json(e.rotation_axis);
+  j["translation_error_direction_imu"] = vector_json(e.translation_dir);
+  return j;
 }
 
 }  // namespace
