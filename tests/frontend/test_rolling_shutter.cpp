@@ -28,7 +28,7 @@ TEST(RollingShutter, AGlobalShutterProjectsFromTheStamp) {
   const PinholeCamera cam(rig_intrinsics(), rig_T_imu_camera());
   const NavState x = moving_state();
   const core::Vec3 p_w = world_point_at(cam, x, {300, 400}, 6.0);
-  const RowPoint r = point_at_row(cam, RowMotion{0.0, core::Vec3(0, 0, 0.8)}, x, p_w);
+  const RowPoint r = RowPoses(cam, RowMotion{0.0, core::Vec3(0, 0, 0.8)}, x).at(p_w);
   const core::Vec3 expected = x.R_world_imu.matrix().transpose() * (p_w - x.p_world_imu);
   EXPECT_LT((r.p_i - expected).norm(), 1e-12);
   EXPECT_LT((cam.project(cam.T_camera_imu() * r.p_i) - Eigen::Vector2d(300, 400)).norm(), 1e-9);
@@ -43,7 +43,7 @@ TEST(RollingShutter, EachRowSeesFromItsOwnTime) {
   const RowMotion m{0.030, core::Vec3(0.1, -0.2, 1.2)};  // 30 ms readout, a fast turn
   for (const double row : {20.0, 240.0, 440.0}) {
     const core::Vec3 p_w = world_point_at(cam, x, {320, row}, 8.0);
-    const RowPoint r = point_at_row(cam, m, x, p_w);
+    const RowPoint r = RowPoses(cam, m, x).at(p_w);
     const double seen_row = cam.project(cam.T_camera_imu() * r.p_i).y();
     const double dt = m.readout_s * seen_row / cam.height();
     const core::SO3 R_row = x.R_world_imu * core::SO3::exp(m.omega_imu * dt);

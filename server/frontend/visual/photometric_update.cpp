@@ -37,10 +37,10 @@ void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCam
   const int gw = (pyr.width() + kZCell - 1) / kZCell, gh = (pyr.height() + kZCell - 1) / kZCell;
   zbuf_.assign(static_cast<std::size_t>(gw * gh), std::numeric_limits<float>::infinity());
   const auto& pts = map.points();
+  const RowPoses rows(camera, motion_, x);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     if (!(pts[i].level_mask & 1u)) continue;
-    const core::Vec3 p_c =
-        camera.T_camera_imu() * point_at_row(camera, motion_, x, pts[i].p_world).p_i;
+    const core::Vec3 p_c = camera.T_camera_imu() * rows.at(pts[i].p_world).p_i;
     if (!(p_c.z() >= config_.min_depth_m)) continue;
     const Eigen::Vector2d u = camera.project(p_c);
     if (!patch_fits(pyr.level(0), u.x(), u.y())) continue;
@@ -127,6 +127,7 @@ int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camer
   const cv::Mat& img = pyr.level(level);
   const core::SE3& T_ci = camera.T_camera_imu();
   const core::Mat3 R_ci = T_ci.rotation().matrix();
+  const RowPoses rows(camera, motion_, x);
   const double scale = 1.0 / double(1 << level);
   const double tau = x.inv_exposure;
   const double w0 = 1.0 / config_.img_point_cov;
@@ -142,7 +143,7 @@ int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camer
     const std::size_t ci = static_cast<std::size_t>(&c - cands_.data());
     const VisualMapPoint& p = pts[static_cast<std::size_t>(c.point)];
     if (!(c.level_mask & bit)) continue;
-    const RowPoint row = point_at_row(camera, motion_, x, p.p_world);
+    const RowPoint row = rows.at(p.p_world);
     const core::Vec3& p_i = row.p_i;
     const core::Vec3 p_c = T_ci * p_i;
     if (!(p_c.z() >= config_.min_depth_m)) continue;

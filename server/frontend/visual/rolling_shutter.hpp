@@ -18,13 +18,30 @@ struct RowMotion {
 };
 
 // A map point as the row that sees it saw it: p_i in I and R_iw (I from W) at that row's
-// time. The row is found by projecting at the stamp's pose first, then once more at the
-// row's (the second pass moves it by a fraction of a pixel at these rates).
+// time.
 struct RowPoint {
   core::Vec3 p_i;
   core::Mat3 R_iw;
 };
-RowPoint point_at_row(const PinholeCamera& camera, const RowMotion& motion, const NavState& x,
-                      const core::Vec3& p_world);
+
+// The row poses of one image at one state. Built once per image and state (the stamp's
+// rotation matrix is computed here, not per point); `camera` must outlive it.
+class RowPoses {
+ public:
+  RowPoses(const PinholeCamera& camera, const RowMotion& motion, const NavState& x);
+  // The row is found by projecting at the stamp's pose first, then once more at the row's
+  // (the second pass moves it by a small fraction of a pixel at these rates). A global
+  // shutter gives the stamp's pose without further work.
+  RowPoint at(const core::Vec3& p_world) const;
+
+ private:
+  RowPoint at_offset(const core::Vec3& p_world, double dt) const;
+
+  const PinholeCamera& camera_;
+  RowMotion motion_;
+  core::Mat3 R_iw_;
+  core::Vec3 p_wi_, v_w_;
+  double per_row_s_ = 0;
+};
 
 }  // namespace rmgs::frontend

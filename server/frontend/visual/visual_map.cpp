@@ -51,8 +51,9 @@ VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCam
   const core::SE3 T_cw = camera.T_camera_world(x);
   const core::Vec3 centre = T_cw.inverse().translation();
   // Where the row that saw p_w saw it (the stamp's projection without a rolling shutter).
+  const RowPoses rows(camera, motion, x);
   const auto seen_at = [&](const core::Vec3& p_w) {
-    return camera.project(camera.T_camera_imu() * point_at_row(camera, motion, x, p_w).p_i);
+    return camera.project(camera.T_camera_imu() * rows.at(p_w).p_i);
   };
 
   // Points rejected too often in a row are dropped.
