@@ -63,7 +63,7 @@ double CameraModel::blur_px(const Trajectory& trajectory, double t) const {
   return f * rate * params_.effects.exposure_time_ms * 1e-3;
 }
 
-cv::Mat CameraModel::develop(const Trajectory& trajectory, double t) const {
+cv::Mat CameraModel::develop(const Trajectory& trajectory, double t) {
   const CameraEffects& e = params_.effects;
   ShadingParams shading = params_.shading;
   shading.exposure = static_cast<float>(exposure(t));
@@ -90,7 +90,7 @@ cv::Mat CameraModel::develop(const Trajectory& trajectory, double t) const {
 }
 
 sensors::CameraImage CameraModel::capture(const Trajectory& trajectory, sensors::TimeNs start_stamp,
-                                          std::int64_t index) const {
+                                          std::int64_t index) {
   const sensors::TimeNs stamp = start_stamp + index * period_ns();
   const double t = core::to_seconds(stamp - start_stamp);
   cv::Mat rgb;

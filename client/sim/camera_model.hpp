@@ -45,13 +45,13 @@ class CameraModel {
   // Image `index`: stamp = start_stamp + index · period; JPEG bytes. The stamp is the
   // exposure instant of the first row (its mid-exposure with motion blur); with a rolling
   // shutter row r is exposed readout · r / height later. Capture in index order: with
-  // auto-exposure the controller's gain (the one state the model keeps, hence mutable)
-  // carries from one image to the next, so an image depends on the images before it.
+  // auto-exposure the controller's gain (the one state the model keeps) carries from one
+  // image to the next, so an image depends on the images before it.
   sensors::CameraImage capture(const Trajectory& trajectory, sensors::TimeNs start_stamp,
-                               std::int64_t index) const;
+                               std::int64_t index);
   // The RGB8 image (CV_8UC3, R first) at trajectory time t before JPEG, with the effects
   // (it steps the auto-exposure as capture does).
-  cv::Mat develop(const Trajectory& trajectory, double t) const;
+  cv::Mat develop(const Trajectory& trajectory, double t);
 
   // The auto-exposure gain of the last image developed, dB (0 without auto-exposure).
   double gain_db() const { return auto_exposure_.gain_db(); }
@@ -71,9 +71,9 @@ class CameraModel {
   CameraParams params_;
   core::SE3 T_imu_camera_;
   std::unique_ptr<CameraRenderer> renderer_;
-  cv::Mat vignetting_;                  // CV_32FC3 factors; empty without vignetting
-  mutable AutoExposure auto_exposure_;  // the last image's gain; see capture()
-  mutable int sub_exposures_ = 1;       // of the last image developed, for the tests
+  cv::Mat vignetting_;          // CV_32FC3 factors; empty without vignetting
+  AutoExposure auto_exposure_;  // the last image's gain; see capture()
+  int sub_exposures_ = 1;       // of the last image developed, for the tests
 };
 
 }  // namespace rmgs::sim

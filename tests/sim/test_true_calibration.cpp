@@ -213,7 +213,7 @@ TEST(TrueCalibration, LidarPointsLieOnTheSceneWithTheTrueExtrinsicAndTime) {
 // rendered at trajectory time t through T_imu_camera.
 double image_difference(const MiscalibratedRun& r, const core::SE3& T_imu_camera, double t) {
   const cv::Mat bag_bgr = cv::imdecode(r.last_image.data, cv::IMREAD_COLOR);
-  const CameraModel camera(*r.caster, r.preset.camera, T_imu_camera);
+  CameraModel camera(*r.caster, r.preset.camera, T_imu_camera);
   ShadingParams shading = r.preset.camera.shading;
   shading.exposure = static_cast<float>(camera.exposure(kLastTime));  // the image's exposure
   const CameraRenderer renderer(*r.caster, r.preset.camera.intrinsics);
@@ -229,7 +229,7 @@ TEST(TrueCalibration, ImageShowsTheSceneAtItsStampMinusTheOffsetThroughTheTrueEx
   ASSERT_EQ(r.images, kFrames);
   const sensors::TimeNs t0 = r.preset.start_stamp_ns, off = r.truth.camera_time_offset_ns;
   EXPECT_EQ(r.last_image.stamp, t0 + kLast * 100'000'000LL + off);
-  const CameraModel true_camera(*r.caster, r.preset.camera, r.truth.camera.T_imu_sensor);
+  CameraModel true_camera(*r.caster, r.preset.camera, r.truth.camera.T_imu_sensor);
   // Without an offset the same pixels carry a stamp exactly `off` earlier.
   const sensors::CameraImage at_capture = true_camera.capture(*r.traj, t0, kLast);
   EXPECT_EQ(at_capture.stamp, r.last_image.stamp - off);
