@@ -32,7 +32,7 @@ void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: rmgs-odometry BAG --dataset D.yaml --sensors S.yaml --out est.tum\n"
                "                     [--mode lio|livo] [--config F.yaml] [--rate R|max]\n"
-               "                     [--log-level L]\n"
+               "                     [--calibration-out calib.csv] [--log-level L]\n"
                "  BAG          ROS1 bag with the dataset's IMU, LiDAR and camera topics\n"
                "  --dataset    topic configuration (config/datasets/*.yaml)\n"
                "  --sensors    rig calibration (config/sensors/*.yaml)\n"
@@ -41,11 +41,13 @@ void usage(std::FILE* f) {
                "               LiDAR-inertial-visual, updates at image times\n"
                "  --config     YAML with a `frontend:` section (defaults: FAST-LIVO2 Avia)\n"
                "  --rate       R x the recorded rate, or max (default) = as fast as possible\n"
+               "  --calibration-out  livo: the online camera calibration over time, CSV\n"
+               "               (estimate and sigma; frontend/visual/camera_calibration.hpp)\n"
                "  --log-level  trace|debug|info|warn|error (default info)\n");
 }
 
 struct Options {
-  std::string bag, dataset, sensors, out, mode, config, log_level = "info";
+  std::string bag, dataset, sensors, out, mode, config, calibration_out, log_level = "info";
   double rate = 0;  // 0: as fast as possible
 };
 
@@ -54,6 +56,18 @@ double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   const std::size_t i = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
   return v[i];
+}
+
+// The online camera calibration's last estimate (livo).
+void print_calibration(const frontend::CameraCalibrationTrace& trace) {
+  if (trace.empty()) return;
+  const frontend::CameraCalibrationSample& s = trace.latest();
+  std::printf(
+      "camera calibration at t = %.1f s: rotation correction %.3f deg (sigma %.3f), "
+      "translation correction %.1f mm (sigma %.1f), time offset %.2f ms (sigma %.2f)\n",
+      double(s.t) * 1e-9, s.rotation_deg.norm(), s.sigma_rotation_deg.norm(),
+      s.translation_m.norm() * 1e3, s.sigma_translation_m.norm() * 1e3, s.time_offset_ms,
+      s.sigma_time_offset_ms);
 }
 
 }  // namespace
@@ -74,6 +88,8 @@ int main(int argc, char** argv) {
       o.mode = value();
     else if (a == "--config")
       o.config = value();
+    else if (a == "--calibration-out")
+      o.calibration_out = value();
     else if (a == "--log-level")
       o.log_level = value();
     else if (a == "--rate") {
@@ -200,6 +216,11 @@ int main(int argc, char** argv) {
         "dropped %llu, resets %llu\n",
         (unsigned long long)t.frames, t.p50_ms, t.p90_ms, t.p99_ms, t.max_ms,
         (unsigned long long)t.late, (unsigned long long)t.dropped, (unsigned long long)t.resets);
+    print_calibration(est.calibration_trace());
+    if (!o.calibration_out.empty()) {
+      frontend::write_calibration_csv(o.calibration_out, est.calibration_trace());
+      std::printf("camera calibration trace: %s\n", o.calibration_out.c_str());
+    }
     std::printf("trajectory: %s (%zu poses)\n", o.out.c_str(), traj.size());
   } catch (const core::ConfigError& e) {
     std::fprintf(stderr, "rmgs-odometry: %s\n", e.what());

@@ -32,7 +32,8 @@ Estimator::Estimator(const FrontendConfig& config, const sensors::SensorConfig& 
       undistortion_(undistortion_config_from(rig)),
       map_(config.voxel_map),
       lidar_(rig.lidar_time_offset_ns),
-      undistorter_(rig.camera) {
+      undistorter_(rig.camera),
+      calibration_(config.visual.calibration.trace_period_s) {
   status_.init_message = init_.status().message;
   if (config_.mode == FrontendMode::kLivo)
     visual_ = std::make_unique<VisualUpdate>(config_.visual, rig.camera, rig.T_imu_camera,
@@ -72,7 +73,12 @@ void Estimator::on_imu(const sensors::ImuSample& s) {
   if (have_belief_) return;
   if (init_.add(s)) {
     const ImuInitResult& r = init_.result();
-    belief_ = last_good_ = r.belief;
+    belief_ = r.belief;
+    // lio never looks at the camera: nothing of its calibration is estimated.
+    set_calibration_prior(
+        visual_ ? config_.visual.calibration : CameraCalibrationConfig{false, false, false},
+        &belief_);
+    last_good_ = belief_;
     propagator_ = std::make_unique<ImuPropagator>(propagation_, r.accel_scale);
     check_imu_stream(imu_, rig_);
     have_belief_ = true;
@@ -105,13 +111,17 @@ void Estimator::on_lidar(const sensors::LidarScan& scan) {
 
 void Estimator::on_image(const sensors::CameraImage& im) {
   if (config_.mode != FrontendMode::kLivo) return;
-  const core::TimeNs t = im.stamp + rig_.camera_time_offset_ns;
+  // The update time from the time offset as estimated now; the visual update accounts for
+  // what the estimate moves until then (RowMotion::scheduled_time_correction_s).
+  const core::TimeNs correction_ns =
+      have_belief_ ? std::llround(belief_.x.camera_time_correction_s * 1e9) : 0;
+  const core::TimeNs t = im.stamp + rig_.camera_time_offset_ns + correction_ns;
   const core::TimeNs last = requests_.empty() ? last_update_ : requests_.back().t;
   if (t <= last) {
     ++status_.images_dropped;
     return;
   }
-  requests_.push_back({t, im});
+  requests_.push_back({t, im, double(correction_ns) * 1e-9});
 }
 
 bool Estimator::ready(const Request& r) const {
@@ -169,6 +179,15 @@ void Estimator::check_divergence(FrontendFrame& f, bool lio_diverged, core::Time
     recover(f, "speed beyond max_speed_mps");
   else if (pos_std > config_.max_position_std_m)
     recover(f, "position uncertainty beyond max_position_std_m");
+}
+
+core::SE3 Estimator::frame_T_imu_camera(const Request& r) const {
+  const NavState& x = belief_.x;
+  const double dt0 = x.camera_time_correction_s - r.scheduled_time_correction_s;
+  // I at the image's time seen from I at the stamp (rolling_shutter.hpp's motion model).
+  const core::SE3 T_stamp_image(core::SO3::exp(body_rate() * dt0),
+                                x.R_world_imu.inverse() * (x.v_world * dt0));
+  return T_stamp_image * rig_.T_imu_camera * x.camera_correction();
 }
 
 // The rate at the update time, for a rolling shutter's rows: the last sample at or before it
@@ -236,14 +255,20 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   std::vector<float> depth;
   if (r.image) {
     rgb = undistorter_.rgb(*r.image);
-    depth = depth_image(rig_.camera, rig_.T_imu_camera.inverse(), pts);
+    depth = depth_image(rig_.camera, (rig_.T_imu_camera * belief_.x.camera_correction()).inverse(),
+                        pts);
     f.timing.image = lap();
     // Held-out views are evaluation data: the front-end does not track on them either.
     if (visual_ && !f.recovered && !r.image->held_out) {
       const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
-      const VisualUpdateStats vs = visual_->update(rgb, belief_, depth_mat, body_rate());
+      const VisualUpdateStats vs =
+          visual_->update(rgb, belief_, depth_mat, body_rate(), r.scheduled_time_correction_s);
       f.visual_applied = vs.applied;
-      if (vs.applied) ++status_.visual_applied;
+      if (vs.applied) {
+        ++status_.visual_applied;
+        calibration_.add(
+            calibration_sample(belief_, rig_.T_imu_camera, rig_.camera_time_offset_ns));
+      }
       f.timing.visual = lap();
     }
   }
@@ -273,10 +298,10 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   const std::vector<core::Vec3> out_world = set_frame_points(f, scan, world_scan);
   f.timing.output = lap();
   if (r.image) {
-    attach_frame_image(f, rgb, std::move(depth), out_world, r.image->held_out, rig_,
-                       config_.color_occlusion_m);
-    if (visual_ && !r.image->held_out)
-      visual_->add_frame(rgb, belief_.x, out_world, body_rate());  // new map points
+    attach_frame_image(f, rgb, std::move(depth), out_world, r.image->held_out, rig_.camera,
+                       frame_T_imu_camera(r), config_.color_occlusion_m);
+    if (visual_ && !r.image->held_out)  // new map points
+      visual_->add_frame(rgb, belief_.x, out_world, body_rate(), r.scheduled_time_correction_s);
     f.timing.output += lap();
   }
   ++status_.frames;

@@ -63,11 +63,14 @@ class Estimator {
   const PropagationConfig& propagation_config() const { return propagation_; }
   // The latest state estimate (valid once initialized).
   const Belief& belief() const { return belief_; }
+  // The online camera calibration over time (livo; empty until a visual update applied).
+  const CameraCalibrationTrace& calibration_trace() const { return calibration_; }
 
  private:
   struct Request {
     core::TimeNs t = 0;                         // update time, IMU clock
     std::optional<sensors::CameraImage> image;  // livo image updates
+    double scheduled_time_correction_s = 0;     // the camera time correction t was set with
   };
   void on_imu(const sensors::ImuSample& s);
   void on_lidar(const sensors::LidarScan& s);
@@ -81,6 +84,8 @@ class Estimator {
   void check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t);
   core::Vec3 body_rate() const;  // rad/s, IMU frame, bias removed, at the last update
   void join_map_update();
+  // The camera in I for the image of the update just done (FrontendFrame::T_imu_camera).
+  core::SE3 frame_T_imu_camera(const Request& r) const;
 
   FrontendConfig config_;
   sensors::SensorConfig rig_;
@@ -102,6 +107,7 @@ class Estimator {
   bool have_belief_ = false;
   std::uint64_t next_frame_id_ = 0;
   EstimatorStatus status_;
+  CameraCalibrationTrace calibration_;
 };
 
 }  // namespace rmgs::frontend

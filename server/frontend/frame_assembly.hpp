@@ -19,11 +19,12 @@ std::vector<core::Vec3> set_frame_points(FrontendFrame& f, const LioScan& scan,
                                          const std::vector<VoxelPoint>& world);
 
 // Attaches the undistorted RGB8 image and the depth image (camera z per pixel, `depth` as
-// depth_image gives it) and colours f.points (`points_world`, parallel to them) as seen from
-// the camera at f.T_world_imu; a point farther than occlusion_m behind the depth image's
-// return at its pixel keeps no colour.
+// depth_image gives it), sets f.T_imu_camera, and colours f.points (`points_world`, parallel
+// to them) as seen from the camera at f.T_world_imu · T_imu_camera; a point farther than
+// occlusion_m behind the depth image's return at its pixel keeps no colour.
 void attach_frame_image(FrontendFrame& f, const cv::Mat& rgb, std::vector<float> depth,
                         const std::vector<core::Vec3>& points_world, bool held_out,
-                        const sensors::SensorConfig& rig, double occlusion_m);
+                        const sensors::CameraIntrinsics& camera, const core::SE3& T_imu_camera,
+                        double occlusion_m);
 
 }  // namespace rmgs::frontend

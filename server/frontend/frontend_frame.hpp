@@ -46,6 +46,10 @@ struct FrontendFrame {
   std::vector<std::uint8_t> rgb;
   std::vector<float> depth;
   bool held_out = false;  // an evaluation view: never trained on
+  // The camera in I at `stamp` for this image: the online calibration's extrinsic, moved by
+  // the motion over the image's remaining time offset (sensors.yaml's extrinsic when the
+  // calibration is not estimated). T_world_camera = T_world_imu · T_imu_camera.
+  core::SE3 T_imu_camera;
 
   // Per-update outcome.
   bool lio_accepted = false;

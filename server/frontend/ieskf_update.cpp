@@ -17,6 +17,23 @@ void NormalEquations::add(const PoseRow& h, double r, double w, double h_expo) {
   ++rows;
 }
 
+void NormalEquations::add(const PoseRow& h, double r, double w, double h_expo,
+                          const CalibRow& h_calib) {
+  // The exposure and the calibration are adjacent (kExpo, then kCamRot…): one tail block.
+  static_assert(kCamRot == kExpo + 1 && kCamRot + kCamDim == kStateDim);
+  constexpr int kTail = kCamDim + 1;
+  Eigen::Matrix<double, 1, kTail> tail;
+  tail << h_expo, h_calib;
+  A.topLeftCorner<6, 6>().noalias() += w * h.transpose() * h;
+  A.block<6, kTail>(0, kExpo).noalias() += w * h.transpose() * tail;
+  A.block<kTail, 6>(kExpo, 0).noalias() += w * tail.transpose() * h;
+  A.block<kTail, kTail>(kExpo, kExpo).noalias() += w * tail.transpose() * tail;
+  b.head<6>() += (w * r) * h.transpose();
+  b.segment<kTail>(kExpo) += (w * r) * tail.transpose();
+  weighted_sq += w * r * r;
+  ++rows;
+}
+
 namespace {
 StateCov prior_information(const Belief& prior) {
   return prior.P.ldlt().solve(StateCov::Identity());

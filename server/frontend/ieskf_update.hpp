@@ -14,10 +14,11 @@
 
 namespace rmgs::frontend {
 
-using PoseRow = Eigen::Matrix<double, 1, 6>;  // ∂h/∂[δθ, δp]
+using PoseRow = Eigen::Matrix<double, 1, 6>;         // ∂h/∂[δθ, δp]
+using CalibRow = Eigen::Matrix<double, 1, kCamDim>;  // ∂h/∂[δφc, δtc, δdt]
 
 // Σ w hᵀh and Σ w hᵀr over one iterate's measurement rows. Rows act on the pose (δθ, δp)
-// and optionally the inverse exposure δτ (the visual update).
+// and optionally the inverse exposure δτ and the camera calibration (the visual update).
 struct NormalEquations {
   StateCov A = StateCov::Zero();
   StateVec b = StateVec::Zero();
@@ -26,6 +27,8 @@ struct NormalEquations {
 
   // A row h = [h_pose, 0…, h_expo] with residual r and weight w (1/variance).
   void add(const PoseRow& h_pose, double r, double w, double h_expo = 0);
+  // A row that also acts on the camera calibration: h = [h_pose, 0…, h_expo, h_calib].
+  void add(const PoseRow& h_pose, double r, double w, double h_expo, const CalibRow& h_calib);
   void clear() { *this = NormalEquations(); }
 };
 

@@ -224,8 +224,8 @@ void PosedFrameBuilder::process(const Request& r, std::vector<FrontendFrame>* ou
   if (r.image) {
     // The depth image from every undistorted point (before downsampling), as the Estimator.
     std::vector<float> depth = depth_image(rig_.camera, rig_.T_imu_camera.inverse(), pts);
-    attach_frame_image(f, rgb, std::move(depth), out_world, r.image->held_out, rig_,
-                       config_.color_occlusion_m);
+    attach_frame_image(f, rgb, std::move(depth), out_world, r.image->held_out, rig_.camera,
+                       rig_.T_imu_camera, config_.color_occlusion_m);
   } else if (rig_.has_camera) {
     ++status_.lidar_only_frames;
   }

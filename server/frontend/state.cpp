@@ -11,6 +11,9 @@ NavState NavState::boxplus(const StateVec& d) const {
   o.accel_bias += d.segment<3>(kBa);
   o.gravity += d.segment<3>(kGrav);
   o.inv_exposure += d(kExpo);
+  o.camera_rot_correction = camera_rot_correction.boxplus(d.segment<3>(kCamRot));
+  o.camera_pos_correction += d.segment<3>(kCamPos);
+  o.camera_time_correction_s += d(kCamTime);
   return o;
 }
 
@@ -23,6 +26,9 @@ StateVec NavState::boxminus(const NavState& other) const {
   d.segment<3>(kBa) = accel_bias - other.accel_bias;
   d.segment<3>(kGrav) = gravity - other.gravity;
   d(kExpo) = inv_exposure - other.inv_exposure;
+  d.segment<3>(kCamRot) = camera_rot_correction.boxminus(other.camera_rot_correction);
+  d.segment<3>(kCamPos) = camera_pos_correction - other.camera_pos_correction;
+  d(kCamTime) = camera_time_correction_s - other.camera_time_correction_s;
   return d;
 }
 

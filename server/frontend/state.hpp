@@ -1,6 +1,8 @@
-// The IESKF state of the front-end (FAST-LIVO2's state): the IMU pose in the world,
-// velocity, biases, gravity and the camera's inverse exposure time. Frames and units follow
-// DESIGN.md §4: W is gravity aligned (z up), I the IMU body frame; SI units throughout.
+// The IESKF state of the front-end: FAST-LIVO2's state (the IMU pose in the world,
+// velocity, biases, gravity and the camera's inverse exposure time) extended by the online
+// camera calibration (issue 19): a correction of the camera–IMU extrinsic and of the camera's
+// time offset to the values of sensors.yaml. Frames and units follow DESIGN.md §4: W is
+// gravity aligned (z up), I the IMU body frame, C the camera; SI units throughout.
 #pragma once
 
 #include <Eigen/Core>
@@ -11,10 +13,17 @@
 
 namespace rmgs::frontend {
 
-// Error-state layout: [δθ, δp, δv, δbg, δba, δg, δτ], 19 dimensions. The rotation error is
-// on the right (R ⊞ δθ = R Exp(δθ)); the others are additive.
-inline constexpr int kStateDim = 19;
+// Error-state layout: [δθ, δp, δv, δbg, δba, δg, δτ, δφc, δtc, δdt], 26 dimensions. The
+// rotation errors are on the right (R ⊞ δθ = R Exp(δθ)); the others are additive. The last
+// seven are the camera calibration: they only move when the visual update estimates them
+// (camera_calibration.hpp); IMU propagation leaves them constant (a random walk at most).
+inline constexpr int kStateDim = 26;
 inline constexpr int kRot = 0, kPos = 3, kVel = 6, kBg = 9, kBa = 12, kGrav = 15, kExpo = 18;
+inline constexpr int kCamRot = 19, kCamPos = 22, kCamTime = 25;
+inline constexpr int kCamDim = 7;  // the calibration block [δφc, δtc, δdt] from kCamRot on
+// The variance of calibration parts that are not estimated: no update acts on them, so they
+// never move; a tiny variance keeps P positive definite.
+inline constexpr double kFixedCalibrationVariance = 1e-14;
 
 using StateVec = Eigen::Matrix<double, kStateDim, 1>;
 using StateCov = Eigen::Matrix<double, kStateDim, kStateDim>;
@@ -28,8 +37,18 @@ struct NavState {
   core::Vec3 accel_bias = core::Vec3::Zero();       // m/s², in I
   core::Vec3 gravity = core::Vec3(0, 0, -9.80665);  // in W, m/s²
   double inv_exposure = 1.0;                        // camera inverse exposure (relative)
+  // Camera calibration as a correction ΔT = (ΔR, Δt) of sensors.yaml's extrinsic, in the
+  // camera frame: T_imu_camera = T_imu_camera(sensors.yaml) · ΔT. Identity: the nominal.
+  core::SO3 camera_rot_correction;
+  core::Vec3 camera_pos_correction = core::Vec3::Zero();  // m, camera frame
+  // Added to the image stamp on top of sensors.yaml's camera_time_offset_ns to reach the
+  // IMU clock, s.
+  double camera_time_correction_s = 0;
 
   core::SE3 T_world_imu() const { return core::SE3(R_world_imu, p_world_imu); }
+  core::SE3 camera_correction() const {
+    return core::SE3(camera_rot_correction, camera_pos_correction);
+  }
 
   // x ⊞ δ with the layout above.
   NavState boxplus(const StateVec& delta) const;

@@ -86,7 +86,7 @@ map::Keyframe Mapper::make_keyframe(const MapperFrame& f, const KeyframeDecision
   k.frame_id = f.frame_id;
   k.stamp = f.stamp;
   k.T_world_imu = f.T_world_imu;
-  k.T_world_camera = f.T_world_imu * camera_.T_imu_camera;
+  k.T_world_camera = f.T_world_imu * f.T_imu_camera.value_or(camera_.T_imu_camera);
   k.width = camera_.width;
   k.height = camera_.height;
   k.rgb = resize_rgb8(f.rgb, f.width, f.height, k.width, k.height);

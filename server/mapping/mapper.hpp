@@ -60,6 +60,9 @@ struct MapperFrame {
   std::vector<std::uint8_t> rgb;
   std::vector<float> depth;
   bool held_out = false;
+  // The camera in I for this image (the front-end's online calibration); nullopt: the rig's
+  // MapperCamera::T_imu_camera.
+  std::optional<core::SE3> T_imu_camera;
   bool has_image() const { return !rgb.empty(); }
 };
 

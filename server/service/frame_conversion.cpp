@@ -22,6 +22,7 @@ mapping::MapperFrame to_mapper_frame(frontend::FrontendFrame&& f) {
   m.rgb = std::move(f.rgb);
   m.depth = std::move(f.depth);
   m.held_out = f.held_out;
+  if (!m.rgb.empty()) m.T_imu_camera = f.T_imu_camera;
   return m;
 }
 

@@ -94,9 +94,12 @@ TEST(ImuPropagation, CovarianceGrowsAndStaysSymmetricPsd) {
     EXPECT_EQ((b.P - b.P.transpose()).cwiseAbs().maxCoeff(), 0.0);
     const double min_eig = Eigen::SelfAdjointEigenSolver<StateCov>(b.P).eigenvalues().minCoeff();
     EXPECT_GT(min_eig, 0.0);
-    // Gravity has no process noise; every other component gains uncertainty.
+    // Gravity and the camera calibration have no process noise (the calibration is left as
+    // it is: exactly); every other component gains uncertainty.
     for (int i = 0; i < kStateDim; ++i) {
-      if (i >= kGrav && i < kGrav + 3)
+      if (i >= kCamRot)
+        EXPECT_EQ(b.P(i, i), before(i, i)) << "component " << i;
+      else if (i >= kGrav && i < kGrav + 3)
         EXPECT_GE(b.P(i, i), before(i, i));
       else
         EXPECT_GT(b.P(i, i), before(i, i)) << "component " << i;

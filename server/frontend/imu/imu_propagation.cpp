@@ -10,7 +10,7 @@ namespace {
 
 using core::Mat3;
 using core::Vec3;
-using Mat3x19 = Eigen::Matrix<double, 3, kStateDim>;
+using Mat3xState = Eigen::Matrix<double, 3, kStateDim>;
 
 // The linearized step: how an error δ (and the gyro/accel noise) moves the mid-step world
 // acceleration and the end rotation. See the header for the scheme.
@@ -102,7 +102,7 @@ NavState propagate_step(const NavState& x, const ImuInput& u, double dt) {
 StateCov propagation_transition(const NavState& x, const ImuInput& u, double dt) {
   const StepLinearization L = linearize(x, u, dt);
   // ∂a_W/∂δ over the whole error state.
-  Mat3x19 A = Mat3x19::Zero();
+  Mat3xState A = Mat3xState::Zero();
   A.block<3, 3>(0, kRot) = L.dacc_dtheta;
   A.block<3, 3>(0, kBg) = L.dacc_dbg;
   A.block<3, 3>(0, kBa) = -L.R_mid;

@@ -33,7 +33,10 @@ struct PatchSystem {
 // ([a_x, a_y]·J, r, w, a_e) (to rounding), and corrects eq->rows and eq->weighted_sq so that
 // they also count the pixels (rows += pixels, weighted_sq += Σ w r²). Directions with no
 // information (e.g. a flat patch) give no row. With with_exposure false the exposure column
-// is ignored. Returns the number of rows added.
-int add_patch_rows(const PatchSystem& s, const Mat26& J, bool with_exposure, NormalEquations* eq);
+// is ignored. With J_calib (the pixel's calibration Jacobian, PinholeCamera::
+// calibration_jacobian, already scaled like J) the rows also act on the camera calibration.
+// Returns the number of rows added.
+int add_patch_rows(const PatchSystem& s, const Mat26& J, bool with_exposure, NormalEquations* eq,
+                   const Mat27* J_calib = nullptr);
 
 }  // namespace rmgs::frontend

@@ -28,9 +28,10 @@ PhotometricUpdate::PhotometricUpdate(VisualConfig config) : config_(config) {
   validate(config_);
 }
 
-void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCamera& camera,
+void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCamera& nominal,
                                        const VisualMap& map, const NavState& x,
                                        const cv::Mat& depth, VisualUpdateStats* st) {
+  const PinholeCamera camera = nominal.corrected(x);
   cands_.clear();
   const bool use_depth = !depth.empty() && depth.type() == CV_32FC1 && depth.cols == pyr.width() &&
                          depth.rows == pyr.height();
@@ -67,16 +68,22 @@ void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCam
   // point fronto-parallel to the reference camera (the same at every level).
   if (warped_.size() < cands_.size() * kMaxPyramidLevels * kPatchArea)
     warped_.resize(cands_.size() * kMaxPyramidLevels * kPatchArea);
+  if (ref_calib_jac_.size() < cands_.size()) ref_calib_jac_.resize(cands_.size());
+  const core::SE3& T_ic = camera.T_imu_camera();
   // The warp's shape hardly depends on the row's few ms of motion: the stamp's pose.
   const core::SE3 T_cw = camera.T_camera_world(x);
   std::size_t n = 0;
   constexpr double h = 4.0;  // finite-difference step, level-0 px (A is affine: exact for it)
   for (std::size_t ci = 0; ci < cands_.size(); ++ci) {
     const VisualMapPoint& p = pts[static_cast<std::size_t>(cands_[ci].point)];
-    const core::Vec3 pr = p.ref_T_camera_world * p.p_world;
-    if (!(pr.z() > 0)) continue;
-    const core::SE3 T_cur_ref = T_cw * p.ref_T_camera_world.inverse();
+    // The reference view under the calibration of x: where its window was sampled (the
+    // calibration then) and where the point is now seen in it differ by `shift`.
+    const core::SE3 T_ref_cw = reference_T_camera_world(p, camera, x);
+    const core::Vec3 pr = T_ref_cw * p.p_world, pr_then = p.ref_T_camera_world * p.p_world;
+    if (!(pr.z() > 0) || !(pr_then.z() > 0)) continue;
+    const core::SE3 T_cur_ref = T_cw * T_ref_cw.inverse();
     const Eigen::Vector2d ur = camera.project(pr);
+    const Eigen::Vector2d shift = ur - camera.project(pr_then);  // level-0 px
     const Eigen::Vector2d uc = camera.project(T_cur_ref * pr);
     Eigen::Matrix2d A;
     bool ok = true;
@@ -92,17 +99,19 @@ void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCam
     // corners bound them all).
     constexpr double half_p = 0.5 * (kPatchSize - 1), half_w = 0.5 * (kRefSide - 1);
     const Eigen::Vector2d a0 = Ainv.col(0), a1 = Ainv.col(1);
-    const Eigen::Vector2d w0 = Eigen::Vector2d::Constant(half_w) - half_p * (a0 + a1);
-    bool inside = true;
-    for (int corner = 0; corner < 4; ++corner) {
-      const Eigen::Vector2d w = w0 + (kPatchSize - 1) * ((corner & 1) * a0 + (corner >> 1) * a1);
-      inside = inside && w.x() >= 0 && w.y() >= 0 && w.x() <= kRefSide - 1 && w.y() <= kRefSide - 1;
-    }
-    if (!inside) continue;  // the view changed too much for the stored window
+    const Eigen::Vector2d centred = Eigen::Vector2d::Constant(half_w) - half_p * (a0 + a1);
     Candidate c = cands_[ci];
     c.level_mask = 0;
     for (int l = 0; l < kMaxPyramidLevels; ++l) {
       if (!(p.level_mask & (1u << l))) continue;
+      const Eigen::Vector2d w0 = centred + shift / double(1 << l);
+      bool inside = true;
+      for (int corner = 0; corner < 4; ++corner) {
+        const Eigen::Vector2d w = w0 + (kPatchSize - 1) * ((corner & 1) * a0 + (corner >> 1) * a1);
+        inside =
+            inside && w.x() >= 0 && w.y() >= 0 && w.x() <= kRefSide - 1 && w.y() <= kRefSide - 1;
+      }
+      if (!inside) continue;  // the view changed too much for the stored window
       float* out = warped_.data() + (n * kMaxPyramidLevels + std::size_t(l)) * kPatchArea;
       for (int j = 0; j < kPatchSize; ++j)
         for (int i = 0; i < kPatchSize; ++i) {
@@ -112,15 +121,30 @@ void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCam
       c.level_mask |= 1u << l;
     }
     if (!(c.level_mask & 1u)) continue;
+    if (estimates_calibration()) {
+      // How the reference pixel moves with the calibration, seen in the current view.
+      const core::Mat3 R_cw_ref = T_ref_cw.rotation().matrix();
+      const Mat26 J_ref = camera.pose_jacobian(T_ic * pr, pr, R_cw_ref);
+      ref_calib_jac_[n] =
+          A * camera.calibration_jacobian(pr, J_ref, p.ref_omega_imu, p.ref_v_world);
+    }
     cands_[n++] = c;
   }
   cands_.resize(n);
   st->visible = static_cast<int>(cands_.size());
 }
 
-int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camera,
+int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& nominal,
                              const VisualMap& map, const NavState& x, int level,
                              NormalEquations* eq, double* sum_sq, int* pixels) {
+  const PinholeCamera camera = nominal.corrected(x);
+  const CameraCalibrationConfig& calib = config_.calibration;
+  const bool with_calib = estimates_calibration();
+  // The calibration's move since the references were warped (select_visible, at the prior).
+  const Eigen::Matrix<double, kCamDim, 1> d_calib =
+      with_calib
+          ? Eigen::Matrix<double, kCamDim, 1>(x.boxminus(warped_at_).segment<kCamDim>(kCamRot))
+          : Eigen::Matrix<double, kCamDim, 1>::Zero();
   eq->clear();
   *sum_sq = 0;
   *pixels = 0;
@@ -153,9 +177,16 @@ int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camer
     const float* ref = warped_.data() + (ci * kMaxPyramidLevels + std::size_t(level)) * kPatchArea;
     const float tr = static_cast<float>(p.ref_inv_exposure), tf = static_cast<float>(tau);
     const float kf = static_cast<float>(k), w0f = static_cast<float>(w0);
+    // The warped reference follows the calibration to first order: it moves by s (level px),
+    // and τ_ref ∇W ≈ τ ∇I at the solution.
+    float sx = 0, sy = 0;
+    if (with_calib) {
+      const Eigen::Vector2d s_ref = ref_calib_jac_[ci] * d_calib * scale;
+      sx = static_cast<float>(s_ref.x()), sy = static_cast<float>(s_ref.y());
+    }
     alignas(32) float r[kPatchArea], w[kPatchArea];
     for (int q = 0; q < kPatchArea; ++q) {
-      r[q] = tr * ref[q] - tf * I[q];
+      r[q] = tr * ref[q] - tf * I[q] + tf * (gx[q] * sx + gy[q] * sy);
       const float ar = std::abs(r[q]);
       w[q] = ar <= kf ? w0f : w0f * kf / ar;
     }
@@ -176,8 +207,19 @@ int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& camer
     const double sq = sqf;
     // The row's rotation in place of the stamp's (equal without a rolling shutter); the
     // perturbation is still the stamp's state's, which differs by O(ω dt · δθ).
-    const Mat26 J = camera.pose_jacobian(p_i, p_c, R_ci * row.R_iw) * scale;
-    add_patch_rows(s, J, expo, eq);
+    const Mat26 J0 = camera.pose_jacobian(p_i, p_c, R_ci * row.R_iw);
+    const Mat26 J = J0 * scale;
+    if (with_calib) {
+      Mat27 Jc = (camera.calibration_jacobian(p_c, J0, motion_.omega_imu, x.v_world) -
+                  ref_calib_jac_[ci]) *
+                 scale;
+      if (!calib.estimate_rotation) Jc.leftCols<3>().setZero();
+      if (!calib.estimate_translation) Jc.middleCols<3>(3).setZero();
+      if (!calib.estimate_time_offset) Jc.col(6).setZero();
+      add_patch_rows(s, J, expo, eq, &Jc);
+    } else {
+      add_patch_rows(s, J, expo, eq);
+    }
     c.in_last_build = true;
     c.mean_sq_error = sq / kPatchArea;
     *sum_sq += sq;
@@ -217,6 +259,7 @@ VisualUpdateStats PhotometricUpdate::update(const ImagePyramid& pyr, const Pinho
     return st;
   }
   select_visible(pyr, camera, map, belief.x, depth, &st);
+  warped_at_ = belief.x;
   st.outcome = VisualOutcome::kTooFewPoints;
   if (st.visible < config_.min_points) return st;
 

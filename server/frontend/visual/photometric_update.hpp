@@ -7,6 +7,15 @@
 // warped to it once per update with the affine map of the reference view to the prior's view
 // for a plane fronto-parallel to the reference camera (FAST-LIVO2 uses the LiDAR plane's
 // normal instead), resampled from the point's stored kRefSide² window.
+//
+// Online camera calibration (camera_calibration.hpp): the reference patch was itself
+// sampled where the calibration in effect then projected the point, so a calibration error
+// shifts the reference and the current patch alike and only their difference is observed
+// (parallax between the two views, a change of motion for the time offset). The calibration
+// columns are therefore ∂u_cur/∂c − A·∂u_ref/∂c, with A the reference-to-current warp; with
+// the current side alone the filter would read the agreement of two equally wrong patches
+// as proof of the nominal calibration (tried: it converged to 0.04° of a 0.5° error with σ
+// 0.001°, and invented a 3 ms time offset).
 #pragma once
 
 #include <cstdint>
@@ -89,6 +98,10 @@ class PhotometricUpdate {
                       const NavState& x, const cv::Mat& depth, VisualUpdateStats* st);
   // Marks candidates of the last build whose mean squared error exceeds outlier_threshold.
   int mark_outliers();
+  bool estimates_calibration() const {
+    const CameraCalibrationConfig& c = config_.calibration;
+    return c.estimate_rotation || c.estimate_translation || c.estimate_time_offset;
+  }
 
   VisualConfig config_;
   RowMotion motion_;  // of the update() in progress
@@ -97,6 +110,9 @@ class PhotometricUpdate {
   std::vector<double> rms_scratch_;
   // Per candidate and level, the reference patch warped into the current view (kPatchArea).
   std::vector<float> warped_;
+  // Per candidate, A·∂u_ref/∂[δφc, δtc, δdt] (level-0 px), when the calibration is estimated.
+  std::vector<Mat27> ref_calib_jac_;
+  NavState warped_at_;  // the state the references were warped at
   double huber_k_ = 0;  // the pixel Huber kernel of the next build()
 };
 

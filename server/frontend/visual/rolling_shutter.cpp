@@ -7,9 +7,11 @@ namespace rmgs::frontend {
 RowPoses::RowPoses(const PinholeCamera& camera, const RowMotion& motion, const NavState& x)
     : camera_(camera),
       motion_(motion),
+      R_wi_(x.R_world_imu),
       R_iw_(x.R_world_imu.matrix().transpose()),
       p_wi_(x.p_world_imu),
-      v_w_(x.v_world) {
+      v_w_(x.v_world),
+      dt0_(x.camera_time_correction_s - motion.scheduled_time_correction_s) {
   if (motion.readout_s > 0 && camera.height() > 0) per_row_s_ = motion.readout_s / camera.height();
 }
 
@@ -21,14 +23,19 @@ RowPoint RowPoses::at_offset(const core::Vec3& p_world, double dt) const {
   return r;
 }
 
+core::SE3 RowPoses::first_row_T_world_imu() const {
+  return core::SE3(R_wi_ * core::SO3::exp(motion_.omega_imu * dt0_), p_wi_ + v_w_ * dt0_);
+}
+
 RowPoint RowPoses::at(const core::Vec3& p_world) const {
-  RowPoint r{R_iw_ * (p_world - p_wi_), R_iw_};
-  if (per_row_s_ <= 0) return r;
+  if (per_row_s_ <= 0)
+    return dt0_ == 0 ? RowPoint{R_iw_ * (p_world - p_wi_), R_iw_} : at_offset(p_world, dt0_);
+  RowPoint r = at_offset(p_world, dt0_);
   for (int pass = 0; pass < 2; ++pass) {
     const core::Vec3 p_c = camera_.T_camera_imu() * r.p_i;
     if (!(p_c.z() > 0)) return r;
     const double row = std::clamp(camera_.project(p_c).y(), 0.0, double(camera_.height() - 1));
-    r = at_offset(p_world, row * per_row_s_);
+    r = at_offset(p_world, dt0_ + row * per_row_s_);
   }
   return r;
 }

@@ -44,6 +44,7 @@ void validate(const VisualConfig& config) {
       throw std::invalid_argument(std::string("VisualConfig: ") + key + " not in [" +
                                   std::to_string(lo) + ", " + std::to_string(hi) + "]");
   });
+  validate(config.calibration);
 }
 
 VisualConfig parse_visual_config(const core::ConfigNode& s) {
@@ -53,6 +54,7 @@ VisualConfig parse_visual_config(const core::ConfigNode& s) {
     v = s.get_in_range<T>(key, v, static_cast<T>(lo), static_cast<T>(hi));
   });
   c.estimate_exposure = s.get_or<bool>("estimate_exposure", c.estimate_exposure);
+  if (auto n = s.optional_child("calibration")) c.calibration = parse_camera_calibration_config(*n);
   s.check_no_unknown_keys();
   return c;
 }

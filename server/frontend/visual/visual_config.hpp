@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/config_node.hpp"
+#include "frontend/visual/camera_calibration.hpp"
 
 namespace rmgs::frontend {
 
@@ -65,6 +66,9 @@ struct VisualConfig {
   // degrade with the change; FAST-LIVO2 warps with the LiDAR plane's normal).
   double refresh_depth_ratio = 1.2;  // own choice
   double refresh_angle_deg = 8.0;    // own choice
+
+  // --- online camera calibration (`calibration` sub-section) ---
+  CameraCalibrationConfig calibration;
 };
 
 // Throws std::invalid_argument naming the first field out of its range.

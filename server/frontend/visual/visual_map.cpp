@@ -42,16 +42,50 @@ std::size_t VisualMap::evict_least_recent(std::size_t count) {
   return count;
 }
 
-VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCamera& camera,
+namespace {
+
+// Level-0 px: a reference shifted further by the calibration is re-sampled (its 16² window
+// leaves an 8² patch about 4 px of room).
+constexpr double kMaxReferenceShiftPx = 2.0;
+
+// The reference view's fields of p: the frame at state x (its first row at T_world_imu),
+// seen from T_cw at depth z.
+void set_reference_view(const NavState& x, const core::SE3& T_world_imu, const core::SE3& T_cw,
+                        double depth, const RowMotion& motion, VisualMapPoint* p) {
+  p->ref_T_world_imu = T_world_imu;
+  p->ref_time_correction_s = x.camera_time_correction_s;
+  p->ref_inv_exposure = x.inv_exposure;
+  p->ref_T_camera_world = T_cw;
+  p->ref_camera_centre = T_cw.inverse().translation();
+  p->ref_depth = depth;
+  p->ref_omega_imu = motion.omega_imu;
+  p->ref_v_world = x.v_world;
+}
+
+}  // namespace
+
+core::SE3 reference_T_camera_world(const VisualMapPoint& p, const PinholeCamera& camera,
+                                   const NavState& x) {
+  const double dt = x.camera_time_correction_s - p.ref_time_correction_s;
+  core::SE3 T_wi = p.ref_T_world_imu;
+  if (dt != 0)
+    T_wi = core::SE3(T_wi.rotation() * core::SO3::exp(p.ref_omega_imu * dt),
+                     T_wi.translation() + p.ref_v_world * dt);
+  return camera.T_camera_imu() * T_wi.inverse();
+}
+
+VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCamera& nominal,
                                        const NavState& x, const core::Vec3* world_points,
                                        std::size_t n, const RowMotion& motion) {
   VisualMapAddStats st;
   const std::int64_t frame = frame_index_++;
-  if (pyr.empty() || camera.width() <= 0) return st;
-  const core::SE3 T_cw = camera.T_camera_world(x);
-  const core::Vec3 centre = T_cw.inverse().translation();
+  if (pyr.empty() || nominal.width() <= 0) return st;
+  const PinholeCamera camera = nominal.corrected(x);  // the online calibration in effect
   // Where the row that saw p_w saw it (the stamp's projection without a rolling shutter).
   const RowPoses rows(camera, motion, x);
+  const core::SE3 T_wi = rows.first_row_T_world_imu();
+  const core::SE3 T_cw = camera.T_camera_imu() * T_wi.inverse();
+  const core::Vec3 centre = T_cw.inverse().translation();
   const auto seen_at = [&](const core::Vec3& p_w) {
     return camera.project(camera.T_camera_imu() * rows.at(p_w).p_i);
   };
@@ -82,18 +116,20 @@ VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCam
     if (tested && !p.last_update_inlier) continue;  // an outlier does not hold its cell
     cells_[cell_of(u)].taken = true;
     if (!tested) continue;
-    // Re-sample the reference of an inlier whose view changed.
+    // Re-sample the reference of an inlier whose view changed, or whose reference pixel the
+    // online calibration has moved far within its window since it was sampled.
     const double ratio = p_c.z() / p.ref_depth;
     const core::Vec3 d_now = (p.p_world - centre).normalized();
     const core::Vec3 d_ref = (p.p_world - p.ref_camera_centre).normalized();
+    const core::Vec3 pr = reference_T_camera_world(p, camera, x) * p.p_world;
+    const core::Vec3 pr_then = p.ref_T_camera_world * p.p_world;
+    const bool moved = pr.z() > 0 && pr_then.z() > 0 &&
+                       (camera.project(pr) - camera.project(pr_then)).norm() > kMaxReferenceShiftPx;
     if (ratio < config_.refresh_depth_ratio && ratio > 1.0 / config_.refresh_depth_ratio &&
-        d_now.dot(d_ref) >= cos_refresh)
+        d_now.dot(d_ref) >= cos_refresh && !moved)
       continue;
     if (sample_reference(pyr, seen_at(p.p_world), &p)) {
-      p.ref_inv_exposure = x.inv_exposure;
-      p.ref_T_camera_world = T_cw;
-      p.ref_camera_centre = centre;
-      p.ref_depth = p_c.z();
+      set_reference_view(x, T_wi, T_cw, p_c.z(), motion, &p);
       ++st.refreshed;
     }
   }
@@ -164,10 +200,7 @@ VisualMapAddStats VisualMap::add_frame(const ImagePyramid& pyr, const PinholeCam
     VisualMapPoint p;
     p.p_world = p_w;
     if (!sample_reference(pyr, seen_at(p_w), &p)) continue;
-    p.ref_inv_exposure = x.inv_exposure;
-    p.ref_T_camera_world = T_cw;
-    p.ref_camera_centre = centre;
-    p.ref_depth = p_c.z();
+    set_reference_view(x, T_wi, T_cw, p_c.z(), motion, &p);
     p.id = next_id_++;
     p.created_frame = p.last_seen_frame = frame;
     points_.push_back(p);

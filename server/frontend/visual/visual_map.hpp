@@ -30,6 +30,13 @@ struct VisualMapPoint {
   core::SE3 ref_T_camera_world;                       // the reference view
   core::Vec3 ref_camera_centre = core::Vec3::Zero();  // W
   double ref_depth = 0;                               // z in the reference camera, m
+  // The reference view's IMU pose (the first row's) and the camera time correction then,
+  // with the motion there (bias-corrected rate in I, velocity in W): with them the reference
+  // view is re-placed under the online calibration as it is now (reference_T_camera_world).
+  core::SE3 ref_T_world_imu;
+  double ref_time_correction_s = 0;
+  core::Vec3 ref_omega_imu = core::Vec3::Zero();
+  core::Vec3 ref_v_world = core::Vec3::Zero();
   std::uint64_t id = 0;
   std::int64_t created_frame = 0;
   std::int64_t last_seen_frame = 0;  // last frame in which it was an inlier (or created)
@@ -42,6 +49,12 @@ struct VisualMapPoint {
 
   const float* window(int level) const { return windows.data() + level * kRefArea; }
 };
+
+// The reference camera of p under the calibration of x (camera = the nominal corrected by x):
+// the reference IMU pose moved along its motion by the change of the time correction since,
+// composed with x's extrinsic. Equals p.ref_T_camera_world while the calibration is unchanged.
+core::SE3 reference_T_camera_world(const VisualMapPoint& p, const PinholeCamera& camera,
+                                   const NavState& x);
 
 struct VisualMapAddStats {
   int added = 0;

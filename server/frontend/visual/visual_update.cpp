@@ -37,26 +37,28 @@ bool VisualUpdate::prepare(const cv::Mat& image) {
 }
 
 VisualUpdateStats VisualUpdate::update(const cv::Mat& image, Belief& belief, const cv::Mat& depth,
-                                       const core::Vec3& omega_imu) {
+                                       const core::Vec3& omega_imu,
+                                       double scheduled_time_correction_s) {
   if (!prepare(image)) {
     VisualUpdateStats st;
     st.map_points = static_cast<int>(map_.size());
     return st;
   }
-  VisualUpdateStats st =
-      photometric_.update(pyr_, camera_, map_, belief, depth, RowMotion{readout_s_, omega_imu});
-  return st;
+  return photometric_.update(pyr_, camera_, map_, belief, depth,
+                             RowMotion{readout_s_, omega_imu, scheduled_time_correction_s});
 }
 
 VisualMapAddStats VisualUpdate::add_frame(const cv::Mat& image, const NavState& x,
                                           const std::vector<core::Vec3>& world_points,
-                                          const core::Vec3& omega_imu) {
+                                          const core::Vec3& omega_imu,
+                                          double scheduled_time_correction_s) {
   if (!prepare(image)) {
     map_.add_frame(ImagePyramid(), camera_, x, nullptr, 0);  // still ends the frame
     return {};
   }
-  VisualMapAddStats st = map_.add_frame(pyr_, camera_, x, world_points.data(), world_points.size(),
-                                        RowMotion{readout_s_, omega_imu});
+  VisualMapAddStats st =
+      map_.add_frame(pyr_, camera_, x, world_points.data(), world_points.size(),
+                     RowMotion{readout_s_, omega_imu, scheduled_time_correction_s});
   pyr_data_ = nullptr;  // the caller may reuse the buffer for the next frame
   return st;
 }

@@ -33,16 +33,20 @@ class VisualUpdate {
   // fine: a 5×5 window is searched). An empty image, another type, or one whose size differs
   // from the intrinsics' is not used (outcome kNoImage). Never throws on image content.
   // omega_imu: the bias-corrected angular rate at the image time (rad/s, IMU frame), for the
-  // rows of a rolling shutter.
+  // rows of a rolling shutter and the online time offset. scheduled_time_correction_s: the
+  // camera time correction the belief's stamp was computed with (rolling_shutter.hpp).
+  // The camera calibration in the belief is estimated as config.calibration says.
   VisualUpdateStats update(const cv::Mat& image, Belief& belief, const cv::Mat& depth = cv::Mat(),
-                           const core::Vec3& omega_imu = core::Vec3::Zero());
+                           const core::Vec3& omega_imu = core::Vec3::Zero(),
+                           double scheduled_time_correction_s = 0);
 
   // Ends the frame: adds map points from world_points at the state x (the belief after
   // update()), see VisualMap::add_frame. Reuses the pyramid of update() when `image` is the
   // same cv::Mat (same data and size) as there, otherwise builds it.
   VisualMapAddStats add_frame(const cv::Mat& image, const NavState& x,
                               const std::vector<core::Vec3>& world_points,
-                              const core::Vec3& omega_imu = core::Vec3::Zero());
+                              const core::Vec3& omega_imu = core::Vec3::Zero(),
+                              double scheduled_time_correction_s = 0);
 
   const VisualMap& map() const { return map_; }
   const PinholeCamera& camera() const { return camera_; }
