@@ -41,12 +41,19 @@ frontend:
     half_map_size_m: 100.0
     sliding_threshold_m: 8.0
     max_voxels: 0            # hard cap (0: none); the farthest are evicted past it
+    free_space:              # planes that later beams see through leave the map (movers)
+      enabled: true
+      rays_per_scan: 1000    # beams walked per scan (the cost bound)
+      margin_m: 0.1          # a return this far behind a plane sees it through
+      clear_after_scans: 3   # scans seen through, with no hit between, before it is removed
+      max_range_m: 40.0      # beams are walked this far from the sensor
   lio:
     max_iterations: 5
     converge_rot_deg: 0.01
     converge_pos_m: 0.001
     downsample_m: 0.1
     weight_eps: 0.001
+    robust_sigma: 0.0        # Huber on r/σ beyond this (0: off; moving objects, docs/frontend.md)
     wide_gate_prior_std_m: 0.1   # keep the wide association gate while the prior is this uncertain
     wide_gate_step_m: 0.05
     wide_gate_step_deg: 0.5

@@ -193,6 +193,11 @@ int main(int argc, char** argv) {
         (unsigned long long)st.visual_applied, (unsigned long long)st.images_dropped,
         (unsigned long long)st.lidar_only_updates, (unsigned long long)st.imu_long_gaps,
         (unsigned long long)st.imu_skipped);
+    std::printf(
+        "moving objects: LiDAR rows down-weighted %llu, free-space beams %llu, map planes "
+        "cleared %llu, voxels cleared %llu\n",
+        (unsigned long long)st.lio_downweighted, (unsigned long long)st.free_space_rays,
+        (unsigned long long)st.map_planes_cleared, (unsigned long long)st.map_voxels_cleared);
     tracking.set_counts(st.images_dropped, st.recoveries);
     const frontend::TrackingFigures t = tracking.figures();
     std::printf(

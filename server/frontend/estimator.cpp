@@ -61,6 +61,9 @@ void Estimator::finish(std::vector<FrontendFrame>* out) {
 void Estimator::join_map_update() {
   if (!map_job_.valid()) return;
   map_job_.get();  // rethrows what the insertion threw
+  status_.free_space_rays += map_job_free_space_.rays;
+  status_.map_planes_cleared += map_job_free_space_.planes_cleared;
+  status_.map_voxels_cleared += map_job_free_space_.voxels_cleared;
   status_.map_voxels = map_.num_voxels();
   if (++map_updates_ % 10 == 1) status_.map_bytes = map_.stats().bytes;  // a walk: not per frame
 }
@@ -211,6 +214,10 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
     intensity[i] = und.points[i].intensity;
   }
   const LioScan scan = prepare_lio_scan(pts, rig_.T_imu_lidar, config_.lio, &intensity);
+  const FreeSpaceConfig& free_space = config_.voxel_map.free_space;
+  std::vector<FreeSpaceRay> rays;  // in I at r.t; moved to W with the updated pose
+  if (free_space.enabled)
+    rays = select_free_space_rays(und, prop.poses, rig_.T_imu_lidar, free_space.rays_per_scan);
   f.timing.undistort = lap();
 
   // 3. LiDAR update.
@@ -220,6 +227,8 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   if (!first_map) {
     const LioUpdateStats st = lio_update(scan, map_, config_.lio, belief_);
     f.lio_accepted = st.accepted;
+    f.lio_downweighted = st.downweighted;
+    status_.lio_downweighted += st.downweighted;
     if (!st.accepted) {
       f.note = st.reason;
       ++status_.lio_rejected;
@@ -255,8 +264,9 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   // The insertion runs in the background while the frame is assembled and the next packets
   // arrive; the next LiDAR update waits for it.
   if ((f.lio_accepted || first_map) && !f.recovered && !world_scan.empty()) {
-    map_job_ = std::async(std::launch::async, [this, pts = world_scan, at = belief_.x.p_world_imu] {
-      map_.update(pts);
+    map_job_ = std::async(std::launch::async, [this, pts = world_scan, at = belief_.x.p_world_imu,
+                                               beams = to_world(rays, belief_.x.T_world_imu())] {
+      map_job_free_space_ = map_.update(pts, beams);
       map_.slide(at);
     });
   }

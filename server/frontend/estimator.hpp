@@ -37,6 +37,12 @@ struct EstimatorStatus {
   std::uint64_t lidar_only_updates = 0;  // livo: camera timeouts
   std::uint64_t imu_long_gaps = 0;       // propagation steps longer than propagation.max_gap_s
   std::uint64_t imu_skipped = 0;         // IMU samples skipped: non-finite or not later
+  // Moving objects (docs/frontend.md): LiDAR rows down-weighted by lio.robust_sigma, and
+  // what free-space evidence removed from the voxel map.
+  std::uint64_t lio_downweighted = 0;
+  std::uint64_t free_space_rays = 0;
+  std::uint64_t map_planes_cleared = 0;
+  std::uint64_t map_voxels_cleared = 0;
   std::size_t map_voxels = 0;
   std::size_t map_bytes = 0;
   std::string last_note;
@@ -89,7 +95,8 @@ class Estimator {
   std::unique_ptr<ImuPropagator> propagator_;
   UndistortionConfig undistortion_;
   VoxelMap map_;
-  std::future<void> map_job_;  // the last frame's map insertion, running in the background
+  std::future<void> map_job_;          // the last frame's map insertion, running in the background
+  FreeSpaceStats map_job_free_space_;  // written by map_job_, read once it is joined
   std::uint64_t map_updates_ = 0;
   LidarCutBuffer lidar_;
   ImageUndistorter undistorter_;

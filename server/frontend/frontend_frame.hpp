@@ -49,6 +49,7 @@ struct FrontendFrame {
 
   // Per-update outcome.
   bool lio_accepted = false;
+  std::size_t lio_downweighted = 0;  // rows beyond lio.robust_sigma (moving objects, outliers)
   bool visual_applied = false;
   bool recovered = false;  // divergence was detected and the state reset to the last good one
   std::string note;        // why an update was rejected, empty otherwise

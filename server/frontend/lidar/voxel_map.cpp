@@ -51,6 +51,78 @@ void VoxelMap::update(const VoxelPoint* points, std::size_t n) {
   if (cap > 0 && voxels_.size() > cap) evict_farthest(cap - cap / 20);
 }
 
+FreeSpaceStats VoxelMap::update(const std::vector<VoxelPoint>& points,
+                                const std::vector<FreeSpaceRay>& rays) {
+  FreeSpaceStats st;
+  if (!config_.free_space.enabled || rays.empty()) {
+    update(points);
+    return st;
+  }
+  ++scan_;
+  std::vector<VoxelKey> to_clear;
+  for (const FreeSpaceRay& ray : rays)
+    st.passes += record_beam(ray, &to_clear);
+  st.rays = rays.size();
+  // Hits after the misses: a plane both seen through and hit in this scan (a beam beside
+  // its edge) keeps no miss.
+  update(points);
+  const auto less = [](const VoxelKey& a, const VoxelKey& b) {
+    return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.z < b.z);
+  };
+  std::sort(to_clear.begin(), to_clear.end(), less);
+  to_clear.erase(std::unique(to_clear.begin(), to_clear.end()), to_clear.end());
+  for (const VoxelKey& k : to_clear) {
+    const auto it = voxels_.find(k);
+    if (it == voxels_.end()) continue;  // evicted by the cap
+    st.planes_cleared += it->second.clear_seen_through(config_.free_space.clear_after_scans);
+    if (it->second.holds_nothing()) {
+      voxels_.erase(it);
+      ++st.voxels_cleared;
+    }
+  }
+  return st;
+}
+
+// Amanatides & Woo's voxel traversal from the beam's origin up to its return (or max_range_m).
+std::size_t VoxelMap::record_beam(const FreeSpaceRay& ray, std::vector<VoxelKey>* to_clear) {
+  const core::Vec3 d = ray.end - ray.origin;
+  const double length = d.norm();
+  if (!(length > 1e-6)) return 0;
+  const core::Vec3 u = d / length;
+  const double walk = std::min(length, config_.free_space.max_range_m);
+  const double s = config_.voxel_size_m;
+  VoxelKey k = key_of(ray.origin);
+  std::int32_t* c[3] = {&k.x, &k.y, &k.z};
+  int step[3];
+  double t_next[3], t_delta[3];
+  for (int a = 0; a < 3; ++a) {
+    const double inv = std::abs(u[a]) > 1e-12 ? 1.0 / std::abs(u[a]) : 1e300;
+    step[a] = u[a] > 0 ? 1 : -1;
+    const double edge = (u[a] > 0 ? *c[a] + 1 : *c[a]) * s;  // the next boundary on this axis
+    t_next[a] = std::abs(u[a]) > 1e-12 ? std::abs(edge - ray.origin[a]) * inv : 1e300;
+    t_delta[a] = s * inv;
+  }
+  std::size_t passes = 0;
+  const int max_steps = 3 * static_cast<int>(walk / s) + 3;
+  for (int i = 0; i < max_steps; ++i) {
+    const auto it = voxels_.find(k);
+    if (it != voxels_.end()) {
+      const int n =
+          it->second.record_beam(ray.origin, u, length, config_.free_space.margin_m, scan_);
+      if (n > 0) {
+        passes += std::size_t(n);
+        to_clear->push_back(k);
+      }
+    }
+    const int a =
+        t_next[0] < t_next[1] ? (t_next[0] < t_next[2] ? 0 : 2) : (t_next[1] < t_next[2] ? 1 : 2);
+    if (t_next[a] > walk) break;
+    *c[a] += step[a];
+    t_next[a] += t_delta[a];
+  }
+  return passes;
+}
+
 bool VoxelMap::match_in(const VoxelKey& key, const core::Vec3& p, const core::Mat3& cov_p,
                         PlaneMatch* best) const {
   const auto it = voxels_.find(key);

@@ -46,6 +46,13 @@ class VoxelMap {
   // Then enforces max_voxels when set.
   void update(const VoxelPoint* points, std::size_t n);
   void update(const std::vector<VoxelPoint>& points) { update(points.data(), points.size()); }
+  // The same for one scan with its beams (W): when free_space.enabled, first every beam walks
+  // the voxels it crosses (up to free_space.max_range_m) and records a miss on the planes it
+  // sees through; then the points are inserted (a hit clears a plane's misses); then the
+  // planes missed in free_space.clear_after_scans scans are emptied and voxels left with
+  // nothing are erased.
+  FreeSpaceStats update(const std::vector<VoxelPoint>& points,
+                        const std::vector<FreeSpaceRay>& rays);
 
   // The best plane for point p (W) with covariance cov_p (W; measurement and pose noise):
   // among the planes of p's voxel that pass VoxelMap's test (plane_fit.hpp match_plane), the
@@ -78,6 +85,8 @@ class VoxelMap {
   void clear() { voxels_.clear(); }
 
  private:
+  // Walks the voxels on one beam; appends the voxels where a plane reached the clearing count.
+  std::size_t record_beam(const FreeSpaceRay& ray, std::vector<VoxelKey>* to_clear);
   bool match_in(const VoxelKey& key, const core::Vec3& p, const core::Mat3& cov_p,
                 PlaneMatch* best) const;
 
@@ -86,6 +95,7 @@ class VoxelMap {
   core::Vec3 position_ = core::Vec3::Zero();    // last slide() position
   core::Vec3 last_slide_ = core::Vec3::Zero();  // position of the last sliding pass
   bool slid_once_ = false;
+  std::uint32_t scan_ = 0;  // update() calls with beams: misses count once per scan
   std::vector<std::pair<double, VoxelKey>> scratch_;  // evict_farthest() work space
 };
 

@@ -21,6 +21,7 @@ void validate(const VoxelMapConfig& c) {
   if (!(c.half_map_size_m > 0)) bad("half_map_size_m must be > 0");
   if (!(c.sliding_threshold_m >= 0)) bad("sliding_threshold_m must be >= 0");
   if (c.max_voxels < 0) bad("max_voxels < 0");
+  validate(c.free_space);
 }
 
 VoxelMapConfig parse_voxel_map_config(const core::ConfigNode& s) {
@@ -43,6 +44,7 @@ VoxelMapConfig parse_voxel_map_config(const core::ConfigNode& s) {
   c.sliding_threshold_m =
       s.get_in_range<double>("sliding_threshold_m", c.sliding_threshold_m, 0.0, 1e7);
   c.max_voxels = s.get_in_range<std::int64_t>("max_voxels", c.max_voxels, 0, 1'000'000'000);
+  if (auto n = s.optional_child("free_space")) c.free_space = parse_free_space_config(*n);
   s.check_no_unknown_keys();
   return c;
 }

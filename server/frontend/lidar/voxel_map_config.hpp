@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/config_node.hpp"
+#include "frontend/lidar/free_space.hpp"
 
 namespace rmgs::frontend {
 
@@ -27,6 +28,8 @@ struct VoxelMapConfig {
   // Hard cap on voxels (0: none). Past it, update() evicts the voxels farthest from the last
   // slide position down to 95% of the cap. Not in FAST-LIVO2; a memory bound of this project.
   std::int64_t max_voxels = 0;
+  // Planes of moving objects leave the map when later beams see through them (free_space.hpp).
+  FreeSpaceConfig free_space;
 };
 
 // Throws std::invalid_argument naming the first field out of its range.
@@ -34,8 +37,8 @@ void validate(const VoxelMapConfig& config);
 
 // Reads a `voxel_map` section: voxel_size_m, max_layer, layer_init_points (list, one per layer
 // or shorter), max_points, min_eigen_value, refit_every, sigma_num, sliding_enabled,
-// half_map_size_m, sliding_threshold_m, max_voxels. Absent keys keep the defaults; unknown keys
-// and out-of-range values are core::ConfigError naming the key and file.
+// half_map_size_m, sliding_threshold_m, max_voxels and a `free_space` sub-section. Absent keys keep
+// the defaults; unknown keys and out-of-range values are core::ConfigError naming the key and file.
 VoxelMapConfig parse_voxel_map_config(const core::ConfigNode& section);
 
 }  // namespace rmgs::frontend

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "frontend/lidar/free_space.hpp"
+
 namespace rmgs::frontend {
 
 VoxelOctree::VoxelOctree(const core::Vec3& centre, double half_size, int layer)
@@ -13,6 +15,7 @@ int VoxelOctree::init_points(const VoxelMapConfig& cfg) const {
 }
 
 void VoxelOctree::insert(const VoxelPoint& pt, const VoxelMapConfig& cfg) {
+  if (state_ != State::kSplit) misses_ = 0;  // hit: the surface is still there
   switch (state_) {
     case State::kSplit:
       child_for(pt.p).insert(pt, cfg);
@@ -74,10 +77,54 @@ bool VoxelOctree::match(const core::Vec3& p, const core::Mat3& cov_p, double sig
       if (c && c->match(p, cov_p, sigma_num, best)) found = true;
     return found;
   }
-  if (!has_plane() || !match_plane(plane_, p, cov_p, sigma_num, best->probability, best))
+  // A plane seen through since its last hit is in doubt: its object may have moved on.
+  if (!has_plane() || misses_ > 0 ||
+      !match_plane(plane_, p, cov_p, sigma_num, best->probability, best))
     return false;
   best->layer = layer_;
   return true;
+}
+
+int VoxelOctree::record_beam(const core::Vec3& origin, const core::Vec3& u, double t_end,
+                             double margin_m, std::uint32_t scan) {
+  if (state_ == State::kSplit) {
+    int n = 0;
+    for (const auto& c : *children_)
+      if (c) n += c->record_beam(origin, u, t_end, margin_m, scan);
+    return n;
+  }
+  if (!has_plane() || last_miss_scan_ == scan ||
+      !beam_sees_through(plane_, centre_, half_size_, origin, u, t_end, margin_m))
+    return 0;
+  last_miss_scan_ = scan;
+  if (misses_ < UINT16_MAX) ++misses_;
+  return 1;
+}
+
+std::size_t VoxelOctree::clear_seen_through(int clear_after) {
+  if (state_ == State::kSplit) {
+    std::size_t n = 0;
+    for (const auto& c : *children_)
+      if (c) n += c->clear_seen_through(clear_after);
+    return n;
+  }
+  if (misses_ < clear_after) return 0;
+  state_ = State::kCollecting;
+  frozen_ = false;
+  new_points_ = 0;
+  misses_ = 0;
+  plane_ = Plane();
+  std::vector<VoxelPoint>().swap(points_);
+  return 1;
+}
+
+bool VoxelOctree::holds_nothing() const {
+  if (state_ == State::kSplit) {
+    for (const auto& c : *children_)
+      if (c && !c->holds_nothing()) return false;
+    return true;
+  }
+  return !has_plane() && points_.empty();
 }
 
 void VoxelOctree::add_stats(VoxelMapStats* s) const {

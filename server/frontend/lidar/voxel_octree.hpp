@@ -11,12 +11,17 @@
 //   the old ones). On reaching max_points it refits once more and is frozen ("update
 //   enough"): later points are ignored and its points are released, so a frozen plane costs
 //   only the node.
+// - seen through (free_space.hpp): a beam that crossed a leaf's plane and returned from
+//   behind it is a miss, counted once per scan; a hit (any point inserted, frozen or not)
+//   resets the count. A leaf with misses is in doubt and not matched; one missed in
+//   clear_after_scans scans is emptied back to collecting.
 // - split: its points go to the 8 children (made on demand) and are released; later points
 //   are routed to the child whose octant holds them. Not a plane itself.
 #pragma once
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -52,6 +57,17 @@ class VoxelOctree {
   bool match(const core::Vec3& p, const core::Mat3& cov_p, double sigma_num,
              PlaneMatch* best) const;
 
+  // Records a miss on every plane of this subtree that the beam origin → origin + t_end·u
+  // (W, u unit) sees through by margin_m (beam_sees_through), at most one per plane per
+  // `scan`. Returns the misses recorded.
+  int record_beam(const core::Vec3& origin, const core::Vec3& u, double t_end, double margin_m,
+                  std::uint32_t scan);
+  // Empties (back to collecting, no points, not frozen) the leaves with at least
+  // `clear_after` misses; returns how many.
+  std::size_t clear_seen_through(int clear_after);
+  // No plane and no point anywhere in this subtree.
+  bool holds_nothing() const;
+
   // Calls f(const VoxelOctree&) for this node and every descendant, parents first.
   template <class F>
   void for_each_node(F&& f) const {
@@ -69,6 +85,7 @@ class VoxelOctree {
   int layer() const { return layer_; }
   bool frozen() const { return frozen_; }
   bool has_plane() const { return state_ == State::kLeaf && plane_.is_plane; }
+  int misses() const { return misses_; }  // scans that saw this leaf through since its last hit
   const Plane& plane() const { return plane_; }
   const core::Vec3& centre() const { return centre_; }
   double half_size() const { return half_size_; }
@@ -86,6 +103,8 @@ class VoxelOctree {
   double half_size_;
   int layer_;
   int new_points_ = 0;  // points since the last fit
+  std::uint16_t misses_ = 0;
+  std::uint32_t last_miss_scan_ = UINT32_MAX;
   State state_ = State::kCollecting;
   bool frozen_ = false;
   Plane plane_;

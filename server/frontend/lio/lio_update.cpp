@@ -18,6 +18,7 @@ LioUpdateConfig parse_lio_update_config(const core::ConfigNode& s) {
   c.converge_pos_m = s.get_in_range<double>("converge_pos_m", c.converge_pos_m, 0.0, 1.0);
   c.downsample_m = s.get_in_range<double>("downsample_m", c.downsample_m, 0.0, 10.0);
   c.weight_eps = s.get_in_range<double>("weight_eps", c.weight_eps, 1e-9, 1.0);
+  c.robust_sigma = s.get_in_range<double>("robust_sigma", c.robust_sigma, 0.0, 100.0);
   c.wide_gate_prior_std_m =
       s.get_in_range<double>("wide_gate_prior_std_m", c.wide_gate_prior_std_m, 0.0, 100.0);
   c.wide_gate_step_m = s.get_in_range<double>("wide_gate_step_m", c.wide_gate_step_m, 0.0, 100.0);
@@ -41,7 +42,7 @@ namespace {
 struct Row {
   PoseRow h;
   double r = 0, w = 0, residual = 0;
-  bool valid = false;
+  bool valid = false, downweighted = false;
 };
 
 }  // namespace
@@ -134,15 +135,21 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
         row.residual = m.residual;
         row.r = -m.residual;  // z − h(x) with z = 0 on the plane
         row.w = 1.0 / var;
+        // Huber: beyond robust_sigma the row's cost grows linearly, its pull stays bounded.
+        const double e = std::abs(m.residual) / std::sqrt(var);
+        row.downweighted = c.robust_sigma > 0 && e > c.robust_sigma;
+        if (row.downweighted) row.w *= c.robust_sigma / e;
         row.valid = true;
       }
     });
     eq.clear();
     double sum_r2 = 0;
+    st.downweighted = 0;
     for (const Row& row : rows)
       if (row.valid) {
         eq.add(row.h, row.r, row.w);
         sum_r2 += row.residual * row.residual;
+        st.downweighted += row.downweighted;
       }
     st.matched = eq.rows;
     st.rms_residual_m = eq.rows ? std::sqrt(sum_r2 / double(eq.rows)) : 0;

@@ -19,6 +19,13 @@ struct LioUpdateConfig {
   double converge_pos_m = 0.001;   // class; chosen per component)
   double downsample_m = 0.1;       // FAST-LIVO2 Avia preprocess filter_size_surf (0.1 m)
   double weight_eps = 0.001;       // FAST-LIVO2: weight 1 / (0.001 + sigma_plane + nᵀΣn)
+  // Bounded influence (chosen; not in FAST-LIVO2): a row whose residual exceeds robust_sigma
+  // of its standard deviation sqrt(weight_eps + sigma_plane + nᵀΣn) has its weight scaled by
+  // robust_sigma / |r/σ| (Huber), so the points of a moving object that still pass the
+  // association gate (|r| < sigma_num·sqrt(sigma_l)) pull with a bounded force. 0: off, the
+  // default: the gate already bounds |r/σ| below ~1.7, and 1.0 cost 0.2 mm of ATE on
+  // small_loop lio (3.75 → 3.93 mm) with no measured gain (docs/frontend.md).
+  double robust_sigma = 0.0;
   // Association gates with the prior's pose uncertainty in the first iteration, then with
   // the point noise alone. When the prior is uncertain (position std above
   // wide_gate_prior_std_m, e.g. after a divergence reset) the wide gate stays until an
@@ -60,7 +67,8 @@ LioScan prepare_lio_scan(const std::vector<core::Vec3>& points_imu, const core::
 
 struct LioUpdateStats {
   std::size_t points = 0;
-  std::size_t matched = 0;  // in the final iterate
+  std::size_t matched = 0;       // in the final iterate
+  std::size_t downweighted = 0;  // matched rows beyond robust_sigma in the final iterate
   int iterations = 0;
   bool converged = false;
   bool accepted = false;      // false: the belief was left at the prior (see reason)
