@@ -63,13 +63,13 @@ gen() {
 
 # run DIR PRESET MODE VARIANT: one odometry run and its table row.
 run() {
-  local dir=$1 preset=$2 mode=$3 variant=$4 log eval row ate rpe path rec
+  local dir=$1 preset=$2 mode=$3 variant=$4 log eval row ate rpe path rec calib=-
   log=$(mktemp)
   eval=$(mktemp)
   if ! "$bin/rmgs-odometry" "$dir/$preset.bag" --dataset "$dir/dataset.yaml" \
       --sensors "$dir/sensors.yaml" --mode "$mode" --out "$dir/est_$mode.tum" --log-level warn \
-      "${config[@]}" > "$log" 2>/dev/null; then
-    echo "| $preset | $variant | $mode | failed | | | | | |"
+      --calibration-out "$dir/calib_$mode.csv" "${config[@]}" > "$log" 2>/dev/null; then
+    echo "| $preset | $variant | $mode | failed | | | | | | |"
     rm -f "$log" "$eval"
     return
   fi
@@ -81,10 +81,15 @@ run() {
   # rmgs-odometry's row: | frames | mean | median | p99 | max | RSS | voxels | x real time |
   row=$(grep -E '^\| [0-9]+ \|' "$log" | head -1)
   rec=$(grep -o 'recoveries [0-9]*' "$log" | awk '{ print $2 }')
+  # The online camera calibration's final error against the truth: rotation deg / time ms.
+  if [ "$mode" = livo ] && [ "$(wc -l < "$dir/calib_$mode.csv")" -gt 1 ]; then
+    calib=$(python3 "$(dirname "$0")/calibration_error.py" "$dir/manifest.json" \
+      "$dir/calib_$mode.csv" | awk '{ printf "%s° / %s ms", $1, $2 }')
+  fi
   echo "$row" | awk -F'|' -v p="$preset" -v v="$variant" -v m="$mode" -v a="${ate:-nan}" \
-    -v r="${rpe:--}" -v len="$path" -v n="${rec:-0}" \
+    -v r="${rpe:--}" -v len="$path" -v n="${rec:-0}" -v c="$calib" \
     '{ pct = (a == "nan" || len == 0) ? "-" : sprintf("%.4f", 100 * a / len)
-       printf "| %s | %s | %s | %.4f | %s | %s | %s | %s | %s |\n", p, v, m, a, pct, r, $4 + 0, $5 + 0, n }'
+       printf "| %s | %s | %s | %.4f | %s | %s | %s | %s | %s | %s |\n", p, v, m, a, pct, r, $4 + 0, $5 + 0, n, c }'
   rm -f "$log" "$eval"
 }
 
@@ -98,8 +103,8 @@ bench() {
   run "$dir" "$preset" lio "$variant"
 }
 
-echo "| dataset | realism | mode | ATE RMSE m | ATE % of path | RPE 10 m % | median ms | p99 ms | recoveries |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| dataset | realism | mode | ATE RMSE m | ATE % of path | RPE 10 m % | median ms | p99 ms | recoveries | camera calibration error (rotation / time offset) |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 IFS=, read -ra preset_list <<< "$presets"
 IFS=, read -ra profile_list <<< "$profiles"
 for p in "${preset_list[@]}"; do

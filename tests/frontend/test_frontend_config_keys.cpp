@@ -132,6 +132,14 @@ std::vector<KeyCase> frontend_keys() {
       NUM("visual.refresh_depth_ratio", 1.3, visual.refresh_depth_ratio),
       NUM("visual.refresh_angle_deg", 9.0, visual.refresh_angle_deg),
       NUM("visual.estimate_exposure", false, visual.estimate_exposure),
+      NUM("visual.calibration.estimate_rotation", true, visual.calibration.estimate_rotation),
+      NUM("visual.calibration.estimate_translation", true, visual.calibration.estimate_translation),
+      NUM("visual.calibration.estimate_time_offset", false,
+          visual.calibration.estimate_time_offset),
+      NUM("visual.calibration.prior_rotation_deg", 2.0, visual.calibration.prior_rotation_deg),
+      NUM("visual.calibration.prior_translation_m", 0.1, visual.calibration.prior_translation_m),
+      NUM("visual.calibration.prior_time_offset_ms", 20.0, visual.calibration.prior_time_offset_ms),
+      NUM("visual.calibration.trace_period_s", 2.0, visual.calibration.trace_period_s),
   };
   return k;
 }
