@@ -45,14 +45,21 @@ int CameraModel::jpeg_quality() const {
   return q > 0 ? static_cast<int>(std::lround(q)) : params_.jpeg_quality;
 }
 
-std::vector<core::SE3> CameraModel::row_poses(const Trajectory& trajectory, double t) const {
+std::vector<core::SE3> CameraModel::row_poses(const Trajectory& trajectory, double t,
+                                              std::vector<double>* times) const {
   const double readout_s = params_.effects.rolling_shutter_readout_ms * 1e-3;
-  if (!(readout_s > 0)) return {trajectory.pose_scene(t) * T_imu_camera_};
+  times->clear();
+  if (!(readout_s > 0)) {
+    times->push_back(t);
+    return {trajectory.pose_scene(t) * T_imu_camera_};
+  }
   const int H = static_cast<int>(params_.intrinsics.height);
   std::vector<core::SE3> poses;
   poses.reserve(H);
-  for (int row = 0; row < H; ++row)
-    poses.push_back(trajectory.pose_scene(t + readout_s * row / H) * T_imu_camera_);
+  for (int row = 0; row < H; ++row) {
+    times->push_back(t + readout_s * row / H);
+    poses.push_back(trajectory.pose_scene(times->back()) * T_imu_camera_);
+  }
   return poses;
 }
 
@@ -72,9 +79,11 @@ cv::Mat CameraModel::develop(const Trajectory& trajectory, double t) {
   const double exposure_s = e.exposure_time_ms * 1e-3;
   sub_exposures_ = exposure_s > 0 ? motion_blur_sub_exposures(blur_px(trajectory, t)) : 1;
   cv::Mat linear;
+  std::vector<double> times;
   for (int j = 0; j < sub_exposures_; ++j) {
     const double offset = ((j + 0.5) / sub_exposures_ - 0.5) * exposure_s;
-    const cv::Mat L = renderer_->render_linear(row_poses(trajectory, t + offset), shading);
+    const std::vector<core::SE3> poses = row_poses(trajectory, t + offset, &times);
+    const cv::Mat L = renderer_->render_linear(poses, shading, times);
     if (linear.empty())
       linear = L;
     else
@@ -99,7 +108,7 @@ sensors::CameraImage CameraModel::capture(const Trajectory& trajectory, sensors:
   } else {  // the ideal camera, exactly as before the effects
     ShadingParams shading = params_.shading;
     shading.exposure = static_cast<float>(exposure(t));
-    rgb = renderer_->render(trajectory.pose_scene(t) * T_imu_camera_, shading);
+    rgb = renderer_->render(trajectory.pose_scene(t) * T_imu_camera_, shading, nullptr, t);
   }
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);

@@ -62,8 +62,10 @@ class CameraModel {
   const CameraParams& params() const { return params_; }
 
  private:
-  // The camera's pose for every row at time t (one pose under a global shutter).
-  std::vector<core::SE3> row_poses(const Trajectory& trajectory, double t) const;
+  // The camera's pose for every row at time t (one pose under a global shutter), and each
+  // row's time in *times.
+  std::vector<core::SE3> row_poses(const Trajectory& trajectory, double t,
+                                   std::vector<double>* times) const;
   // Image motion over the exposure at t, pixels: rotation plus translation against a
   // scene 4 m away (kNearestSceneM: the ground at the image bottom).
   double blur_px(const Trajectory& trajectory, double t) const;

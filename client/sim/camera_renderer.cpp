@@ -64,9 +64,9 @@ Vector3f sky(const Vector3f& d, float brightness) {
 
 }  // namespace
 
-CameraRenderer::RowPose CameraRenderer::row_pose(const core::SE3& T_world_camera) {
+CameraRenderer::RowPose CameraRenderer::row_pose(const core::SE3& T_world_camera, double time_s) {
   return {T_world_camera.rotation().matrix().cast<float>(),
-          T_world_camera.translation().cast<float>()};
+          T_world_camera.translation().cast<float>(), time_s};
 }
 
 CameraRenderer::CameraRenderer(const RayCaster& caster, const sensors::CameraIntrinsics& intrinsics,
@@ -138,19 +138,27 @@ cv::Mat CameraRenderer::render(const core::SE3& T_world_camera,
 
 cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingParams& shading,
                                cv::Mat* depth) const {
+  return render(T_world_camera, shading, depth, 0.0);
+}
+
+cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingParams& shading,
+                               cv::Mat* depth, double time_s) const {
   cv::Mat image;
-  trace({row_pose(T_world_camera)}, shading, &image, nullptr, depth);
+  trace({row_pose(T_world_camera, time_s)}, shading, &image, nullptr, depth);
   return image;
 }
 
 cv::Mat CameraRenderer::render_linear(const std::vector<core::SE3>& T_world_camera_rows,
-                                      const ShadingParams& shading) const {
+                                      const ShadingParams& shading,
+                                      const std::vector<double>& row_times_s) const {
   if (T_world_camera_rows.size() != 1 && T_world_camera_rows.size() != K_.height)
     throw std::invalid_argument("CameraRenderer: give one pose or one per image row");
+  if (!row_times_s.empty() && row_times_s.size() != T_world_camera_rows.size())
+    throw std::invalid_argument("CameraRenderer: give one time per row pose");
   std::vector<RowPose> rows;
   rows.reserve(T_world_camera_rows.size());
-  for (const core::SE3& T : T_world_camera_rows)
-    rows.push_back(row_pose(T));
+  for (std::size_t r = 0; r < T_world_camera_rows.size(); ++r)
+    rows.push_back(row_pose(T_world_camera_rows[r], row_times_s.empty() ? 0.0 : row_times_s[r]));
   cv::Mat linear;
   trace(rows, shading, nullptr, &linear, nullptr);
   return linear;
@@ -207,6 +215,7 @@ void CameraRenderer::trace(const std::vector<RowPose>& row_poses, const ShadingP
             ray.origin = pose.origin;
             ray.direction = cam.squaredNorm() > 0 ? Vector3f(pose.R * cam) : Vector3f::UnitZ();
             ray.max_range = cam.squaredNorm() > 0 ? 1e30f : -1.0f;  // inactive where undefined
+            ray.time_s = pose.time_s;
             rays.push_back(ray);
           };
           for (int c0 = 0; c0 < W; c0 += kTile) {
@@ -251,8 +260,8 @@ void CameraRenderer::trace(const std::vector<RowPose>& row_poses, const ShadingP
             sun_term[i] = shading.sun_intensity * ndl;
             if (shading.shadows) {
               // Offset along the normal (scaled with range: float precision of the point).
-              shadow_rays.push_back(
-                  {hit.point + hit.normal * (2e-3f + 1e-5f * hit.distance), sun, 1e30f});
+              shadow_rays.push_back({hit.point + hit.normal * (2e-3f + 1e-5f * hit.distance), sun,
+                                     1e30f, ray.time_s});
               shadow_of.push_back(static_cast<std::uint32_t>(i));
             }
           }

@@ -36,12 +36,18 @@ class CameraRenderer {
   // pixel centre ray to *depth (CV_32FC1) when depth is not null.
   cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading,
                  cv::Mat* depth) const;
+  // As above, every ray cast at trajectory time time_s (where the caster's movers are).
+  cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading, cv::Mat* depth,
+                 double time_s) const;
   // Linear radiance (CV_32FC3, R first; exposure applied, not clipped) with row r seen from
   // T_world_camera_rows[r]: a rolling shutter's rows, each from the pose at its own time.
   // One pose: every row from it. tone_map(render_linear({T}, shading)) == render(T, shading),
-  // byte for byte. Throws std::invalid_argument unless 1 or height poses are given.
+  // byte for byte. row_times_s: the trajectory time of each row's rays (where the caster's
+  // movers are), as many as poses; empty: time 0. Throws std::invalid_argument unless 1 or
+  // height poses are given, or on a row_times_s of another size.
   cv::Mat render_linear(const std::vector<core::SE3>& T_world_camera_rows,
-                        const ShadingParams& shading) const;
+                        const ShadingParams& shading,
+                        const std::vector<double>& row_times_s = {}) const;
   // The renderer's tone curve: clip linear radiance (CV_32FC3) to [0, 1], sRGB-encode to 8 bit.
   static cv::Mat tone_map(const cv::Mat& linear);
 
@@ -63,8 +69,9 @@ class CameraRenderer {
   struct RowPose {
     Eigen::Matrix3f R;  // camera to world
     Eigen::Vector3f origin;
+    double time_s = 0;  // trajectory time of the row's rays
   };
-  static RowPose row_pose(const core::SE3& T_world_camera);
+  static RowPose row_pose(const core::SE3& T_world_camera, double time_s = 0);
   // Traces every pixel; writes the 8-bit image, the linear radiance and the depth where the
   // pointer is not null. rows: one pose, or one per image row.
   void trace(const std::vector<RowPose>& rows, const ShadingParams& shading, cv::Mat* image,

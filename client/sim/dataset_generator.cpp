@@ -13,6 +13,8 @@
 #include "sim/imu_model.hpp"
 #include "sim/lidar_model.hpp"
 #include "sim/manifest.hpp"
+#include "sim/mover_records.hpp"
+#include "sim/movers.hpp"
 #include "sim/noise.hpp"
 #include "sim/ray_caster.hpp"
 #include "sim/scene.hpp"
@@ -136,7 +138,9 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   const Trajectory traj(preset.trajectory);
   preset.layout = preset_layout(preset, traj);
   const Scene scene = build_campus(preset.layout);
-  const RayCaster caster(scene);
+  const MovingWorld movers(
+      make_movers(options.realism.movers, preset.layout, traj, preset.duration_s, preset.seed));
+  const RayCaster caster(scene, &movers);
   GeneratorSummary sum;
   sum.scene_wall_s = seconds_since(t_start);
   sum.preset = preset.name;
@@ -164,7 +168,7 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   const std::int64_t imu_samples = duration_ns / imu_period + 1;
 
   sum.bag_path = (dir / (preset.name + ".bag")).string();
-  std::string gt, held;
+  std::string gt, held, mover_scans = mover_scans_header();
   gt.reserve(static_cast<std::size_t>(imu_samples) * 96);
   Eigen::Vector3d last_p = Eigen::Vector3d::Zero();
   {
@@ -197,6 +201,8 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
         ++sum.lidar_messages;
         sum.lidar_points += st.returned;
         sum.lidar_shots += st.shots;
+        sum.lidar_mover_points += st.movers;
+        mover_scans += mover_scan_line(scan.stamp, st.returned, st.movers);
       }
       if (camera) {
         if (in_camera_blackout(options.camera_blackout,
@@ -224,6 +230,10 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
 
   write_text_file((dir / "groundtruth.tum").string(), gt);
   write_text_file((dir / "held_out.txt").string(), held);
+  if (!movers.empty()) {
+    write_text_file((dir / "movers.csv").string(), mover_scans);
+    write_text_file((dir / "mover_tracks.csv").string(), mover_tracks_csv(movers.movers()));
+  }
   write_text_file((dir / "sensors.yaml").string(),
                   sensors::sensor_config_to_yaml(make_sensor_config(preset, options.camera)));
   // The dataset declares its evaluation views, so tools reading the bag mark them held out.

@@ -9,6 +9,7 @@
 //   held_out.txt     stamps (ns) of held-out evaluation images, one per line (the bag reader
 //                    marks these images CameraImage::held_out)
 //   manifest.json    every parameter, the seed, counts, duration, path length, versions
+//   movers.csv, mover_tracks.csv  with movers only (realism movers.*; mover_records.hpp)
 // Same preset and seed → byte-identical files (no wall-clock values are written).
 #pragma once
 
@@ -62,6 +63,7 @@ struct GeneratorSummary {
   std::uint64_t lidar_scans_dropped = 0, images_blacked_out = 0;  // robustness options
   std::uint64_t held_out_images = 0;
   std::uint64_t lidar_points = 0, lidar_shots = 0;
+  std::uint64_t lidar_mover_points = 0;  // of lidar_points, from movers (mover_records.hpp)
   std::uint64_t bag_bytes = 0;
   std::string bag_path;
   double wall_s = 0;        // total generation time (not written to any file)

@@ -23,6 +23,7 @@ enum Draw : std::uint64_t { kDetect, kRange, kBearing1, kBearing2, kIntensity, k
 struct Shot {
   enum State : std::uint8_t { kNoHit, kDropped, kReturned } state = kNoHit;
   bool retro = false;  // from a retro-reflector (only while blooming is on)
+  bool mover = false;  // from a moving object
   double range = 0;    // of a return, m
   sensors::LidarPoint point;
 };
@@ -30,6 +31,7 @@ struct Shot {
 void set_return(Shot& shot, const Eigen::Vector3d& d, double range, double reflectivity) {
   const Eigen::Vector3f p = (d * range).cast<float>();
   shot.state = Shot::kReturned;
+  shot.mover = false;  // what replaces a return is not the mover's
   shot.range = range;
   shot.point.x = p.x();
   shot.point.y = p.y();
@@ -125,6 +127,7 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
           rays[i].origin = T_s_l.translation().cast<float>();
           rays[i].direction = (T_s_l.rotation() * dirs[i]).normalized().cast<float>();
           rays[i].max_range = static_cast<float>(max_cast);
+          rays[i].time_s = t_scan + offset_s;
           if (mix) axes[i] = (T_s_l.rotation() * elevation_axis(dirs[i])).cast<float>();
         }
         caster_.cast(rays.data(), rays.size(), hits.data());
@@ -154,8 +157,9 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
           }
           // Livox reflectivity: 0..150 for diffuse targets 0..100 %; the measured value
           // still falls off somewhat with incidence.
-          const bool retro = bloom && is_retro_reflector(caster_.scene().materials[h.material],
-                                                         static_cast<float>(rho));
+          const bool retro =
+              bloom && h.mover < 0 &&
+              is_retro_reflector(caster_.scene().materials[h.material], static_cast<float>(rho));
           const double refl = retro ? retro_reflectivity(rho * std::sqrt(cos_inc))
                                     : 150.0 * rho * std::sqrt(cos_inc);
           Eigen::Vector3d d = dirs[i];
@@ -170,6 +174,7 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
           if (range < params_.min_range_m) continue;
           shot.retro = retro;
           set_return(shot, d, range, noise_free_ ? refl : refl + 1.5 * gauss(kIntensity));
+          shot.mover = h.mover >= 0;
         }
         if (!near_returns) return;
         for (int i = 0; i < n; ++i) {
@@ -195,6 +200,7 @@ sensors::LidarScan LidarModel::scan(const Trajectory& trajectory, sensors::TimeN
       out.points.back().ring = pattern_.line(first + k);
       out.points.back().tag = 0;  // Livox: return 0, normal confidence (FAST-LIVO2 keeps it)
       ++st.returned;
+      if (s.mover) ++st.movers;
       continue;
     }
     ++(s.state == Shot::kDropped ? st.dropped : st.no_hit);

@@ -52,6 +52,7 @@ struct LidarScanStats {
   std::size_t no_hit = 0;    // ray hit nothing (sky) or beyond any range
   std::size_t dropped = 0;   // hit but not detected
   std::size_t returned = 0;  // real returns (zero points excluded)
+  std::size_t movers = 0;    // of which from moving objects (the caster's MovingWorld)
 };
 
 class LidarModel {
@@ -65,7 +66,8 @@ class LidarModel {
   sensors::TimeNs scan_period_ns() const;
 
   // Scan `index` (0-based): stamp = start_stamp + index · period; point n of the scan
-  // fires at stamp + n / point_rate. `trajectory` time 0 is start_stamp. Parallel (TBB);
+  // fires at stamp + n / point_rate. `trajectory` time 0 is start_stamp; each ray is cast
+  // at its firing time on that clock (where the movers are then). Parallel (TBB);
   // the result does not depend on the thread count.
   sensors::LidarScan scan(const Trajectory& trajectory, sensors::TimeNs start_stamp,
                           std::int64_t index, LidarScanStats* stats = nullptr) const;

@@ -6,6 +6,8 @@
 #include "core/error.hpp"
 #include "sim/imu_errors.hpp"
 #include "sim/manifest_json.hpp"
+#include "sim/mover_records.hpp"
+#include "sim/mover_traffic.hpp"
 #include "sim/presets.hpp"
 #include "sim/true_calibration.hpp"
 
@@ -210,6 +212,11 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
         options.realism.calibration, preset.T_imu_lidar, preset.T_imu_camera, preset.seed));
     truth["imu"] =
         imu_errors_json(draw_imu_errors(options.realism.imu, preset.seed, preset.imu.rate_hz));
+    if (any_movers(options.realism.movers)) {
+      truth["movers"] = movers_json(
+          make_movers(options.realism.movers, L, trajectory, preset.duration_s, preset.seed));
+      truth["movers"]["lidar_points"] = summary.lidar_mover_points;
+    }
   }
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);

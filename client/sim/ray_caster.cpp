@@ -9,18 +9,21 @@
 #include <stdexcept>
 #include <string>
 
+#include "sim/movers.hpp"
+
 namespace rmgs::sim {
 
 using Eigen::Vector3f;
 
 struct RayCaster::Impl {
   const Scene& scene;
+  const MovingWorld* movers = nullptr;  // null or empty: a static world
   RTCDevice device = nullptr;
   RTCScene rtc = nullptr;
   std::vector<Vector3f> normals;  // unit geometric normal per triangle (CCW)
   bool has_uvs = false;
 
-  explicit Impl(const Scene& s) : scene(s) {}
+  Impl(const Scene& s, const MovingWorld* m) : scene(s), movers(m && !m->empty() ? m : nullptr) {}
   ~Impl() {
     if (rtc) rtcReleaseScene(rtc);
     if (device) rtcReleaseDevice(device);
@@ -71,7 +74,8 @@ void to_rtc(const Ray& r, RTCRay& ray) {
 
 }  // namespace
 
-RayCaster::RayCaster(const Scene& scene) : impl_(std::make_unique<Impl>(scene)) {
+RayCaster::RayCaster(const Scene& scene, const MovingWorld* movers)
+    : impl_(std::make_unique<Impl>(scene, movers)) {
   const std::size_t nv = scene.vertices.size(), nt = scene.triangles.size();
   if (scene.triangle_material.size() != nt) {
     throw std::invalid_argument("Scene: triangle_material must have one entry per triangle");
@@ -141,6 +145,7 @@ Hit RayCaster::cast(const Ray& ray) const {
   rtcIntersect1(impl_->rtc, &ctx, &rh);
   Hit out;
   impl_->fill(rh.ray, rh.hit, out);
+  if (impl_->movers) impl_->movers->intersect(&ray, 1, &out);
   return out;
 }
 
@@ -150,7 +155,8 @@ bool RayCaster::occluded(const Ray& ray) const {
   RTCRay r;
   to_rtc(ray, r);
   rtcOccluded1(impl_->rtc, &ctx, &r);
-  return r.tfar < 0.0f;  // Embree sets tfar = -inf on an occlusion
+  if (r.tfar < 0.0f) return true;  // Embree sets tfar = -inf on an occlusion
+  return impl_->movers && impl_->movers->occludes(ray);
 }
 
 namespace {
@@ -201,6 +207,7 @@ void RayCaster::Impl::cast_serial(const Ray* rays, std::size_t n, Hit* out, bool
       h.v = rh.hit.v[k];
       fill(ray, h, out[base + k]);
     }
+    if (movers) movers->intersect(rays + base, m, out + base);
   }
 }
 
@@ -215,6 +222,7 @@ void RayCaster::occluded(const Ray* rays, std::size_t n, std::uint8_t* out) cons
     rtcOccluded16(valid, impl_->rtc, &ctx, &p);
     for (std::size_t k = 0; k < m; ++k)
       out[base + k] = valid[k] && p.tfar[k] < 0.0f ? 1 : 0;
+    if (impl_->movers) impl_->movers->occludes(rays + base, m, out + base);
   }
 }
 
@@ -239,6 +247,7 @@ void RayCaster::cast(const Ray* rays, std::size_t n, Hit* out, bool coherent) co
 
 SurfaceSample RayCaster::surface(const Hit& hit, float footprint) const {
   const Scene& s = impl_->scene;
+  if (hit.valid && hit.mover >= 0 && impl_->movers) return impl_->movers->surface(hit);
   if (!hit.valid || hit.triangle >= s.triangles.size()) return {};
   Eigen::Vector2f uv(hit.point.x(), hit.point.y());
   if (impl_->has_uvs) {

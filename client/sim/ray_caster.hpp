@@ -10,10 +10,15 @@
 
 namespace rmgs::sim {
 
+class MovingWorld;  // sim/movers.hpp
+
 struct Ray {
   Eigen::Vector3f origin;     // world frame, metres
   Eigen::Vector3f direction;  // unit length
   float max_range = 1e30f;    // metres
+  // Trajectory time (s from the stream start) the ray is cast at: where the movers are
+  // (MovingWorld). The static scene does not depend on it.
+  double time_s = 0;
 };
 
 struct Hit {
@@ -25,13 +30,18 @@ struct Hit {
   std::uint32_t material = 0;
   // Barycentric coordinates in the triangle (Embree's): point = (1-u-v) v0 + u v1 + v v2.
   float u = 0, v = 0;
+  // Index into the caster's MovingWorld::movers() when a mover was hit (triangle, u and
+  // material then mean what MovingWorld::intersect says); -1: the static scene.
+  std::int32_t mover = -1;
 };
 
 class RayCaster {
  public:
   // Throws std::invalid_argument on an inconsistent scene (index or material out of range)
-  // and std::runtime_error when Embree fails.
-  explicit RayCaster(const Scene& scene);
+  // and std::runtime_error when Embree fails. movers (may be null: a static world) are hit
+  // along with the scene, at each ray's time; like the scene, referenced and must outlive
+  // the caster.
+  explicit RayCaster(const Scene& scene, const MovingWorld* movers = nullptr);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;
   RayCaster& operator=(const RayCaster&) = delete;

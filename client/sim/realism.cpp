@@ -62,6 +62,19 @@ CameraEffects camera_effects(double k) {
   return e;
 }
 
+// Typical: a campus on a weekday; harsh: a busy one (crowds, traffic, full kerbs).
+MoverEffects mover_effects(double k) {
+  MoverEffects e;
+  e.pedestrians_per_100m = k > 1 ? 8 : 3;
+  e.crossings_per_100m = k > 1 ? 3 : 1;
+  e.pedestrian_speed_mps = 1.3;  // people's, not worse on a worse rig
+  e.cars_per_100m = k > 1 ? 2.5 : 1;
+  e.car_speed_mps = 8;  // a campus's 30 km/h
+  e.parked_cars_per_100m = k > 1 ? 10 : 5;
+  e.session = 1;
+  return e;
+}
+
 RealismProfile scaled_profile(const std::string& name, double k) {
   RealismProfile p;
   p.name = name;
@@ -69,6 +82,7 @@ RealismProfile scaled_profile(const std::string& name, double k) {
   p.imu = imu_errors(k);
   p.lidar = lidar_effects(k);
   p.camera = camera_effects(k);
+  p.movers = mover_effects(k);
   return p;
 }
 
@@ -157,6 +171,24 @@ std::vector<RealismKey> make_keys() {
           [](P& p) -> double& { return p.camera.jpeg_quality; }),
       key("camera.sky_gain", "factor", "camera_sky", "sky radiance gain before clipping (0: 1)",
           [](P& p) -> double& { return p.camera.sky_gain; }),
+      key("movers.pedestrians_per_100m", "per 100 m", "pedestrians",
+          "walkers along the kerbs, per 100 m of road",
+          [](P& p) -> double& { return p.movers.pedestrians_per_100m; }),
+      key("movers.crossings_per_100m", "per 100 m and lap", "pedestrians",
+          "pedestrians crossing the road ahead of the rig",
+          [](P& p) -> double& { return p.movers.crossings_per_100m; }),
+      key("movers.pedestrian_speed_mps", "m/s", "pedestrians", "mean walking speed (each ±20 %)",
+          [](P& p) -> double& { return p.movers.pedestrian_speed_mps; }),
+      key("movers.cars_per_100m", "per 100 m", "traffic", "oncoming cars in the left lane",
+          [](P& p) -> double& { return p.movers.cars_per_100m; }),
+      key("movers.car_speed_mps", "m/s", "traffic", "speed of the oncoming cars",
+          [](P& p) -> double& { return p.movers.car_speed_mps; }),
+      key("movers.parked_cars_per_100m", "per 100 m", "parked_cars",
+          "cars parked at the right kerb, redrawn every lap",
+          [](P& p) -> double& { return p.movers.parked_cars_per_100m; }),
+      key("movers.session", "index", "parked_cars",
+          "recording session: which cars are parked (a whole number)",
+          [](P& p) -> double& { return p.movers.session; }),
   };
 }
 

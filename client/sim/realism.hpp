@@ -16,6 +16,7 @@
 #include "sim/camera_effects.hpp"
 #include "sim/imu_errors.hpp"
 #include "sim/lidar_effects.hpp"
+#include "sim/mover_traffic.hpp"
 
 namespace rmgs::sim {
 
@@ -40,6 +41,7 @@ struct RealismProfile {
   ImuErrors imu;
   LidarEffects lidar;
   CameraEffects camera;
+  MoverEffects movers;  // a world that moves (mover_traffic.hpp)
 };
 
 // One option of a profile: `group.key` (e.g. "camera.exposure_time_ms"), its unit, what it

@@ -1,0 +1,240 @@
+#include "sim/movers.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "sim/ray_caster.hpp"
+
+namespace rmgs::sim {
+namespace {
+
+using Eigen::Vector3d;
+using Eigen::Vector3f;
+
+constexpr std::size_t kGroup = 16;  // rays culled together (a packet)
+
+double wrap_angle(double a) {
+  return std::remainder(a, 2 * M_PI);
+}
+
+// Nearest entry t in (0, t_max] of a body-frame ray into a part, with the body-frame normal
+// (unit, facing the ray); false on a miss.
+bool intersect_box(const MoverPart& p, const Vector3f& o, const Vector3f& d, float t_max, float& t,
+                   Vector3f& n) {
+  float t0 = 0, t1 = t_max;
+  int axis = -1;
+  for (int k = 0; k < 3; ++k) {
+    const float lo = p.center[k] - p.size[k], hi = p.center[k] + p.size[k];
+    if (std::abs(d[k]) < 1e-12f) {
+      if (o[k] < lo || o[k] > hi) return false;
+      continue;
+    }
+    float a = (lo - o[k]) / d[k], b = (hi - o[k]) / d[k];
+    if (a > b) std::swap(a, b);
+    if (a > t0) {
+      t0 = a;
+      axis = k;
+    }
+    t1 = std::min(t1, b);
+    if (t0 > t1) return false;
+  }
+  if (axis < 0) return false;  // the origin is inside the box: no surface ahead to report
+  t = t0;
+  n = Vector3f::Zero();
+  n[axis] = d[axis] > 0 ? -1.0f : 1.0f;
+  return true;
+}
+
+// A vertical cylinder (axis foot p.center, radius p.size.x(), height p.size.z()).
+bool intersect_cylinder(const MoverPart& p, const Vector3f& o, const Vector3f& d, float t_max,
+                        float& t, Vector3f& n) {
+  const float r = p.size.x(), z0 = p.center.z(), z1 = p.center.z() + p.size.z();
+  const float ox = o.x() - p.center.x(), oy = o.y() - p.center.y();
+  float best = std::numeric_limits<float>::infinity();
+  const float a = d.x() * d.x() + d.y() * d.y();
+  if (a > 1e-12f) {  // the side
+    const float b = ox * d.x() + oy * d.y(), c = ox * ox + oy * oy - r * r;
+    const float disc = b * b - a * c;
+    if (disc >= 0) {
+      const float ts = (-b - std::sqrt(disc)) / a;
+      const float z = o.z() + ts * d.z();
+      if (ts > 0 && ts <= t_max && z >= z0 && z <= z1) {
+        best = ts;
+        n = Vector3f(ox + ts * d.x(), oy + ts * d.y(), 0) / r;
+      }
+    }
+  }
+  if (std::abs(d.z()) > 1e-12f) {  // the caps
+    for (const float zc : {z0, z1}) {
+      const float tc = (zc - o.z()) / d.z();
+      const float x = ox + tc * d.x(), y = oy + tc * d.y();
+      if (tc > 0 && tc <= t_max && tc < best && x * x + y * y <= r * r) {
+        best = tc;
+        n = Vector3f(0, 0, d.z() > 0 ? -1.0f : 1.0f);
+      }
+    }
+  }
+  if (!std::isfinite(best)) return false;
+  t = best;
+  return true;
+}
+
+// The nearest part of `mover` at its pose along `ray` within (0, t_max].
+bool intersect_mover(const Mover& mover, const Ray& ray, float t_max, Hit& hit) {
+  Vector3d pos;
+  double yaw = 0;
+  if (!mover.pose(ray.time_s, pos, yaw)) return false;
+  const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
+  const Vector3f w = ray.origin - pos.cast<float>();
+  // World to body: rotate by -yaw about z.
+  const Vector3f o(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());
+  const Vector3f d(c * ray.direction.x() + s * ray.direction.y(),
+                   -s * ray.direction.x() + c * ray.direction.y(), ray.direction.z());
+  bool found = false;
+  for (std::size_t k = 0; k < mover.parts.size(); ++k) {
+    const MoverPart& part = mover.parts[k];
+    float t = 0;
+    Vector3f n;
+    const bool h = part.kind == MoverPart::kBox ? intersect_box(part, o, d, t_max, t, n)
+                                                : intersect_cylinder(part, o, d, t_max, t, n);
+    if (!h) continue;
+    found = true;
+    t_max = t;
+    hit.valid = true;
+    hit.distance = t;
+    hit.point = ray.origin + t * ray.direction;
+    hit.normal = Vector3f(c * n.x() - s * n.y(), s * n.x() + c * n.y(), n.z());
+    hit.triangle = static_cast<std::uint32_t>(k);
+    hit.material = 0;
+    hit.u = o.z() + t * d.z();
+    hit.v = 0;
+  }
+  return found;
+}
+
+// Bottom and top of a part, body frame, m.
+Eigen::Vector2f part_z_range(const MoverPart& p) {
+  return p.kind == MoverPart::kBox
+             ? Eigen::Vector2f(p.center.z() - p.size.z(), p.center.z() + p.size.z())
+             : Eigen::Vector2f(p.center.z(), p.center.z() + p.size.z());
+}
+
+// Whether the sphere (centre, radius) can hold a hit of `ray` nearer than t_max.
+bool meets_sphere(const Ray& ray, const Vector3f& centre, float radius, float t_max) {
+  const Vector3f w = centre - ray.origin;
+  const float tc = w.dot(ray.direction);
+  if (tc < -radius || tc - radius > t_max) return false;
+  return w.squaredNorm() - tc * tc <= radius * radius;
+}
+
+}  // namespace
+
+bool Mover::pose(double t, Vector3d& position, double& yaw) const {
+  const double x = (t - start_s) / step_s;
+  if (samples.size() < 2 || !(x >= 0) || x > static_cast<double>(samples.size() - 1)) return false;
+  const std::size_t k = std::min(static_cast<std::size_t>(x), samples.size() - 2);
+  const MoverSample &a = samples[k], &b = samples[k + 1];
+  if (!a.present || !b.present) return false;
+  const double f = x - static_cast<double>(k);
+  position = a.position + f * (b.position - a.position);
+  yaw = a.yaw + f * wrap_angle(b.yaw - a.yaw);
+  return true;
+}
+
+float Mover::bound_height() const {
+  float top = 0;
+  for (const MoverPart& p : parts)
+    top = std::max(top, part_z_range(p).y());
+  return 0.5f * top;
+}
+
+float Mover::bound_radius() const {
+  const float h = bound_height();
+  float r = 0;
+  for (const MoverPart& p : parts) {
+    // The farthest corner of the part's bounding box from the sphere centre (0, 0, h).
+    const float half_y = p.kind == MoverPart::kBox ? p.size.y() : p.size.x();
+    const Eigen::Vector2f z = part_z_range(p);
+    const float dx = std::abs(p.center.x()) + p.size.x(), dy = std::abs(p.center.y()) + half_y;
+    const float dz = std::max(std::abs(z.x() - h), std::abs(z.y() - h));
+    r = std::max(r, std::sqrt(dx * dx + dy * dy + dz * dz));
+  }
+  return r;
+}
+
+double Mover::max_speed() const {
+  double v = 0;
+  for (std::size_t k = 1; k < samples.size(); ++k)
+    v = std::max(v, (samples[k].position - samples[k - 1].position).norm() / step_s);
+  return v;
+}
+
+MovingWorld::MovingWorld(std::vector<Mover> movers) : movers_(std::move(movers)) {
+  bounds_.reserve(movers_.size());
+  for (const Mover& m : movers_)
+    bounds_.push_back({m.bound_radius(), m.bound_height(), m.max_speed()});
+}
+
+void MovingWorld::intersect(const Ray* rays, std::size_t n, Hit* hits) const {
+  for (std::size_t base = 0; base < n; base += kGroup) {
+    const std::size_t m = std::min(kGroup, n - base);
+    double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
+    for (std::size_t i = base; i < base + m; ++i) {
+      t_lo = std::min(t_lo, rays[i].time_s);
+      t_hi = std::max(t_hi, rays[i].time_s);
+    }
+    const double t_mid = 0.5 * (t_lo + t_hi);
+    for (std::size_t j = 0; j < movers_.size(); ++j) {
+      const Mover& mover = movers_[j];
+      Vector3d pos;
+      double yaw = 0;
+      // Absent at the group's middle and both ends: absent over it (presence changes at
+      // samples 0.1 s or more apart, a group spans well under 1 ms).
+      if (!mover.pose(t_mid, pos, yaw) && !mover.pose(t_lo, pos, yaw) &&
+          !mover.pose(t_hi, pos, yaw))
+        continue;
+      const Bound& b = bounds_[j];
+      const Vector3f centre = (pos + Vector3d(0, 0, b.height)).cast<float>();
+      const float radius = b.radius + static_cast<float>(b.speed * (t_hi - t_lo)) + 0.01f;
+      for (std::size_t i = base; i < base + m; ++i) {
+        const Ray& ray = rays[i];
+        if (ray.max_range < 0) continue;
+        Hit& hit = hits[i];
+        const float t_max = hit.valid ? hit.distance : ray.max_range;
+        if (!meets_sphere(ray, centre, radius, t_max)) continue;
+        Hit h = hit;
+        if (intersect_mover(mover, ray, t_max, h)) {
+          hit = h;
+          hit.mover = static_cast<std::int32_t>(j);
+        }
+      }
+    }
+  }
+}
+
+void MovingWorld::occludes(const Ray* rays, std::size_t n, std::uint8_t* out) const {
+  std::vector<Hit> hits(std::min(n, kGroup));
+  for (std::size_t base = 0; base < n; base += kGroup) {
+    const std::size_t m = std::min(kGroup, n - base);
+    std::fill(hits.begin(), hits.begin() + m, Hit{});
+    intersect(rays + base, m, hits.data());
+    for (std::size_t i = 0; i < m; ++i)
+      if (hits[i].valid) out[base + i] = 1;
+  }
+}
+
+bool MovingWorld::occludes(const Ray& ray) const {
+  std::uint8_t blocked = 0;
+  occludes(&ray, 1, &blocked);
+  return blocked != 0;
+}
+
+SurfaceSample MovingWorld::surface(const Hit& hit) const {
+  const Mover& m = movers_.at(static_cast<std::size_t>(hit.mover));
+  const MoverPart& p = m.parts.at(hit.triangle);
+  return {p.albedo, p.reflectivity};
+}
+
+}  // namespace rmgs::sim
