@@ -122,13 +122,7 @@ std::vector<MoverSample> sample_track(double t0, double t1,
 }
 
 MoverPart part(MoverPart::Kind kind, Vector3f center, Vector3f size, Vector3f albedo, float refl) {
-  MoverPart p;
-  p.kind = kind;
-  p.center = center;
-  p.size = size;
-  p.albedo = albedo;
-  p.reflectivity = refl;
-  return p;
+  return {kind, center, size, albedo, refl};
 }
 
 // Legs, torso and head as stacked cylinders; saturated clothes, unlike the campus's greens,

@@ -129,6 +129,56 @@ bool meets_sphere(const Ray& ray, const Vector3f& centre, float radius, float t_
   return w.squaredNorm() - tc * tc <= radius * radius;
 }
 
+// A group of rays bounded as a whole: their times, a sphere around their origins and a cone
+// around their directions. A solid outside the cone swept by the origins' sphere meets
+// none of them: one test per mover and group instead of one per ray.
+struct RayGroup {
+  std::size_t active = 0;  // rays with max_range >= 0
+  double t_lo = 0, t_hi = 0;
+  Vector3f origin = Vector3f::Zero();
+  float origin_radius = 0;
+  Vector3f axis = Vector3f::UnitZ();
+  float cos_half_angle = -1;  // -1: every direction
+
+  double t_mid() const { return 0.5 * (t_lo + t_hi); }
+  bool may_meet(const Vector3f& centre, float radius) const {
+    const Vector3f w = centre - origin;
+    const float r = radius + origin_radius, len = w.norm();
+    if (len <= r || cos_half_angle <= -1) return true;
+    const float angle = std::acos(std::clamp(w.dot(axis) / len, -1.0f, 1.0f));
+    return angle <= std::acos(cos_half_angle) + std::asin(r / len);
+  }
+};
+
+RayGroup bound_group(const Ray* rays, std::size_t m) {
+  RayGroup g;
+  g.t_lo = std::numeric_limits<double>::infinity();
+  g.t_hi = -g.t_lo;
+  Vector3f sum_o = Vector3f::Zero(), sum_d = Vector3f::Zero();
+  for (std::size_t i = 0; i < m; ++i) {
+    if (rays[i].max_range < 0) continue;
+    ++g.active;
+    g.t_lo = std::min(g.t_lo, rays[i].time_s);
+    g.t_hi = std::max(g.t_hi, rays[i].time_s);
+    sum_o += rays[i].origin;
+    sum_d += rays[i].direction;
+  }
+  if (g.active == 0) return g;
+  g.origin = sum_o / static_cast<float>(g.active);
+  const bool cone = sum_d.norm() > 1e-3f * static_cast<float>(g.active);
+  if (cone) g.axis = sum_d.normalized();
+  float cos_min = 1;
+  for (std::size_t i = 0; i < m; ++i) {
+    if (rays[i].max_range < 0) continue;
+    g.origin_radius = std::max(g.origin_radius, (rays[i].origin - g.origin).norm());
+    cos_min = std::min(cos_min, rays[i].direction.dot(g.axis));
+  }
+  // A margin for float round-off in the angles.
+  g.cos_half_angle = cone && cos_min > 0 ? std::max(-1.0f, cos_min - 1e-6f) : -1.0f;
+  g.origin_radius += 1e-4f;
+  return g;
+}
+
 }  // namespace
 
 bool Mover::pose(double t, Vector3d& position, double& yaw) const {
@@ -173,31 +223,31 @@ double Mover::max_speed() const {
 
 MovingWorld::MovingWorld(std::vector<Mover> movers) : movers_(std::move(movers)) {
   bounds_.reserve(movers_.size());
-  for (const Mover& m : movers_)
-    bounds_.push_back({m.bound_radius(), m.bound_height(), m.max_speed()});
+  for (const Mover& m : movers_) {
+    const double last = m.start_s + m.step_s * static_cast<double>(m.samples.size() - 1);
+    bounds_.push_back({m.bound_radius(), m.bound_height(), m.max_speed(), m.start_s, last});
+  }
 }
 
 void MovingWorld::intersect(const Ray* rays, std::size_t n, Hit* hits) const {
   for (std::size_t base = 0; base < n; base += kGroup) {
     const std::size_t m = std::min(kGroup, n - base);
-    double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
-    for (std::size_t i = base; i < base + m; ++i) {
-      t_lo = std::min(t_lo, rays[i].time_s);
-      t_hi = std::max(t_hi, rays[i].time_s);
-    }
-    const double t_mid = 0.5 * (t_lo + t_hi);
+    const RayGroup g = bound_group(rays + base, m);
+    if (g.active == 0) continue;
     for (std::size_t j = 0; j < movers_.size(); ++j) {
+      const Bound& b = bounds_[j];
+      if (g.t_hi < b.first_s || g.t_lo > b.last_s) continue;
       const Mover& mover = movers_[j];
       Vector3d pos;
       double yaw = 0;
       // Absent at the group's middle and both ends: absent over it (presence changes at
       // samples 0.1 s or more apart, a group spans well under 1 ms).
-      if (!mover.pose(t_mid, pos, yaw) && !mover.pose(t_lo, pos, yaw) &&
-          !mover.pose(t_hi, pos, yaw))
+      if (!mover.pose(g.t_mid(), pos, yaw) && !mover.pose(g.t_lo, pos, yaw) &&
+          !mover.pose(g.t_hi, pos, yaw))
         continue;
-      const Bound& b = bounds_[j];
       const Vector3f centre = (pos + Vector3d(0, 0, b.height)).cast<float>();
-      const float radius = b.radius + static_cast<float>(b.speed * (t_hi - t_lo)) + 0.01f;
+      const float radius = b.radius + static_cast<float>(b.speed * (g.t_hi - g.t_lo)) + 0.01f;
+      if (!g.may_meet(centre, radius)) continue;
       for (std::size_t i = base; i < base + m; ++i) {
         const Ray& ray = rays[i];
         if (ray.max_range < 0) continue;

@@ -70,9 +70,10 @@ class MovingWorld {
   // Where a mover lies along rays[i] at rays[i].time_s nearer than hits[i] (or hits[i] is
   // not valid), hits[i] becomes that hit: Hit::mover = its index in movers(), triangle =
   // the part, u = the body-frame height of the point (m), material 0. Rays with a negative
-  // max_range are skipped. Rays are culled in groups of 16 against each mover's bounding
-  // sphere swept over the group's times, so coherent groups (camera tiles, consecutive
-  // LiDAR shots) are cheap.
+  // max_range are skipped. Rays are culled in groups of 16: each mover's bounding sphere,
+  // swept over the group's times, against the cone of the group's directions from the
+  // sphere of its origins, then against each ray; so coherent groups (camera tiles,
+  // consecutive LiDAR shots, shadow rays of a tile) are cheap.
   void intersect(const Ray* rays, std::size_t n, Hit* hits) const;
   // True if a mover lies along the ray within (0, max_range] at its time.
   bool occludes(const Ray& ray) const;
@@ -85,6 +86,7 @@ class MovingWorld {
   struct Bound {
     float radius = 0, height = 0;
     double speed = 0;
+    double first_s = 0, last_s = 0;  // the samples' time span
   };
   std::vector<Mover> movers_;
   std::vector<Bound> bounds_;

@@ -243,7 +243,8 @@ TEST(Movers, TrafficNeverHitsTheRigsPathAndOptionsAreChecked) {
     for (const Mover& m : movers) {
       Vector3d c;
       double yaw = 0;
-      if (m.pose(t, c, yaw)) EXPECT_GT((rig - c).head<2>().norm(), 0.9) << m.kind << " " << t;
+      if (!m.pose(t, c, yaw)) continue;
+      EXPECT_GT((rig - c).head<2>().norm(), 0.9) << m.kind << " " << t;
     }
   }
   MoverEffects bad;
