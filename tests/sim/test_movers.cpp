@@ -224,27 +224,36 @@ TEST(Movers, ParkedCarsDifferBetweenLapsAndSessionsAndChangeOutOfSight) {
   }
 }
 
-TEST(Movers, TrafficNeverHitsTheRigsPathAndOptionsAreChecked) {
-  const SimPreset preset = make_preset("campus_loop");
-  const Trajectory traj(preset.trajectory);
-  const CampusLayout layout = preset_layout(preset, traj);
-  MoverEffects fx = realism_profile("harsh").movers;
-  const std::vector<Mover> movers = make_movers(fx, layout, traj, 60, 1);
-  std::map<std::string, int> kinds;
-  for (const Mover& m : movers)
-    ++kinds[m.kind];
-  EXPECT_GT(kinds["pedestrian"], 5);
-  EXPECT_GT(kinds["car"], 1);
-  EXPECT_GT(kinds["parked_car"], 3);
-  EXPECT_GT(kinds["crossing_pedestrian"], 0);
-  // Nothing walks or drives through the rig: every mover's origin stays > 0.9 m from it.
-  for (double t = 0; t < 60; t += 0.05) {
-    const Vector3d rig = traj.pose_scene(t).translation();
-    for (const Mover& m : movers) {
-      Vector3d c;
-      double yaw = 0;
-      if (!m.pose(t, c, yaw)) continue;
-      EXPECT_GT((rig - c).head<2>().norm(), 0.9) << m.kind << " " << t;
+// Every preset the profiles are meant for gets movers at typical and harsh, cars only on
+// a road (small_loop is a footpath), and nothing walks or drives through the rig: every
+// mover's origin stays > 0.9 m from it over the whole stream.
+TEST(Movers, EveryPresetGetsMoversThatNeverHitTheRigAndOptionsAreChecked) {
+  for (const char* name : {"small_loop", "campus_loop", "long_drive", "handheld", "drive_fast"}) {
+    const SimPreset preset = make_preset(name);
+    const Trajectory traj(preset.trajectory);
+    const CampusLayout layout = preset_layout(preset, traj);
+    for (const char* profile : {"typical", "harsh"}) {
+      const std::vector<Mover> movers = make_movers(realism_profile(profile).movers, layout, traj,
+                                                    preset.duration_s, preset.seed);
+      std::map<std::string, int> kinds;
+      for (const Mover& m : movers)
+        ++kinds[m.kind];
+      EXPECT_GT(kinds["pedestrian"], 0) << name << " " << profile;
+      const bool road = layout.road_half_width >= 3;
+      EXPECT_EQ(kinds["car"] > 0, road) << name << " " << profile;
+      EXPECT_EQ(kinds["parked_car"] > 0, road) << name << " " << profile;
+      if (road) {
+        EXPECT_GT(kinds["crossing_pedestrian"], 0) << name << " " << profile;
+      }
+      for (double t = 0; t < preset.duration_s; t += 0.05) {
+        const Vector3d rig = traj.pose_scene(t).translation();
+        for (const Mover& m : movers) {
+          Vector3d c;
+          double yaw = 0;
+          if (!m.pose(t, c, yaw)) continue;
+          ASSERT_GT((rig - c).head<2>().norm(), 0.9) << name << " " << m.kind << " " << t;
+        }
+      }
     }
   }
   MoverEffects bad;
