@@ -188,29 +188,33 @@ Vector2d offset_point(const RoadCenterline& road, std::size_t i, double d) {
 
 // No kerbs in `flush`: the road runs level with the ground there.
 void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette& pal,
-              const std::vector<Footprint>& flush) {
+              const std::vector<Footprint>& flush, const RoadSection& section) {
   const auto& pts = road.points();
   const auto& cum = road.cumulative();
   const std::size_t n = pts.size();
   // Stretch u slightly so the 6 m dash period closes seamlessly around the loop.
   const double periods = std::max(1.0, std::round(road.length() / 6.0));
   const double k = periods * 6.0 / road.length();
-  const float fhw = static_cast<float>(hw);
-  const double zr = kRoadSurfaceHeight, zc = kCurbHeight;
+  const double zr = kRoadSurfaceHeight, zc = section.kerb_top_m, kerb_width = section.kerb_width_m;
   auto at = [](const Vector2d& p, double z) { return Vector3d(p.x(), p.y(), z); };
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = (i + 1) % n;
     const float ui = static_cast<float>(cum[i] * k), uj = static_cast<float>(cum[i + 1] * k);
-    scene.add_quad(at(offset_point(road, i, -hw), zr), at(offset_point(road, j, -hw), zr),
-                   at(offset_point(road, j, hw), zr), at(offset_point(road, i, hw), zr), {ui, -fhw},
-                   {uj, -fhw}, {uj, fhw}, {ui, fhw}, pal.road);
+    for (int k = 0; k < section.strips; ++k) {  // one strip: exactly ±hw
+      const double w0 = hw * (2.0 * k / section.strips - 1);
+      const double w1 = hw * (2.0 * (k + 1) / section.strips - 1);
+      const float f0 = static_cast<float>(w0), f1 = static_cast<float>(w1);
+      scene.add_quad(at(offset_point(road, i, w0), zr), at(offset_point(road, j, w0), zr),
+                     at(offset_point(road, j, w1), zr), at(offset_point(road, i, w1), zr), {ui, f0},
+                     {uj, f0}, {uj, f1}, {ui, f1}, pal.road);
+    }
     for (const double side : {1.0, -1.0}) {
       // Vertex order flips with the side so every face is counter-clockwise from outside.
       const std::size_t a = side > 0 ? i : j, b = side > 0 ? j : i;
       const float ua = side > 0 ? ui : uj, ub = side > 0 ? uj : ui;
       const Vector2d ea = offset_point(road, a, side * hw), eb = offset_point(road, b, side * hw);
-      const Vector2d oa = offset_point(road, a, side * (hw + kCurbWidth));
-      const Vector2d ob = offset_point(road, b, side * (hw + kCurbWidth));
+      const Vector2d oa = offset_point(road, a, side * (hw + kerb_width));
+      const Vector2d ob = offset_point(road, b, side * (hw + kerb_width));
       // On the inside of a bend tighter than the kerb offset the mitred offsets fold back
       // over the road: drop those kerb pieces rather than put a kerb on the carriageway.
       bool folded = false;
@@ -223,7 +227,7 @@ void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette
       if (folded || level) continue;
       const float fz = static_cast<float>(zc), fr = static_cast<float>(zr);
       const float w0 = static_cast<float>(side * hw),
-                  w1 = static_cast<float>(side * (hw + kCurbWidth));
+                  w1 = static_cast<float>(side * (hw + kerb_width));
       scene.add_quad(at(ea, zr), at(eb, zr), at(eb, zc), at(ea, zc), {ua, fr}, {ub, fr}, {ub, fz},
                      {ua, fz}, pal.curb);
       scene.add_quad(at(ea, zc), at(eb, zc), at(ob, zc), at(oa, zc), {ua, w0}, {ub, w0}, {ub, w1},
@@ -279,6 +283,9 @@ Scene build_campus(const CampusLayout& layout) {
   }
   if (!(layout.ground_slope.cwiseAbs().maxCoeff() <= 0.15))
     throw std::invalid_argument("ground_slope must be within [-0.15, 0.15] per axis");
+  if (layout.terrain && (!layout.corridors.empty() || layout.facade_street.bay_m > 0 ||
+                         !layout.ground_slope.isZero()))
+    throw std::invalid_argument("terrain: not with corridors, the facade street or a slope");
   if (layout.facade_street.bay_m > 0) {
     Scene street = build_facade_street(layout);
     tilt(street, layout.ground_slope);
@@ -300,12 +307,19 @@ Scene build_campus(const CampusLayout& layout) {
   // the edge of the world; objects are only placed within [lo, hi].
   const Vector2d glo = lo - Vector2d::Constant(kGroundSkirt),
                  ghi = hi + Vector2d::Constant(kGroundSkirt);
-  scene.add_quad({glo.x(), glo.y(), 0}, {ghi.x(), glo.y(), 0}, {ghi.x(), ghi.y(), 0},
-                 {glo.x(), ghi.y(), 0}, glo.cast<float>(), Vector2f(ghi.x(), glo.y()),
-                 ghi.cast<float>(), Vector2f(glo.x(), ghi.y()), pal.ground);
+  RoadSection section{kCurbHeight, kCurbWidth, 1};
+  if (layout.terrain) {
+    add_terrain_ground(scene, road, hw, *layout.terrain, lo, hi, glo, ghi, pal.ground);
+    section = terrain_road_section(*layout.terrain, hw, section);
+  } else {
+    scene.add_quad({glo.x(), glo.y(), 0}, {ghi.x(), glo.y(), 0}, {ghi.x(), ghi.y(), 0},
+                   {glo.x(), ghi.y(), 0}, glo.cast<float>(), Vector2f(ghi.x(), glo.y()),
+                   ghi.cast<float>(), Vector2f(glo.x(), ghi.y()), pal.ground);
+  }
   // Around corridors the road has no kerbs: from inside, the LiDAR sees no vertical face
   // through the far opening.
-  add_road(scene, road, hw, pal, corridor_keep_clear(layout));
+  add_road(scene, road, hw, pal, corridor_keep_clear(layout), section);
+  const std::size_t first_object_vertex = scene.vertices.size();
 
   Placer placer(road, hw);
   add_corridors(scene, placer, layout);  // before anything else is placed: they keep off it
@@ -318,6 +332,7 @@ Scene build_campus(const CampusLayout& layout) {
   add_roadside_trees(scene, placer, rng, pal);
   scatter_open_areas(scene, placer, rng, pal, lo, hi);
   tilt(scene, layout.ground_slope);
+  if (layout.terrain) settle_on_terrain(scene, first_object_vertex, *layout.terrain);
   return scene;
 }
 

@@ -84,6 +84,31 @@ void add_roadside_trees(Scene& scene, Placer& placer, Rng& rng, const Palette& p
 void scatter_open_areas(Scene& scene, Placer& placer, Rng& rng, const Palette& pal,
                         const Eigen::Vector2d& lo, const Eigen::Vector2d& hi);
 
+// The road's cross-section: the kerb on each side (its top this high above the ground,
+// this wide) and how many strips the carriageway is split into across it (one when flat;
+// narrower strips follow the hills).
+struct RoadSection {
+  double kerb_top_m = 0;
+  double kerb_width_m = 0;
+  int strips = 1;
+};
+
+// Non-flat ground (campus_terrain.cpp, terrain.hpp). The section of a road on `terrain`:
+// the flat one, with a pavement for a kerb when the terrain has kerbs and 1 m strips when
+// it has hills.
+RoadSection terrain_road_section(const Terrain& terrain, double half_width,
+                                 const RoadSection& flat);
+// The ground, in place of the flat quad over [glo, ghi]: a grid of kTerrainCell cells over
+// the populated rectangle [lo, hi], growing outside it; with kerbs, raised to the pavement
+// wherever a cell is clear of the road.
+void add_terrain_ground(Scene& scene, const RoadCenterline& road, double half_width,
+                        const Terrain& terrain, const Eigen::Vector2d& lo,
+                        const Eigen::Vector2d& hi, const Eigen::Vector2d& glo,
+                        const Eigen::Vector2d& ghi, std::uint32_t material);
+// Lifts the objects (vertices from `first_object_vertex` on) onto the pavement level and
+// sinks their bases into the ground, then moves every vertex up by the hills under it.
+void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain);
+
 // The street of identical facades (facade_street.cpp), for layout.facade_street.bay_m > 0.
 Scene build_facade_street(const CampusLayout& layout);
 

@@ -16,6 +16,7 @@
 #include "sim/noise.hpp"
 #include "sim/ray_caster.hpp"
 #include "sim/scene.hpp"
+#include "sim/terrain.hpp"
 #include "sim/true_calibration.hpp"
 
 namespace rmgs::sim {
@@ -114,6 +115,8 @@ SimPreset apply_overrides(SimPreset preset, const GeneratorOptions& options) {
     if (!(b->start_s >= 0) || !(b->duration_s > 0) || !std::isfinite(b->start_s + b->duration_s))
       throw core::InputError("camera blackout needs a start >= 0 s and a duration > 0 s");
   }
+  // After the seed: the hills are drawn from it.
+  preset.trajectory.terrain = make_terrain(options.realism.terrain, preset);
   return preset;
 }
 

@@ -7,6 +7,7 @@
 #include "sim/imu_errors.hpp"
 #include "sim/manifest_json.hpp"
 #include "sim/presets.hpp"
+#include "sim/terrain.hpp"
 #include "sim/true_calibration.hpp"
 
 namespace rmgs::sim {
@@ -210,6 +211,7 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
         options.realism.calibration, preset.T_imu_lidar, preset.T_imu_camera, preset.seed));
     truth["imu"] =
         imu_errors_json(draw_imu_errors(options.realism.imu, preset.seed, preset.imu.rate_hz));
+    truth["terrain"] = terrain_truth_json(preset.trajectory.terrain.get(), trajectory);
   }
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);

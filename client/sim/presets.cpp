@@ -238,6 +238,7 @@ CampusLayout preset_layout(const SimPreset& preset, const Trajectory& trajectory
   // The road is the trajectory's own curve, so the path never crosses buildings.
   layout.road_centerline = trajectory.curve().sample(preset.road_sample_spacing_m);
   layout.ground_slope = preset.trajectory.ground_slope;  // one plane for the scene and path
+  layout.terrain = preset.trajectory.terrain;            // one height field for both too
   layout.corridors.clear();
   for (CorridorSpec c : preset.corridors) {
     c.start = trajectory.curve().from_waypoint_frame(c.start);

@@ -62,6 +62,16 @@ CameraEffects camera_effects(double k) {
   return e;
 }
 
+// Typical: rolling hills (grades up to ~6 %) and a 12 cm kerb; harsh: steeper hills
+// (~12 %) and a 15 cm kerb. The waves' amplitude and wavelength: terrain.hpp.
+TerrainEffects terrain_effects(double k) {
+  TerrainEffects e;
+  e.hill_amplitude_m = k > 1 ? 1.6 : 0.8;
+  e.hill_wavelength_m = 160;  // harsher hills are higher, not shorter
+  e.kerb_height_m = k > 1 ? 0.15 : 0.12;
+  return e;
+}
+
 RealismProfile scaled_profile(const std::string& name, double k) {
   RealismProfile p;
   p.name = name;
@@ -69,6 +79,7 @@ RealismProfile scaled_profile(const std::string& name, double k) {
   p.imu = imu_errors(k);
   p.lidar = lidar_effects(k);
   p.camera = camera_effects(k);
+  p.terrain = terrain_effects(k);
   return p;
 }
 
@@ -157,6 +168,12 @@ std::vector<RealismKey> make_keys() {
           [](P& p) -> double& { return p.camera.jpeg_quality; }),
       key("camera.sky_gain", "factor", "camera_sky", "sky radiance gain before clipping (0: 1)",
           [](P& p) -> double& { return p.camera.sky_gain; }),
+      key("terrain.hill_amplitude_m", "m", "terrain_hills", "amplitude of each hill wave",
+          [](P& p) -> double& { return p.terrain.hill_amplitude_m; }),
+      key("terrain.hill_wavelength_m", "m", "terrain_hills", "wavelength of the first hill wave",
+          [](P& p) -> double& { return p.terrain.hill_wavelength_m; }),
+      key("terrain.kerb_height_m", "m", "terrain_kerbs", "road surface to pavement step",
+          [](P& p) -> double& { return p.terrain.kerb_height_m; }),
   };
 }
 

@@ -16,6 +16,7 @@
 #include "sim/camera_effects.hpp"
 #include "sim/imu_errors.hpp"
 #include "sim/lidar_effects.hpp"
+#include "sim/terrain.hpp"
 
 namespace rmgs::sim {
 
@@ -40,6 +41,7 @@ struct RealismProfile {
   ImuErrors imu;
   LidarEffects lidar;
   CameraEffects camera;
+  TerrainEffects terrain;  // hills and kerbs on the road presets
 };
 
 // One option of a profile: `group.key` (e.g. "camera.exposure_time_ms"), its unit, what it

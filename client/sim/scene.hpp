@@ -5,9 +5,12 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace rmgs::sim {
+
+class Terrain;
 
 // A procedural texture; albedo is a deterministic function of (material, surface point).
 enum class SurfaceKind : std::uint8_t {
@@ -75,6 +78,11 @@ struct CampusLayout {
   // walls stay vertical, roofs and road follow the ground. Zero: the level campus, built
   // exactly as without it. |slope| <= 0.15 per axis.
   Eigen::Vector2d ground_slope = Eigen::Vector2d::Zero();
+  // Hills and kerbs (terrain.hpp; null: the flat campus): the ground becomes a grid that
+  // follows the hills, the kerbs a pavement kPavementWidth wide, and every object is moved
+  // onto the ground under it (campus_terrain.cpp). Not with corridors, the facade street or
+  // a ground slope.
+  std::shared_ptr<const Terrain> terrain;
 };
 
 // The ground plane is z = 0 (z = ground_slope · (x, y) when sloped); the road surface lies

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "sim/terrain.hpp"
+
 namespace rmgs::sim {
 namespace {
 
@@ -87,6 +89,8 @@ Trajectory::Trajectory(const TrajectoryParams& params)
   k_shake_ = cycles_per_loop(L, params.shake_wavelength);
   if (!(params.ground_slope.cwiseAbs().maxCoeff() <= 0.15))
     throw std::invalid_argument("Trajectory: ground_slope must be within [-0.15, 0.15]");
+  if (params.terrain && !params.ground_slope.isZero())
+    throw std::invalid_argument("Trajectory: hills and a ground slope do not combine");
   T_scene_world_ = core::SE3(core::SO3(), Eigen::Vector3d(0, 0, params.height));
 }
 
@@ -139,6 +143,21 @@ void Trajectory::channels(double u, Channels& c) const {
   c.yaw[2] = (dN * D - N * dD) / (D * D);
   c.yaw[3] = 0;  // not needed: angular acceleration uses yaw up to second order
   add_swing_and_shake(u, c);
+  add_hills(c);
+}
+
+// The third u-derivatives of z, pitch and roll are not used (state() needs two), so the
+// hills leave them as they are.
+void Trajectory::add_hills(Channels& c) const {
+  if (!params_.terrain || !params_.terrain->has_hills()) return;  // flat: bit-identical
+  const Terrain::Road r = params_.terrain->road(c.x, c.y);
+  const PathJet* jets[3] = {&r.height, &r.pitch, &r.roll};
+  double* channels[3] = {c.z, c.pitch, c.roll};
+  for (int i = 0; i < 3; ++i) {
+    channels[i][0] += jets[i]->v;
+    channels[i][1] += jets[i]->d1;
+    channels[i][2] += jets[i]->d2;
+  }
 }
 
 // Only touches the channels when an amplitude is set, so presets without a swing or shake

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <vector>
 
+#include "sim/dataset_generator.hpp"
 #include "sim/imu_model.hpp"
 #include "sim/presets.hpp"
+#include "sim/terrain.hpp"
 
 namespace rmgs::sim {
 namespace {
@@ -38,8 +40,7 @@ Nav add(const Nav& x, const Nav& d, double h) {
 
 // Integrates noise-free IMU samples for 1 s from the ground-truth state at t0 and returns
 // the final position error (m); velocity and rotation errors are checked inside.
-double integration_error(double t0) {
-  const SimPreset preset = make_preset("small_loop");
+double integration_error(double t0, const SimPreset& preset = make_preset("small_loop")) {
   const Trajectory traj(preset.trajectory);
   ImuModel imu(preset.imu, 7, /*noise_free=*/true);
   const double dt = 1.0 / preset.imu.rate_hz;
@@ -83,6 +84,19 @@ TEST(ImuModel, IntegratingNoiseFreeImuReproducesGroundTruth) {
   // Measured 1.0e-6 and 1.7e-6 m.
   EXPECT_LT(integration_error(3.0), 1e-5);   // accelerating out of the static phase
   EXPECT_LT(integration_error(12.0), 1e-5);  // cruising through a turn
+}
+
+// The IMU on hills (terrain.hpp) measures the climb, the pitch and the roll the poses make:
+// the specific force and the rates integrate back to the hilly ground truth.
+TEST(ImuModel, OnHillsIntegratingNoiseFreeImuReproducesGroundTruth) {
+  GeneratorOptions o;
+  o.realism = realism_profile("harsh");  // grades up to 14 %
+  for (const std::string name : {"small_loop", "drive_fast"}) {
+    const SimPreset p = apply_overrides(make_preset(name), o);
+    ASSERT_TRUE(p.trajectory.terrain);
+    EXPECT_LT(integration_error(3.0, p), 1e-5) << name;
+    EXPECT_LT(integration_error(21.0, p), 1e-5) << name;
+  }
 }
 
 TEST(ImuModel, NoiseMatchesTheDocumentedDensities) {

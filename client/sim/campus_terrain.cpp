@@ -1,0 +1,124 @@
+// The campus on non-flat ground (terrain.hpp): the ground grid, the raised pavement and
+// the objects moved onto the hills. The campus is built flat and then every vertex is moved
+// up by the hills under it, as `tilt` does for a plane: vertical faces stay vertical, and
+// the grid and the road strips are fine enough that the flat faces between vertices stay
+// within millimetres of the height field.
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "sim/campus_placement.hpp"
+#include "sim/terrain.hpp"
+
+namespace rmgs::sim::campus {
+
+using Eigen::Vector2d;
+using Eigen::Vector2f;
+using Eigen::Vector3d;
+
+namespace {
+
+// Ground cells over the populated area: with grades of ~10 % changing over ~100 m the
+// height field bends by at most ~4 mm across a cell's diagonal, well under the road's 2 cm.
+constexpr double kTerrainCell = 2.0;      // m
+constexpr double kCellGrowth = 1.25;      // outside the populated area, per cell
+constexpr double kRoadStripWidth = 1.0;   // m: the carriageway's strips across it
+constexpr double kRoadClearance = 0.1;    // m: raised cells keep this far off the road edge
+constexpr double kPavementInset = 0.005;  // m: raised ground below the pavement (no z-fight)
+// Objects' bases go this far into the ground: a 30 m wall spans a dip of up to ~0.5 m
+// between its corners, so it must not end at the corners' height.
+constexpr double kFoundationDepth = 1.0;  // m
+
+// Grid coordinates from glo to ghi: cells of about kTerrainCell inside [lo, hi], then
+// growing by kCellGrowth per cell out to the ends.
+std::vector<double> grid_lines(double glo, double lo, double hi, double ghi) {
+  const int n = std::max(1, static_cast<int>(std::ceil((hi - lo) / kTerrainCell)));
+  const double step = (hi - lo) / n;
+  std::vector<double> below, out;
+  for (double x = lo, s = step; x > glo;) {
+    s *= kCellGrowth;
+    x = std::max(glo, x - s);
+    below.push_back(x);
+  }
+  out.assign(below.rbegin(), below.rend());
+  for (int i = 0; i <= n; ++i)
+    out.push_back(lo + step * i);
+  for (double x = hi, s = step; x < ghi;) {
+    s *= kCellGrowth;
+    x = std::min(ghi, x + s);
+    out.push_back(x);
+  }
+  return out;
+}
+
+// Height of the raised ground off the road, above the flat ground plane.
+double raised_ground_z(const Terrain& terrain) {
+  return terrain.has_kerbs() ? kRoadSurfaceHeight + terrain.effects().kerb_height_m - kPavementInset
+                             : 0.0;
+}
+
+}  // namespace
+
+RoadSection terrain_road_section(const Terrain& terrain, double half_width,
+                                 const RoadSection& flat) {
+  RoadSection s = flat;
+  if (terrain.has_kerbs()) {
+    s.kerb_top_m = kRoadSurfaceHeight + terrain.effects().kerb_height_m;
+    s.kerb_width_m = kPavementWidth;
+  }
+  if (terrain.has_hills())
+    s.strips = std::max(1, static_cast<int>(std::ceil(2 * half_width / kRoadStripWidth)));
+  return s;
+}
+
+void add_terrain_ground(Scene& scene, const RoadCenterline& road, double half_width,
+                        const Terrain& terrain, const Vector2d& lo, const Vector2d& hi,
+                        const Vector2d& glo, const Vector2d& ghi, std::uint32_t material) {
+  const std::vector<double> xs = grid_lines(glo.x(), lo.x(), hi.x(), ghi.x());
+  const std::vector<double> ys = grid_lines(glo.y(), lo.y(), hi.y(), ghi.y());
+  const std::size_t nx = xs.size(), ny = ys.size();
+  // Which grid points are clear of the road (only with kerbs: else all ground is level).
+  std::vector<char> clear(nx * ny, 1);
+  if (terrain.has_kerbs()) {
+    Vector2d rlo = road.points().front(), rhi = rlo;
+    for (const Vector2d& p : road.points())
+      rlo = rlo.cwiseMin(p), rhi = rhi.cwiseMax(p);
+    const double reach = half_width + kRoadClearance;
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t i = 0; i < nx; ++i) {
+        const Vector2d p(xs[i], ys[j]);
+        const bool far =
+            (p.array() < rlo.array() - reach).any() || (p.array() > rhi.array() + reach).any();
+        clear[j * nx + i] = far || road.distance(p) >= reach;
+      }
+  }
+  const double raised = raised_ground_z(terrain);
+  for (std::size_t j = 0; j + 1 < ny; ++j)
+    for (std::size_t i = 0; i + 1 < nx; ++i) {
+      const std::size_t k = j * nx + i;
+      // A cell clear of the road at all four corners is pavement level; the others stay at
+      // the ground plane, under the road and the pavement strips.
+      const bool up =
+          terrain.has_kerbs() && clear[k] && clear[k + 1] && clear[k + nx] && clear[k + nx + 1];
+      const double z = up ? raised : 0.0;
+      const Vector3d a(xs[i], ys[j], z), b(xs[i + 1], ys[j], z), c(xs[i + 1], ys[j + 1], z),
+          d(xs[i], ys[j + 1], z);
+      scene.add_quad(a, b, c, d, a.head<2>().cast<float>(), b.head<2>().cast<float>(),
+                     c.head<2>().cast<float>(), d.head<2>().cast<float>(), material);
+    }
+}
+
+void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain) {
+  const float lift = static_cast<float>(raised_ground_z(terrain));
+  for (std::size_t i = first_object_vertex; i < scene.vertices.size(); ++i) {
+    Eigen::Vector3f& v = scene.vertices[i];
+    // Exactly 0: a base built on the flat ground (boxes, poles, trunks at z = 0).
+    if (terrain.has_hills() && v.z() == 0.0f) v.z() = -static_cast<float>(kFoundationDepth);
+    v.z() += lift;
+  }
+  if (!terrain.has_hills()) return;
+  for (Eigen::Vector3f& v : scene.vertices)
+    v.z() += static_cast<float>(terrain.height(v.head<2>().cast<double>()));
+}
+
+}  // namespace rmgs::sim::campus

@@ -1,0 +1,95 @@
+// Non-flat ground for the road presets (issue 19 item 1, "Motion"): smooth hills that the
+// ground mesh, the objects on it and the vehicle all follow, and kerbs that put the road a
+// step below the pavement. Both are realism effects (realism.hpp, group "terrain"): all
+// options 0 is the flat campus, built and driven exactly as without them.
+//
+// Hills: h(x, y) = w(r) · Σ_i A [sin(k_i · p + φ_i) - sin φ_i], three plane waves with seeded
+// directions (about 120° apart), wavelengths λ, 0.77 λ and 1.3 λ and seeded phases, in the
+// scene frame (scene.hpp). w(r) = 1 - exp(-r² / 2R²), R = kLevelRadius: the ground is level
+// and at height 0 around the origin, where the vehicle stands still at the start, so the
+// first pose stays the identity (trajectory.hpp). One wave's steepest grade is 2π A / λ;
+// where the waves add up the grade reaches about twice that.
+//
+// Kerbs: the pavement (kPavementWidth wide along both road edges) and all the ground beyond
+// it stand kerb_height_m above the road surface; every object off the road stands on it.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/path_jet.hpp"
+
+namespace rmgs::sim {
+
+struct SimPreset;
+class Trajectory;
+
+// The realism options (realism.hpp keys terrain.*).
+struct TerrainEffects {
+  double hill_amplitude_m = 0;   // A: each wave's amplitude, m (0: no hills)
+  double hill_wavelength_m = 0;  // λ: the first wave's wavelength, m (>= 20 when A > 0)
+  double kerb_height_m = 0;      // step from the road surface up to the pavement, m (<= 0.3)
+};
+
+inline constexpr double kLevelRadius = 10.0;   // m: R, the level area around the origin
+inline constexpr double kPavementWidth = 3.0;  // m of pavement beyond each road edge (kerbs)
+
+class Terrain {
+ public:
+  // Throws core::InputError for an amplitude without a wavelength of at least 20 m, or a
+  // kerb over 0.3 m. `seed` draws the wave directions and phases.
+  Terrain(const TerrainEffects& effects, std::uint64_t seed);
+
+  const TerrainEffects& effects() const { return effects_; }
+  bool has_hills() const { return effects_.hill_amplitude_m > 0; }
+  bool has_kerbs() const { return effects_.kerb_height_m > 0; }
+
+  // Height of the hills above the flat campus at p = (x, y) (scene frame), m.
+  double height(const Eigen::Vector2d& p) const;
+  // (dh/dx, dh/dy): the grade along x and y (0.05 = 5 %).
+  Eigen::Vector2d gradient(const Eigen::Vector2d& p) const;
+
+  // The road under a vehicle at (x(u), y(u)) heading along the path, from x and y and their
+  // u-derivatives up to the third (LoopCurve::eval): the hills' height, and the ZYX Euler
+  // pitch (+ nose down) and roll (+ left side up) that put the body z axis on the ground's
+  // normal, each with its first two u-derivatives.
+  struct Road {
+    PathJet height, pitch, roll;  // m, rad, rad
+  };
+  Road road(const double x[4], const double y[4]) const;
+
+  // Directions, wavelengths and phases of the waves (the manifest's record).
+  nlohmann::json waves_json() const;
+
+ private:
+  template <class T>
+  T hills(const T& x, const T& y) const;
+  template <class T>
+  void hills_gradient(const T& x, const T& y, T& gx, T& gy) const;
+
+  struct Wave {
+    Eigen::Vector2d k;  // rad/m, along the wave's direction
+    double phase = 0;   // rad
+  };
+  TerrainEffects effects_;
+  std::array<Wave, 3> waves_;
+};
+
+// Whether a preset's ground can take the terrain: a campus without corridors, without the
+// street of identical facades and without its own ground slope (the road presets).
+bool terrain_applies(const SimPreset& preset);
+
+// The terrain a preset is driven on: null when the effects are all 0 or the preset's
+// ground cannot take them (terrain_applies).
+// The waves are drawn from the preset's seed.
+std::shared_ptr<const Terrain> make_terrain(const TerrainEffects& effects, const SimPreset& preset);
+
+// The manifest's record of the terrain that was driven: whether it applied, the waves,
+// and the road's height range, steepest grade and cross slope over one loop.
+nlohmann::json terrain_truth_json(const Terrain* terrain, const Trajectory& trajectory);
+
+}  // namespace rmgs::sim
