@@ -33,7 +33,7 @@ TEST(Terrain, LevelAtTheOriginWithAnExactGradient) {
   EXPECT_EQ(t.gradient({0, 0}).norm(), 0.0);
   EXPECT_LT(std::abs(t.height({1, 1})), 0.01);  // inside the level area
   double highest = 0;
-  for (const Eigen::Vector2d p : {Eigen::Vector2d(40, 7), Eigen::Vector2d(-120, 66),
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(40, 7), Eigen::Vector2d(-120, 66),
                                   Eigen::Vector2d(13, -210), Eigen::Vector2d(3, 4)}) {
     const double h = 1e-5;
     const Eigen::Vector2d fd(
