@@ -319,6 +319,7 @@ Scene build_campus(const CampusLayout& layout) {
   // Around corridors the road has no kerbs: from inside, the LiDAR sees no vertical face
   // through the far opening.
   add_road(scene, road, hw, pal, corridor_keep_clear(layout), section);
+  if (layout.terrain) add_speed_bumps(scene, *layout.terrain, hw);
   const std::size_t first_object_vertex = scene.vertices.size();
 
   Placer placer(road, hw);

@@ -105,6 +105,8 @@ void add_terrain_ground(Scene& scene, const RoadCenterline& road, double half_wi
                         const Terrain& terrain, const Eigen::Vector2d& lo,
                         const Eigen::Vector2d& hi, const Eigen::Vector2d& glo,
                         const Eigen::Vector2d& ghi, std::uint32_t material);
+// The terrain's speed humps across the carriageway (with a material of their own).
+void add_speed_bumps(Scene& scene, const Terrain& terrain, double half_width);
 // Lifts the objects (vertices from `first_object_vertex` on) onto the pavement level and
 // sinks their bases into the ground, then moves every vertex up by the hills under it.
 void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain);

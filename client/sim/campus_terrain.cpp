@@ -4,6 +4,7 @@
 // the grid and the road strips are fine enough that the flat faces between vertices stay
 // within millimetres of the height field.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -28,6 +29,10 @@ constexpr double kPavementInset = 0.005;  // m: raised ground below the pavement
 // Objects' bases go this far into the ground: a 30 m wall spans a dip of up to ~0.5 m
 // between its corners, so it must not end at the corners' height.
 constexpr double kFoundationDepth = 1.0;  // m
+// A hump's surface: this many rows along it (0.23 m: within 1 mm of the profile), this
+// far over the road surface it covers.
+constexpr int kBumpRows = 16;
+constexpr double kBumpLift = 0.001;  // m
 
 // Grid coordinates from glo to ghi: cells of about kTerrainCell inside [lo, hi], then
 // growing by kCellGrowth per cell out to the ends.
@@ -106,6 +111,40 @@ void add_terrain_ground(Scene& scene, const RoadCenterline& road, double half_wi
       scene.add_quad(a, b, c, d, a.head<2>().cast<float>(), b.head<2>().cast<float>(),
                      c.head<2>().cast<float>(), d.head<2>().cast<float>(), material);
     }
+}
+
+void add_speed_bumps(Scene& scene, const Terrain& terrain, double half_width) {
+  if (!terrain.has_bumps()) return;
+  Material m;  // asphalt with the road's markings, a shade lighter (patched)
+  m.kind = SurfaceKind::kRoad;
+  m.base_rgb = Eigen::Vector3f(0.16f, 0.16f, 0.15f);
+  m.reflectivity = 0.15f;
+  m.road_half_width = static_cast<float>(half_width);
+  const std::uint32_t material = scene.add_material(m);
+  const LoopCurve& road = *terrain.road_curve();
+  const int strips = std::max(1, static_cast<int>(std::ceil(2 * half_width / kRoadStripWidth)));
+  // A point of the hump: `w` metres left of the path's curve at u.
+  auto at = [&](double u, double w) {
+    std::array<Vector2d, 4> d;
+    road.eval(u, d);
+    const Vector2d left = Vector2d(-d[1].y(), d[1].x()).normalized(), p = d[0] + w * left;
+    return Vector3d(p.x(), p.y(), kRoadSurfaceHeight + kBumpLift + terrain.bump_height(u));
+  };
+  for (const Terrain::Bump& b : terrain.bumps()) {
+    for (int i = 0; i < kBumpRows; ++i) {
+      const double u0 = b.u + b.half_u * (2.0 * i / kBumpRows - 1);
+      const double u1 = b.u + b.half_u * (2.0 * (i + 1) / kBumpRows - 1);
+      const float s0 = static_cast<float>(kBumpLength * i / kBumpRows);
+      const float s1 = static_cast<float>(kBumpLength * (i + 1) / kBumpRows);
+      for (int k = 0; k < strips; ++k) {
+        const double w0 = half_width * (2.0 * k / strips - 1);
+        const double w1 = half_width * (2.0 * (k + 1) / strips - 1);
+        const float f0 = static_cast<float>(w0), f1 = static_cast<float>(w1);
+        scene.add_quad(at(u0, w0), at(u1, w0), at(u1, w1), at(u0, w1), {s0, f0}, {s1, f0}, {s1, f1},
+                       {s0, f1}, material);
+      }
+    }
+  }
 }
 
 void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain) {

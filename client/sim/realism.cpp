@@ -62,13 +62,15 @@ CameraEffects camera_effects(double k) {
   return e;
 }
 
-// Typical: rolling hills (grades up to ~6 %) and a 12 cm kerb; harsh: steeper hills
-// (~12 %) and a 15 cm kerb. The waves' amplitude and wavelength: terrain.hpp.
+// Typical: rolling hills (road grades up to ~7 %), a 12 cm kerb, a 3 cm speed hump every
+// ~100 m; harsh: steeper hills (~14 %), a 15 cm kerb, a 6 cm hump every ~50 m (terrain.hpp).
 TerrainEffects terrain_effects(double k) {
   TerrainEffects e;
   e.hill_amplitude_m = k > 1 ? 1.6 : 0.8;
   e.hill_wavelength_m = 160;  // harsher hills are higher, not shorter
   e.kerb_height_m = k > 1 ? 0.15 : 0.12;
+  e.bump_height_m = k > 1 ? 0.06 : 0.03;  // a gentle speed hump; a steep one
+  e.bumps_per_km = k > 1 ? 20 : 10;
   return e;
 }
 
@@ -174,6 +176,10 @@ std::vector<RealismKey> make_keys() {
           [](P& p) -> double& { return p.terrain.hill_wavelength_m; }),
       key("terrain.kerb_height_m", "m", "terrain_kerbs", "road surface to pavement step",
           [](P& p) -> double& { return p.terrain.kerb_height_m; }),
+      key("terrain.bump_height_m", "m", "terrain_bumps", "speed hump height",
+          [](P& p) -> double& { return p.terrain.bump_height_m; }),
+      key("terrain.bumps_per_km", "1/km", "terrain_bumps", "speed humps per km of road",
+          [](P& p) -> double& { return p.terrain.bumps_per_km; }),
   };
 }
 

@@ -143,14 +143,15 @@ void Trajectory::channels(double u, Channels& c) const {
   c.yaw[2] = (dN * D - N * dD) / (D * D);
   c.yaw[3] = 0;  // not needed: angular acceleration uses yaw up to second order
   add_swing_and_shake(u, c);
-  add_hills(c);
+  add_terrain(u, c);
 }
 
 // The third u-derivatives of z, pitch and roll are not used (state() needs two), so the
-// hills leave them as they are.
-void Trajectory::add_hills(Channels& c) const {
-  if (!params_.terrain || !params_.terrain->has_hills()) return;  // flat: bit-identical
-  const Terrain::Road r = params_.terrain->road(c.x, c.y);
+// terrain leaves them as they are.
+void Trajectory::add_terrain(double u, Channels& c) const {
+  const Terrain* t = params_.terrain.get();
+  if (!t || (!t->has_hills() && !t->has_bumps())) return;  // flat road: bit-identical
+  const Terrain::Road r = t->road(u, c.x, c.y);
   const PathJet* jets[3] = {&r.height, &r.pitch, &r.roll};
   double* channels[3] = {c.z, c.pitch, c.roll};
   for (int i = 0; i < 3; ++i) {

@@ -60,9 +60,9 @@ struct TrajectoryParams {
   // is the scene frame): the height follows z += slope · (x, y), the attitude does not (a
   // walker stays upright). Zero = level; |slope| <= 0.15 per axis.
   Eigen::Vector2d ground_slope = Eigen::Vector2d::Zero();
-  // Hills (terrain.hpp; null or without hills: the flat ground): the height follows the
-  // hills under the road, and pitch and roll follow its grade and cross slope (a vehicle on
-  // its wheels), on top of the channels above. Not with a ground slope.
+  // Hills and speed humps (terrain.hpp; null or without either: the flat road): the height
+  // follows them under the road, and pitch and roll follow its grade and cross slope (a
+  // vehicle on its wheels), on top of the channels above. Not with a ground slope.
   std::shared_ptr<const Terrain> terrain;
 };
 
@@ -97,7 +97,7 @@ class Trajectory {
   struct Channels;  // scalar functions of u and their u-derivatives
   void channels(double u, Channels& c) const;
   void add_swing_and_shake(double u, Channels& c) const;
-  void add_hills(Channels& c) const;
+  void add_terrain(double u, Channels& c) const;
 
   TrajectoryParams params_;
   LoopCurve curve_;

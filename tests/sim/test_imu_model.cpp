@@ -86,8 +86,8 @@ TEST(ImuModel, IntegratingNoiseFreeImuReproducesGroundTruth) {
   EXPECT_LT(integration_error(12.0), 1e-5);  // cruising through a turn
 }
 
-// The IMU on hills (terrain.hpp) measures the climb, the pitch and the roll the poses make:
-// the specific force and the rates integrate back to the hilly ground truth.
+// The IMU on hills and speed humps (terrain.hpp) measures the climb, the pitch and the roll
+// the poses make: the specific force and the rates integrate back to the ground truth.
 TEST(ImuModel, OnHillsIntegratingNoiseFreeImuReproducesGroundTruth) {
   GeneratorOptions o;
   o.realism = realism_profile("harsh");  // grades up to 14 %
@@ -96,6 +96,18 @@ TEST(ImuModel, OnHillsIntegratingNoiseFreeImuReproducesGroundTruth) {
     ASSERT_TRUE(p.trajectory.terrain);
     EXPECT_LT(integration_error(3.0, p), 1e-5) << name;
     EXPECT_LT(integration_error(21.0, p), 1e-5) << name;
+    // Over the first speed hump (crest half-way through the second).
+    const Trajectory traj(p.trajectory);
+    double crest = 0, top = 0;
+    for (double t = 0; t < p.duration_s; t += 0.002) {
+      double u, du, ddu, dddu;
+      traj.path_parameter(t, u, du, ddu, dddu);
+      const double h = p.trajectory.terrain->bump_height(u);
+      if (h > top) top = h, crest = t;
+      if (top > 0 && h == 0) break;
+    }
+    ASSERT_GT(top, 0) << name;
+    EXPECT_LT(integration_error(crest - 0.5, p), 1e-5) << name << " at " << crest;
   }
 }
 

@@ -27,14 +27,21 @@ SimPreset on_terrain(const std::string& name, const std::string& profile) {
   return apply_overrides(make_preset(name), o);
 }
 
+// The profile's hills and kerbs, without its speed humps.
+TerrainEffects without_humps(const std::string& profile) {
+  TerrainEffects e = realism_profile(profile).terrain;
+  e.bump_height_m = e.bumps_per_km = 0;
+  return e;
+}
+
 TEST(Terrain, LevelAtTheOriginWithAnExactGradient) {
-  const Terrain t(realism_profile("typical").terrain, 3);
+  const Terrain t(without_humps("typical"), 3);
   EXPECT_EQ(t.height({0, 0}), 0.0);
   EXPECT_EQ(t.gradient({0, 0}).norm(), 0.0);
   EXPECT_LT(std::abs(t.height({1, 1})), 0.01);  // inside the level area
   double highest = 0;
   for (const Eigen::Vector2d& p : {Eigen::Vector2d(40, 7), Eigen::Vector2d(-120, 66),
-                                  Eigen::Vector2d(13, -210), Eigen::Vector2d(3, 4)}) {
+                                   Eigen::Vector2d(13, -210), Eigen::Vector2d(3, 4)}) {
     const double h = 1e-5;
     const Eigen::Vector2d fd(
         (t.height(p + Eigen::Vector2d(h, 0)) - t.height(p - Eigen::Vector2d(h, 0))) / (2 * h),
@@ -50,6 +57,11 @@ TEST(Terrain, RefusesHillsWithoutAWavelengthAndTallKerbs) {
   EXPECT_THROW(Terrain({1.0, 10.0, 0.0}, 1), core::InputError);
   EXPECT_THROW(Terrain({0.0, 0.0, 0.5}, 1), core::InputError);
   EXPECT_NO_THROW(Terrain({0.0, 0.0, 0.12}, 1));
+  EXPECT_THROW(Terrain({0.0, 0.0, 0.0, 0.03, 10}, 1), core::InputError);  // no road
+  const LoopCurve road = LoopCurve::fit(make_preset("small_loop").trajectory.waypoints);
+  EXPECT_THROW(Terrain({0.0, 0.0, 0.0, 0.03, 0}, 1, road), core::InputError);
+  EXPECT_THROW(Terrain({0.0, 0.0, 0.0, 0.3, 10}, 1, road), core::InputError);
+  EXPECT_NO_THROW(Terrain({0.0, 0.0, 0.0, 0.03, 10}, 1, road));
 }
 
 TEST(Terrain, OnlyTheRoadPresetsAndOnlyWhenOn) {
@@ -86,8 +98,23 @@ double ground_z(const Terrain& t, const Eigen::Vector2d& p) {
   return t.height(p) + (t.has_kerbs() ? kRoadSurfaceHeight + t.effects().kerb_height_m : 0.0);
 }
 
+struct TerrainWorld {
+  SimPreset preset;
+  std::unique_ptr<Trajectory> trajectory;
+  Scene scene;
+  std::unique_ptr<RayCaster> caster;
+  explicit TerrainWorld(const std::string& name, const std::string& profile = "typical")
+      : preset(on_terrain(name, profile)),
+        trajectory(std::make_unique<Trajectory>(preset.trajectory)) {
+    preset.layout = preset_layout(preset, *trajectory);
+    scene = build_campus(preset.layout);
+    caster = std::make_unique<RayCaster>(scene);
+  }
+};
+
 TEST(TerrainDrive, HeightFollowsTheHillsAndTheBodyStandsOnThem) {
-  SimPreset p = on_terrain("campus_loop", "typical");
+  SimPreset p = make_preset("campus_loop");
+  p.trajectory.terrain = std::make_shared<const Terrain>(without_humps("typical"), p.seed);
   p.trajectory.pitch_amplitude_deg = p.trajectory.roll_amplitude_deg = 0;  // the road's only
   TrajectoryParams flat_params = p.trajectory;
   flat_params.terrain = nullptr;
@@ -113,10 +140,15 @@ TEST(TerrainDrive, HeightFollowsTheHillsAndTheBodyStandsOnThem) {
 // The state's derivatives against central differences of the state itself, on harsh hills:
 // the worst error of each over a lap of drive_fast.
 TEST(TerrainDrive, RatesAndAccelerationsAreThePosesDerivatives) {
-  const Trajectory traj(on_terrain("drive_fast", "harsh").trajectory);
-  const double h = 1e-4;
+  const SimPreset p = on_terrain("drive_fast", "harsh");
+  const Trajectory traj(p.trajectory);
+  const double h = 2e-5;  // the humps' 25 m/s² at 12 m/s: truncation error ∝ h²
   double dv = 0, da = 0, dw = 0, dalpha = 0;
-  for (double s = 2.0; s < 50; s += 0.73) {
+  int on_humps = 0;
+  for (double s = 2.0; s < 50; s += 0.111) {
+    double u, du, ddu, dddu;
+    traj.path_parameter(s, u, du, ddu, dddu);
+    on_humps += p.trajectory.terrain->bump_height(u) > 0;
     const TrajectoryState a = traj.state(s - h), m = traj.state(s), b = traj.state(s + h);
     const core::SO3 turn = a.T_world_imu.rotation().inverse() * b.T_world_imu.rotation();
     dv = std::max(
@@ -132,6 +164,40 @@ TEST(TerrainDrive, RatesAndAccelerationsAreThePosesDerivatives) {
   EXPECT_LT(da, 1e-5);
   EXPECT_LT(dw, 1e-6);
   EXPECT_LT(dalpha, 1e-4);
+  EXPECT_GT(on_humps, 10);  // the humps' derivatives were checked too
+}
+
+// Over each speed hump of small_loop the vehicle rises by the hump's height, pitches with
+// its slope, and the IMU feels it; the road mesh under it has the hump too.
+TEST(TerrainDrive, HumpsLiftAndPitchTheVehicle) {
+  const TerrainWorld w("small_loop");
+  const Terrain& t = *w.preset.trajectory.terrain;
+  ASSERT_FALSE(t.bumps().empty());
+  SimPreset smooth = w.preset;
+  smooth.trajectory.terrain =
+      std::make_shared<const Terrain>(without_humps("typical"), smooth.seed);
+  const Trajectory road(smooth.trajectory);
+  double lift = 0, pitch = 0, force = 0, crest = 0;
+  for (double s = 0; s < w.preset.duration_s; s += 0.002) {
+    const TrajectoryState a = w.trajectory->state(s), b = road.state(s);
+    const double dz = a.T_world_imu.translation().z() - b.T_world_imu.translation().z();
+    if (dz > lift) lift = dz, crest = s;
+    pitch = std::max(pitch,
+                     (a.T_world_imu.rotation().inverse() * b.T_world_imu.rotation()).log().norm());
+    force = std::max(force, std::abs(a.acceleration.z() - b.acceleration.z()));
+  }
+  EXPECT_NEAR(lift, t.effects().bump_height_m, 1e-4);
+  EXPECT_GT(pitch, 1.0 * M_PI / 180);  // 1.9° at the steepest (terrain.hpp)
+  EXPECT_GT(force, 0.2);               // m/s²: 4 b (π / L)² v² ≈ 0.35 at ~2 m/s
+  // The LiDAR's and camera's road has the same hump under the crest.
+  TrajectoryParams flat_params = w.preset.trajectory;
+  flat_params.terrain = nullptr;
+  const Eigen::Vector3d o = w.trajectory->pose_scene(crest).translation();
+  const Hit hit = w.caster->cast(Ray{o.cast<float>(), -Eigen::Vector3f::UnitZ()});
+  ASSERT_TRUE(hit.valid);
+  EXPECT_NEAR(hit.distance,
+              Trajectory(flat_params).pose_scene(crest).translation().z() - kRoadSurfaceHeight,
+              0.005);
 }
 
 TEST(TerrainDrive, KerbsAloneLeaveThePathBitIdentical) {
@@ -141,20 +207,6 @@ TEST(TerrainDrive, KerbsAloneLeaveThePathBitIdentical) {
   for (double s : {0.0, 4.1, 77.7, 250.3})
     EXPECT_EQ(a.state(s).T_world_imu.matrix(), b.state(s).T_world_imu.matrix()) << s;
 }
-
-struct TerrainWorld {
-  SimPreset preset;
-  std::unique_ptr<Trajectory> trajectory;
-  Scene scene;
-  std::unique_ptr<RayCaster> caster;
-  explicit TerrainWorld(const std::string& name, const std::string& profile = "typical")
-      : preset(on_terrain(name, profile)),
-        trajectory(std::make_unique<Trajectory>(preset.trajectory)) {
-    preset.layout = preset_layout(preset, *trajectory);
-    scene = build_campus(preset.layout);
-    caster = std::make_unique<RayCaster>(scene);
-  }
-};
 
 TEST(TerrainScene, TheVehicleRidesOnTheRoadSurface) {
   const TerrainWorld w("campus_loop");
