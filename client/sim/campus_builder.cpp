@@ -200,9 +200,9 @@ void add_road(Scene& scene, const RoadCenterline& road, double hw, const Palette
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = (i + 1) % n;
     const float ui = static_cast<float>(cum[i] * k), uj = static_cast<float>(cum[i + 1] * k);
-    for (int k = 0; k < section.strips; ++k) {  // one strip: exactly ±hw
-      const double w0 = hw * (2.0 * k / section.strips - 1);
-      const double w1 = hw * (2.0 * (k + 1) / section.strips - 1);
+    for (int strip = 0; strip < section.strips; ++strip) {  // one strip: exactly ±hw
+      const double w0 = hw * (2.0 * strip / section.strips - 1);
+      const double w1 = hw * (2.0 * (strip + 1) / section.strips - 1);
       const float f0 = static_cast<float>(w0), f1 = static_cast<float>(w1);
       scene.add_quad(at(offset_point(road, i, w0), zr), at(offset_point(road, j, w0), zr),
                      at(offset_point(road, j, w1), zr), at(offset_point(road, i, w1), zr), {ui, f0},
