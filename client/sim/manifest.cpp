@@ -9,6 +9,7 @@
 #include "sim/mover_records.hpp"
 #include "sim/mover_traffic.hpp"
 #include "sim/presets.hpp"
+#include "sim/terrain.hpp"
 #include "sim/true_calibration.hpp"
 
 namespace rmgs::sim {
@@ -217,6 +218,7 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
           make_movers(options.realism.movers, L, trajectory, preset.duration_s, preset.seed));
       truth["movers"]["lidar_points"] = summary.lidar_mover_points;
     }
+    truth["terrain"] = terrain_truth_json(preset.trajectory.terrain.get(), trajectory);
   }
   j["imu"] = imu_json(preset.imu);
   j["lidar"] = lidar_json(preset.lidar);

@@ -1,5 +1,7 @@
 #include "sim/mover_traffic.hpp"
 
+#include "sim/terrain.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -56,13 +58,15 @@ struct RoadFrame {
   double half_width;
   Vector2d slope;
   std::vector<CorridorSpec> corridors;
-  std::vector<double> arc_of_u;  // arc length at u = k / (size - 1)
+  std::shared_ptr<const Terrain> terrain;  // hills (null: flat); kerbs and humps not followed
+  std::vector<double> arc_of_u;            // arc length at u = k / (size - 1)
 
   RoadFrame(const CampusLayout& layout, const LoopCurve& curve)
       : road(layout.road_centerline),
         half_width(layout.road_half_width),
         slope(layout.ground_slope),
-        corridors(layout.corridors) {
+        corridors(layout.corridors),
+        terrain(layout.terrain) {
     constexpr int kN = 4096;
     arc_of_u.resize(kN + 1, 0.0);
     Vector2d prev = curve.point(0);
@@ -99,7 +103,9 @@ struct RoadFrame {
     const RoadCenterline::Sample c = road.at(s);
     const Vector2d p = c.point + lateral * c.left;
     MoverSample m;
-    m.position = Vector3d(p.x(), p.y(), slope.dot(p) + (on_road ? kRoadSurfaceHeight : 0.0));
+    const double hills = terrain ? terrain->height(p) : 0.0;
+    m.position =
+        Vector3d(p.x(), p.y(), slope.dot(p) + hills + (on_road ? kRoadSurfaceHeight : 0.0));
     m.yaw = std::atan2(c.tangent.y(), c.tangent.x()) + heading;
     m.present = !in_corridor(p);
     return m;

@@ -17,6 +17,7 @@
 #include "sim/imu_errors.hpp"
 #include "sim/lidar_effects.hpp"
 #include "sim/mover_traffic.hpp"
+#include "sim/terrain.hpp"
 
 namespace rmgs::sim {
 
@@ -42,6 +43,7 @@ struct RealismProfile {
   LidarEffects lidar;
   CameraEffects camera;
   MoverEffects movers;  // a world that moves (mover_traffic.hpp)
+  TerrainEffects terrain;  // hills and kerbs on the road presets
 };
 
 // One option of a profile: `group.key` (e.g. "camera.exposure_time_ms"), its unit, what it
