@@ -6,11 +6,14 @@ MANIFEST.json: rmgs-sim's manifest (realism.truth.calibration); CALIB.csv: rmgs-
 --calibration-out. Prints the rotation error (deg, of the estimated T_imu_camera against the
 true one) and the time offset error (ms, estimate minus the sensors.yaml value that makes
 the data exact), at S seconds after the first sample (default: the last sample), as
-"rotation_deg time_ms". Standard library only.
+"rotation_deg time_ms". Without realism in the manifest (the ideal profile) the truth is
+the sensors.yaml beside it, with a zero time offset. Standard library only.
 """
 import csv
 import json
 import math
+import os
+import re
 import sys
 
 
@@ -26,12 +29,27 @@ def angle_deg(a, b):
     return math.degrees(math.acos(max(-1.0, min(1.0, (trace - 1) / 2))))
 
 
+def nominal_camera_rotation(sensors_yaml):
+    """T_imu_camera's rotation_wxyz in a sensors.yaml (the simulator writes it inline)."""
+    text = open(sensors_yaml).read()
+    m = re.search(r"T_imu_camera:\s*\n(?:\s+\w+:.*\n)*?\s+rotation_wxyz:\s*\[([^\]]*)\]", text)
+    if not m:
+        sys.exit(f"calibration_error.py: no T_imu_camera rotation_wxyz in {sensors_yaml}")
+    return [float(v) for v in m.group(1).split(",")]
+
+
 def main(argv):
     if len(argv) not in (3, 5) or (len(argv) == 5 and argv[3] != "--at"):
         sys.exit(__doc__)
-    truth = json.load(open(argv[1]))["realism"]["truth"]["calibration"]
-    true_R = rotation(*truth["T_imu_camera"]["rotation_wxyz"])
-    true_offset_ms = truth["yaml_camera_time_offset_ns"] * 1e-6
+    manifest = json.load(open(argv[1]))
+    if "realism" in manifest:
+        truth = manifest["realism"]["truth"]["calibration"]
+        true_R = rotation(*truth["T_imu_camera"]["rotation_wxyz"])
+        true_offset_ms = truth["yaml_camera_time_offset_ns"] * 1e-6
+    else:
+        sensors = os.path.join(os.path.dirname(os.path.abspath(argv[1])), "sensors.yaml")
+        true_R = rotation(*nominal_camera_rotation(sensors))
+        true_offset_ms = 0.0
     rows = list(csv.DictReader(open(argv[2])))
     if not rows:
         sys.exit(f"calibration_error.py: {argv[2]} has no samples")

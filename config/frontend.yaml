@@ -65,6 +65,10 @@ frontend:
     noise:
       range_std_m: 0.02
       bearing_std_deg: 0.05
+    estimate_extrinsic_rotation: false     # online LiDAR-IMU extrinsic (docs/frontend.md)
+    estimate_extrinsic_translation: false
+    extrinsic_prior_rotation_deg: 0.5      # 1 sigma of sensors.yaml's
+    extrinsic_prior_translation_m: 0.03
   visual:
     pyramid_levels: 4
     max_iterations: 5

@@ -4,6 +4,7 @@
 // the front-end alone compares with the front-end inside `rmgs run`.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -68,6 +69,25 @@ void print_calibration(const frontend::CameraCalibrationTrace& trace) {
       double(s.t) * 1e-9, s.rotation_deg.norm(), s.sigma_rotation_deg.norm(),
       s.translation_m.norm() * 1e3, s.sigma_translation_m.norm() * 1e3, s.time_offset_ms,
       s.sigma_time_offset_ms);
+}
+
+// The online LiDAR–IMU extrinsic's last estimate, when the LiDAR update estimates it.
+void print_lidar_extrinsic(const frontend::LioUpdateConfig& lio, const frontend::Belief& b,
+                           const core::SE3& nominal_T_imu_lidar) {
+  if (!lio.estimate_extrinsic_rotation && !lio.estimate_extrinsic_translation) return;
+  using namespace frontend;
+  const core::SE3 T = b.x.lidar_correction() * nominal_T_imu_lidar;
+  const core::Quat q = T.rotation().quaternion();
+  const double deg = 180.0 / M_PI;
+  std::printf(
+      "LiDAR extrinsic: rotation correction %.3f deg (sigma %.3f), translation correction "
+      "%.1f mm (sigma %.1f); T_imu_lidar t = (%.4f, %.4f, %.4f) q_wxyz = (%.7f, %.7f, %.7f, "
+      "%.7f)\n",
+      b.x.lidar_rot_correction.log().norm() * deg,
+      std::sqrt(b.P.block<3, 3>(kLidRot, kLidRot).trace()) * deg,
+      b.x.lidar_pos_correction.norm() * 1e3,
+      std::sqrt(b.P.block<3, 3>(kLidPos, kLidPos).trace()) * 1e3, T.translation().x(),
+      T.translation().y(), T.translation().z(), q.w(), q.x(), q.y(), q.z());
 }
 
 }  // namespace
@@ -222,6 +242,7 @@ int main(int argc, char** argv) {
         (unsigned long long)t.frames, t.p50_ms, t.p90_ms, t.p99_ms, t.max_ms,
         (unsigned long long)t.late, (unsigned long long)t.dropped, (unsigned long long)t.resets);
     print_calibration(est.calibration_trace());
+    print_lidar_extrinsic(est.config().lio, est.belief(), rig.T_imu_lidar);
     if (!o.calibration_out.empty()) {
       frontend::write_calibration_csv(o.calibration_out, est.calibration_trace());
       std::printf("camera calibration trace: %s\n", o.calibration_out.c_str());

@@ -81,6 +81,7 @@ void Estimator::on_imu(const sensors::ImuSample& s) {
     set_calibration_prior(
         visual_ ? config_.visual.calibration : CameraCalibrationConfig{false, false, false},
         &belief_);
+    set_lidar_extrinsic_prior(config_.lio, &belief_);
     last_good_ = belief_;
     propagator_ = std::make_unique<ImuPropagator>(propagation_, r.accel_scale);
     check_imu_stream(imu_, rig_);
@@ -264,6 +265,11 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
   std::vector<float> depth;
   if (r.image) {
     rgb = undistorter_.rgb(*r.image);
+    // The points with the LiDAR extrinsic as estimated (the identity unless lio estimates it).
+    const core::SE3 lidar_fix = belief_.x.lidar_correction();
+    if (!lidar_fix.translation().isZero(0) || !lidar_fix.rotation().matrix().isIdentity(0))
+      for (core::Vec3& p : pts)
+        p = lidar_fix * p;
     depth = depth_image(rig_.camera, (rig_.T_imu_camera * belief_.x.camera_correction()).inverse(),
                         pts);
     f.timing.image = lap();

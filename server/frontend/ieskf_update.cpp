@@ -20,7 +20,7 @@ void NormalEquations::add(const PoseRow& h, double r, double w, double h_expo) {
 void NormalEquations::add(const PoseRow& h, double r, double w, double h_expo,
                           const CalibRow& h_calib) {
   // The exposure and the calibration are adjacent (kExpo, then kCamRot…): one tail block.
-  static_assert(kCamRot == kExpo + 1 && kCamRot + kCamDim == kStateDim);
+  static_assert(kCamRot == kExpo + 1 && kCamRot + kCamDim == kLidRot);
   constexpr int kTail = kCamDim + 1;
   Eigen::Matrix<double, 1, kTail> tail;
   tail << h_expo, h_calib;
@@ -30,6 +30,18 @@ void NormalEquations::add(const PoseRow& h, double r, double w, double h_expo,
   A.block<kTail, kTail>(kExpo, kExpo).noalias() += w * tail.transpose() * tail;
   b.head<6>() += (w * r) * h.transpose();
   b.segment<kTail>(kExpo) += (w * r) * tail.transpose();
+  weighted_sq += w * r * r;
+  ++rows;
+}
+
+void NormalEquations::add_with_extrinsic(const PoseRow& h, const PoseRow& h_ext, double r,
+                                         double w) {
+  A.topLeftCorner<6, 6>().noalias() += w * h.transpose() * h;
+  A.block<6, 6>(0, kLidRot).noalias() += w * h.transpose() * h_ext;
+  A.block<6, 6>(kLidRot, 0).noalias() += w * h_ext.transpose() * h;
+  A.block<6, 6>(kLidRot, kLidRot).noalias() += w * h_ext.transpose() * h_ext;
+  b.head<6>() += (w * r) * h.transpose();
+  b.segment<6>(kLidRot) += (w * r) * h_ext.transpose();
   weighted_sq += w * r * r;
   ++rows;
 }

@@ -29,6 +29,8 @@ struct NormalEquations {
   void add(const PoseRow& h_pose, double r, double w, double h_expo = 0);
   // A row that also acts on the camera calibration: h = [h_pose, 0…, h_expo, h_calib].
   void add(const PoseRow& h_pose, double r, double w, double h_expo, const CalibRow& h_calib);
+  // A LiDAR row that also acts on the LiDAR–IMU extrinsic: h = [h_pose, 0…, h_ext at kLidRot].
+  void add_with_extrinsic(const PoseRow& h_pose, const PoseRow& h_ext, double r, double w);
   void clear() { *this = NormalEquations(); }
 };
 

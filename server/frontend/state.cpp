@@ -14,6 +14,8 @@ NavState NavState::boxplus(const StateVec& d) const {
   o.camera_rot_correction = camera_rot_correction.boxplus(d.segment<3>(kCamRot));
   o.camera_pos_correction += d.segment<3>(kCamPos);
   o.camera_time_correction_s += d(kCamTime);
+  o.lidar_rot_correction = lidar_rot_correction.boxplus(d.segment<3>(kLidRot));
+  o.lidar_pos_correction += d.segment<3>(kLidPos);
   return o;
 }
 
@@ -29,6 +31,8 @@ StateVec NavState::boxminus(const NavState& other) const {
   d.segment<3>(kCamRot) = camera_rot_correction.boxminus(other.camera_rot_correction);
   d.segment<3>(kCamPos) = camera_pos_correction - other.camera_pos_correction;
   d(kCamTime) = camera_time_correction_s - other.camera_time_correction_s;
+  d.segment<3>(kLidRot) = lidar_rot_correction.boxminus(other.lidar_rot_correction);
+  d.segment<3>(kLidPos) = lidar_pos_correction - other.lidar_pos_correction;
   return d;
 }
 

@@ -13,14 +13,16 @@
 
 namespace rmgs::frontend {
 
-// Error-state layout: [δθ, δp, δv, δbg, δba, δg, δτ, δφc, δtc, δdt], 26 dimensions. The
-// rotation errors are on the right (R ⊞ δθ = R Exp(δθ)); the others are additive. The last
-// seven are the camera calibration: they only move when the visual update estimates them
-// (camera_calibration.hpp); IMU propagation leaves them constant (a random walk at most).
-inline constexpr int kStateDim = 26;
+// Error-state layout: [δθ, δp, δv, δbg, δba, δg, δτ, δφc, δtc, δdt, δφl, δtl], 32
+// dimensions. The rotation errors are on the right (R ⊞ δθ = R Exp(δθ)); the others are
+// additive. [δφc, δtc, δdt] is the camera calibration, moved only when the visual update
+// estimates it (camera_calibration.hpp); [δφl, δtl] the LiDAR–IMU extrinsic, moved only when
+// the LiDAR update estimates it (lio_update.hpp). IMU propagation leaves both constant.
+inline constexpr int kStateDim = 32;
 inline constexpr int kRot = 0, kPos = 3, kVel = 6, kBg = 9, kBa = 12, kGrav = 15, kExpo = 18;
 inline constexpr int kCamRot = 19, kCamPos = 22, kCamTime = 25;
 inline constexpr int kCamDim = 7;  // the calibration block [δφc, δtc, δdt] from kCamRot on
+inline constexpr int kLidRot = 26, kLidPos = 29;
 // The variance of calibration parts that are not estimated: no update acts on them, so they
 // never move; a tiny variance keeps P positive definite.
 inline constexpr double kFixedCalibrationVariance = 1e-14;
@@ -44,8 +46,16 @@ struct NavState {
   // Added to the image stamp on top of sensors.yaml's camera_time_offset_ns to reach the
   // IMU clock, s.
   double camera_time_correction_s = 0;
+  // LiDAR–IMU extrinsic as a correction ΔT = (ΔR, Δt) of sensors.yaml's, in I:
+  // T_imu_lidar = ΔT · T_imu_lidar(sensors.yaml), so a point placed in I with the nominal
+  // extrinsic is at ΔR·p + Δt. Identity: the nominal.
+  core::SO3 lidar_rot_correction;
+  core::Vec3 lidar_pos_correction = core::Vec3::Zero();  // m, I
 
   core::SE3 T_world_imu() const { return core::SE3(R_world_imu, p_world_imu); }
+  core::SE3 lidar_correction() const {
+    return core::SE3(lidar_rot_correction, lidar_pos_correction);
+  }
   core::SE3 camera_correction() const {
     return core::SE3(camera_rot_correction, camera_pos_correction);
   }

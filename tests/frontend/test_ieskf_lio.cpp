@@ -117,6 +117,57 @@ TEST(LioUpdate, ConvergesFromPerturbedPose) {
   EXPECT_LT(pos_trace, 0.3 * 3e-2);
 }
 
+// The LiDAR–IMU extrinsic is what moves when the pose is known (the IMU's prior is tight)
+// and the points were placed in I with a wrong extrinsic: the update finds the correction.
+TEST(LioUpdate, EstimatesTheExtrinsicWhenThePoseIsKnown) {
+  std::mt19937 rng(11);
+  const std::vector<core::Vec3> world = room_points(rng, 0.08);
+  VoxelMap map;
+  std::vector<VoxelPoint> vp;
+  for (const auto& p : world)
+    vp.push_back({p, core::Mat3::Identity() * 1e-4});
+  map.update(vp);
+  NavState truth;
+  truth.R_world_imu = core::SO3::exp(core::Vec3(0.02, -0.03, 0.4));
+  truth.p_world_imu = core::Vec3(0.5, -0.3, 1.2);
+  // True correction of the nominal extrinsic: 0.4° and 2 cm; the scan is placed with the
+  // nominal, so each point is at ΔR⁻¹(p − Δt).
+  const core::SE3 correction(core::SO3::exp(core::Vec3(0.004, -0.005, 0.003)),
+                             core::Vec3(0.012, -0.015, 0.008));
+  std::vector<core::Vec3> scan_imu;
+  const core::SE3 T_iw = truth.T_world_imu().inverse();
+  for (std::size_t i = 0; i < world.size(); i += 3)
+    scan_imu.push_back(correction.inverse() * (T_iw * world[i]));
+  LioUpdateConfig c;
+  const LioScan scan = prepare_lio_scan(scan_imu, core::SE3(), c);
+  const auto run = [&](bool estimate) {
+    LioUpdateConfig cfg = c;
+    cfg.estimate_extrinsic_rotation = cfg.estimate_extrinsic_translation = estimate;
+    Belief b;
+    b.x = truth;
+    b.P = StateCov::Identity() * 1e-10;  // the pose and the rest known
+    set_lidar_extrinsic_prior(cfg, &b);
+    for (int k = 0; k < 3; ++k) {  // three scans of the same view
+      Belief prior = b;
+      prior.P.topLeftCorner<6, 6>() = core::Mat6::Identity() * 1e-10;
+      EXPECT_TRUE(lio_update(scan, map, cfg, prior).accepted);
+      b = prior;
+    }
+    return b.x;
+  };
+  const NavState est = run(true);
+  const double rot_err_deg =
+      est.lidar_rot_correction.boxminus(correction.rotation()).norm() * 180 / M_PI;
+  const double pos_err = (est.lidar_pos_correction - correction.translation()).norm();
+  std::printf("  extrinsic error after 3 scans: %.4f deg, %.2f mm (of 0.40 deg, 21 mm)\n",
+              rot_err_deg, pos_err * 1e3);
+  EXPECT_LT(rot_err_deg, 0.05);
+  EXPECT_LT(pos_err, 0.004);
+  const NavState fixed = run(false);
+  EXPECT_EQ(fixed.lidar_rot_correction.log().norm(), 0.0);
+  EXPECT_EQ(fixed.lidar_pos_correction.norm(), 0.0);
+}
+
 TEST(LioUpdate, RejectsScanThatMatchesNothing) {
   std::mt19937 rng(3);
   VoxelMap map;

@@ -241,8 +241,8 @@ void ImuInitializer::finish(const std::deque<sensors::ImuSample>& w, const Windo
   d.segment<3>(kBa).setConstant(config_.init_cov_accel_bias);
   d.segment<3>(kGrav).setConstant(config_.init_cov_gravity);
   d(kExpo) = config_.init_cov_inv_exposure;
-  // The camera calibration is the estimator's to set (set_calibration_prior).
-  d.segment<kCamDim>(kCamRot).setConstant(kFixedCalibrationVariance);
+  // The camera and LiDAR calibrations are the estimator's to set (their priors).
+  d.tail<kStateDim - kCamRot>().setConstant(kFixedCalibrationVariance);
   r.belief.P = d.asDiagonal();
 
   status_.initialized = true;

@@ -32,15 +32,39 @@ LioUpdateConfig parse_lio_update_config(const core::ConfigNode& s) {
   c.max_correction_sigma =
       s.get_in_range<double>("max_correction_sigma", c.max_correction_sigma, 0.0, 1e4);
   if (auto n = s.optional_child("noise")) c.noise = parse_lidar_noise(*n);
+  c.estimate_extrinsic_rotation =
+      s.get_or<bool>("estimate_extrinsic_rotation", c.estimate_extrinsic_rotation);
+  c.estimate_extrinsic_translation =
+      s.get_or<bool>("estimate_extrinsic_translation", c.estimate_extrinsic_translation);
+  c.extrinsic_prior_rotation_deg = s.get_in_range<double>(
+      "extrinsic_prior_rotation_deg", c.extrinsic_prior_rotation_deg, 1e-4, 30.0);
+  c.extrinsic_prior_translation_m = s.get_in_range<double>(
+      "extrinsic_prior_translation_m", c.extrinsic_prior_translation_m, 1e-5, 1.0);
   s.check_no_unknown_keys();
   return c;
+}
+
+void set_lidar_extrinsic_prior(const LioUpdateConfig& c, Belief* belief) {
+  belief->x.lidar_rot_correction = core::SO3();
+  belief->x.lidar_pos_correction.setZero();
+  StateCov& P = belief->P;
+  P.middleRows<6>(kLidRot).setZero();
+  P.middleCols<6>(kLidRot).setZero();
+  const double rot = c.extrinsic_prior_rotation_deg * M_PI / 180.0;
+  const double pos = c.extrinsic_prior_translation_m;
+  for (int k = 0; k < 3; ++k) {
+    P(kLidRot + k, kLidRot + k) =
+        c.estimate_extrinsic_rotation ? rot * rot : kFixedCalibrationVariance;
+    P(kLidPos + k, kLidPos + k) =
+        c.estimate_extrinsic_translation ? pos * pos : kFixedCalibrationVariance;
+  }
 }
 
 namespace {
 
 // One point's contribution at an iterate.
 struct Row {
-  PoseRow h;
+  PoseRow h, h_ext;  // on the pose; on the extrinsic correction (when estimated)
   double r = 0, w = 0, residual = 0;
   bool valid = false, downweighted = false;
 };
@@ -107,9 +131,12 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
   bool wide = true;
   const bool uncertain_prior =
       std::sqrt(prior.P.block<3, 3>(kPos, kPos).trace()) > c.wide_gate_prior_std_m;
+  const bool with_extrinsic = c.estimate_extrinsic_rotation || c.estimate_extrinsic_translation;
   for (int it = 0; it < c.max_iterations; ++it) {
     st.iterations = it + 1;
     const core::Mat3 R = x.R_world_imu.matrix();
+    const core::Mat3 dR = x.lidar_rot_correction.matrix();
+    const core::Vec3& dt = x.lidar_pos_correction;
     const core::Mat6 P_pose = prior.P.topLeftCorner<6, 6>();
     // Matching is independent per point; rows are summed serially below so the result is
     // the same whatever the thread count.
@@ -117,7 +144,8 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
       for (std::size_t i = rg.begin(); i != rg.end(); ++i) {
         Row& row = rows[i];
         row.valid = false;
-        const core::Vec3& p_i = scan.points_imu[i];
+        const core::Vec3& p_nominal = scan.points_imu[i];
+        const core::Vec3 p_i = dR * p_nominal + dt;  // the extrinsic correction applied
         const core::Vec3 p_w = R * p_i + x.p_world_imu;
         const core::Mat3 cov_meas_w = R * scan.cov_imu[i] * R.transpose();
         // While the iterate still moves by more than the wide-gate step (and always first),
@@ -132,6 +160,14 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
         // Weight from the measurement and the plane only: the pose uncertainty is the prior.
         const double var = c.weight_eps + m.sigma_plane + m.normal.dot(cov_meas_w * m.normal);
         row.h = m.normal.transpose() * world_point_pose_jacobian(p_i, x.R_world_imu);
+        if (with_extrinsic) {
+          // p_i = ΔR Exp(δφl) p + Δt + δtl: ∂p_w/∂δφl = −R ΔR [p]×, ∂p_w/∂δtl = R.
+          const Eigen::RowVector3d nR = m.normal.transpose() * R;
+          row.h_ext.head<3>() = c.estimate_extrinsic_rotation
+                                    ? Eigen::RowVector3d(-nR * dR * core::hat(p_nominal))
+                                    : Eigen::RowVector3d::Zero();
+          row.h_ext.tail<3>() = c.estimate_extrinsic_translation ? nR : Eigen::RowVector3d::Zero();
+        }
         row.residual = m.residual;
         row.r = -m.residual;  // z − h(x) with z = 0 on the plane
         row.w = 1.0 / var;
@@ -147,7 +183,10 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
     st.downweighted = 0;
     for (const Row& row : rows)
       if (row.valid) {
-        eq.add(row.h, row.r, row.w);
+        if (with_extrinsic)
+          eq.add_with_extrinsic(row.h, row.h_ext, row.r, row.w);
+        else
+          eq.add(row.h, row.r, row.w);
         sum_r2 += row.residual * row.residual;
         st.downweighted += row.downweighted;
       }
@@ -197,11 +236,12 @@ std::vector<VoxelPoint> world_voxel_points(const LioScan& scan, const Belief& be
   std::vector<VoxelPoint> out(scan.points_imu.size());
   const core::Mat3 R = belief.x.R_world_imu.matrix();
   const core::Mat6 P_pose = belief.P.topLeftCorner<6, 6>();
+  const core::SE3 correction = belief.x.lidar_correction();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 512), [&](const auto& rg) {
     for (std::size_t i = rg.begin(); i != rg.end(); ++i) {
-      out[i].p = R * scan.points_imu[i] + belief.x.p_world_imu;
-      out[i].cov =
-          world_point_covariance(scan.points_imu[i], scan.cov_imu[i], belief.x.R_world_imu, P_pose);
+      const core::Vec3 p_i = correction * scan.points_imu[i];
+      out[i].p = R * p_i + belief.x.p_world_imu;
+      out[i].cov = world_point_covariance(p_i, scan.cov_imu[i], belief.x.R_world_imu, P_pose);
     }
   });
   return out;

@@ -1,6 +1,8 @@
 // The LiDAR update of the IESKF (FAST-LIVO2's LIO update): iterated point-to-plane residuals
 // of the undistorted scan against the voxel map of planes, re-associated at every iterate.
-// Points are in I at the update time (undistortion.hpp); the map is in W. Units SI.
+// Points are in I at the update time (undistortion.hpp), placed with sensors.yaml's LiDAR–IMU
+// extrinsic; the update applies the state's correction of it (state.hpp) and, when
+// configured, estimates it (FAST-LIO2's extrinsic_est_en). The map is in W. Units SI.
 #pragma once
 
 #include <cstddef>
@@ -45,7 +47,19 @@ struct LioUpdateConfig {
   double max_correction_deg = 5.0;
   double max_correction_sigma = 5.0;
   LidarNoise noise;
+  // Online LiDAR–IMU extrinsic (chosen; off by default, docs/frontend.md): estimated from
+  // the point-to-plane rows, with a zero-mean prior of these σ on the correction. The points
+  // are undistorted with the nominal extrinsic and corrected after (a second-order error:
+  // the correction times the motion within a scan).
+  bool estimate_extrinsic_rotation = false;
+  bool estimate_extrinsic_translation = false;
+  double extrinsic_prior_rotation_deg = 0.5;
+  double extrinsic_prior_translation_m = 0.03;
 };
+
+// Sets the LiDAR–IMU extrinsic block of `belief` to the prior of `config`: correction zero,
+// σ² of the estimated parts (kFixedCalibrationVariance for the others), uncorrelated.
+void set_lidar_extrinsic_prior(const LioUpdateConfig& config, Belief* belief);
 
 // Reads a `lio` section (keys above; `noise` as a lidar_noise sub-section). Throws
 // core::ConfigError on unknown keys or out-of-range values.
@@ -85,7 +99,7 @@ LioUpdateStats lio_update(const LioScan& scan, const VoxelMap& map, const LioUpd
                           Belief& belief);
 
 // The scan's points in W with their world covariances (measurement and pose uncertainty of
-// `belief`), for VoxelMap::update after the update.
+// `belief`, its LiDAR extrinsic correction applied), for VoxelMap::update after the update.
 std::vector<VoxelPoint> world_voxel_points(const LioScan& scan, const Belief& belief);
 
 }  // namespace rmgs::frontend
