@@ -84,7 +84,7 @@ run() {
   # The online camera calibration's final error against the truth: rotation deg / time ms.
   if [ "$mode" = livo ] && [ "$(wc -l < "$dir/calib_$mode.csv")" -gt 1 ]; then
     calib=$(python3 "$(dirname "$0")/calibration_error.py" "$dir/manifest.json" \
-      "$dir/calib_$mode.csv" | awk '{ printf "%s° / %s ms", $1, $2 }')
+      "$dir/calib_$mode.csv" | awk '{ printf "%s° / %s ms", $1, $2 }') || calib=failed
   fi
   echo "$row" | awk -F'|' -v p="$preset" -v v="$variant" -v m="$mode" -v a="${ate:-nan}" \
     -v r="${rpe:--}" -v len="$path" -v n="${rec:-0}" -v c="$calib" \
