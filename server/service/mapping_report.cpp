@@ -93,6 +93,33 @@ RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& s, 
   return out;
 }
 
+namespace {
+
+nlohmann::json calibration_sample_json(const frontend::CameraCalibrationSample& s) {
+  const auto vec = [](const core::Vec3& v) { return nlohmann::json{v.x(), v.y(), v.z()}; };
+  const core::Quat q = s.T_imu_camera.rotation().quaternion();
+  return {{"t_s", double(s.t) * 1e-9},
+          {"T_imu_camera",
+           {{"translation", vec(s.T_imu_camera.translation())},
+            {"rotation_wxyz", {q.w(), q.x(), q.y(), q.z()}}}},
+          {"rotation_correction_deg", vec(s.rotation_deg)},
+          {"translation_correction_m", vec(s.translation_m)},
+          {"time_offset_ms", s.time_offset_ms},
+          {"sigma_rotation_deg", vec(s.sigma_rotation_deg)},
+          {"sigma_translation_m", vec(s.sigma_translation_m)},
+          {"sigma_time_offset_ms", s.sigma_time_offset_ms}};
+}
+
+}  // namespace
+
+nlohmann::json camera_calibration_json(const frontend::CameraCalibrationTrace& trace) {
+  if (trace.empty()) return nullptr;
+  nlohmann::json samples = nlohmann::json::array();
+  for (const frontend::CameraCalibrationSample& s : trace.samples())
+    samples.push_back(calibration_sample_json(s));
+  return {{"final", calibration_sample_json(trace.latest())}, {"trace", samples}};
+}
+
 nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingFigures& shed,
                              std::uint64_t optimizer_iterations_shed,
                              std::uint64_t keyframes_shed) {
@@ -165,6 +192,7 @@ nlohmann::json mapping_report_json(const RunDescription& d, const OfflineMapping
                     {"pruned", a.pruned},
                     {"training_keyframes", a.keyframes}};
   j["tracking"] = tracking_json(r.tracking, r.shedding, a.iterations_shed, m.keyframes_shed);
+  j["camera_calibration"] = camera_calibration_json(r.camera_calibration);
   const RevisitSummary rv = summarize_revisits(r.segments);
   j["revisits"] = {{"segments", rv.revisit_segments},
                    {"candidates", rv.candidates},

@@ -46,6 +46,10 @@ RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& seg
 
 // report.json's "tracking" object (docs/service.md, "Tracking first"): the front-end's
 // latency percentiles (ms), late and dropped frames, resets, and the mapping work shed.
+// The online camera calibration: the last estimate and the trace (estimate and 1σ per sample),
+// null when nothing was estimated.
+nlohmann::json camera_calibration_json(const frontend::CameraCalibrationTrace& trace);
+
 nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingFigures& shed,
                              std::uint64_t optimizer_iterations_shed, std::uint64_t keyframes_shed);
 

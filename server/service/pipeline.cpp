@@ -80,6 +80,9 @@ class Pipeline::FrameSource {
   }
   std::uint64_t recoveries() const { return est_ ? est_->status().recoveries : 0; }
   std::uint64_t images_dropped() const { return est_ ? est_->status().images_dropped : 0; }
+  frontend::CameraCalibrationTrace camera_calibration() const {
+    return est_ ? est_->calibration_trace() : frontend::CameraCalibrationTrace();
+  }
   // Why the stream gave no frame, for the error.
   std::string no_frame_reason() const {
     if (est_)
@@ -420,6 +423,7 @@ PipelineResult Pipeline::finish(const mapping::RefineBudget& refine,
   PipelineResult res;
   res.source = source_->name();
   res.tracking = tracking_.tracking();
+  res.camera_calibration = source_->camera_calibration();  // the front-end thread has ended
   res.shedding = tracking_.shedding();
   res.ffm_note = ffm_note_;
   res.backend_name = backend_name_;

@@ -127,6 +127,9 @@ struct PipelineResult {
   std::uint64_t packets = 0, rejected = 0;
   mapping::MapperStats mapper;
   frontend::TrackingFigures tracking;  // the front-end's latency, late/dropped frames, resets
+  // The front-end's online camera calibration over time (empty: lio, given poses, or no
+  // visual update applied).
+  frontend::CameraCalibrationTrace camera_calibration;
   SheddingFigures shedding;
   std::vector<mapping::SegmentReport> segments;
   mapping::MapActorStats actor;  // after refinement

@@ -257,6 +257,25 @@ TEST(MappingReportJson, HoldsTheRunAndItsNumbers) {
   EXPECT_EQ(t["shed"]["raises"], 4);
   EXPECT_EQ(t["shed"]["optimizer_iterations"], 77);
   EXPECT_EQ(t["shed"]["keyframes"], 6);
+  EXPECT_TRUE(j["camera_calibration"].is_null());  // nothing estimated in this result
+
+  // The online camera calibration: the last estimate and one trace sample per period.
+  OfflineMappingResult calibrated = r;
+  calibrated.camera_calibration = frontend::CameraCalibrationTrace(1.0);
+  for (int k = 0; k < 3; ++k) {
+    frontend::CameraCalibrationSample s;
+    s.t = core::TimeNs(k) * 600'000'000;  // 0, 0.6, 1.2 s
+    s.time_offset_ms = -5.0 + k;
+    s.sigma_time_offset_ms = 2.0 / (k + 1);
+    calibrated.camera_calibration.add(s);
+  }
+  const nlohmann::json c =
+      mapping_report_json(description(), calibrated, nullptr)["camera_calibration"];
+  ASSERT_EQ(c["trace"].size(), 2u);  // 0 and 1.2 s
+  EXPECT_DOUBLE_EQ(c["final"]["time_offset_ms"].get<double>(), -3.0);
+  EXPECT_DOUBLE_EQ(c["final"]["t_s"].get<double>(), 1.2);
+  EXPECT_DOUBLE_EQ(c["trace"][0]["sigma_time_offset_ms"].get<double>(), 2.0);
+  EXPECT_EQ(c["final"]["T_imu_camera"]["rotation_wxyz"].size(), 4u);
 
   RunDescription d = description();
   d.poses = "poses.tum";
