@@ -185,6 +185,21 @@ void Estimator::check_divergence(FrontendFrame& f, bool lio_diverged, core::Time
     recover(f, "position uncertainty beyond max_position_std_m");
 }
 
+// The visual update must not speak for the LiDAR extrinsic (Schmidt-style: a considered
+// state): its map points are LiDAR points placed with the extrinsic of their time, so it
+// would read the current extrinsic as confirmed (σ collapsed to 0.001° on small_loop and
+// the estimate never moved). Its estimate and variance stay as the LiDAR update left them;
+// its correlations with the rest are dropped (a block-diagonal split keeps P positive).
+void Estimator::keep_lidar_extrinsic(const Belief& before) {
+  const LioUpdateConfig& c = config_.lio;
+  if (!c.estimate_extrinsic_rotation && !c.estimate_extrinsic_translation) return;
+  belief_.x.lidar_rot_correction = before.x.lidar_rot_correction;
+  belief_.x.lidar_pos_correction = before.x.lidar_pos_correction;
+  belief_.P.middleRows<6>(kLidRot).setZero();
+  belief_.P.middleCols<6>(kLidRot).setZero();
+  belief_.P.block<6, 6>(kLidRot, kLidRot) = before.P.block<6, 6>(kLidRot, kLidRot);
+}
+
 core::SE3 Estimator::frame_T_imu_camera(const Request& r) const {
   const NavState& x = belief_.x;
   const double dt0 = x.camera_time_correction_s - r.scheduled_time_correction_s;
@@ -276,10 +291,12 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
     // Held-out views are evaluation data: the front-end does not track on them either.
     if (visual_ && !f.recovered && !r.image->held_out) {
       const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
+      const Belief before_visual = belief_;
       const VisualUpdateStats vs =
           visual_->update(rgb, belief_, depth_mat, body_rate(), r.scheduled_time_correction_s);
       f.visual_applied = vs.applied;
       if (vs.applied) {
+        keep_lidar_extrinsic(before_visual);
         ++status_.visual_applied;
         calibration_.add(
             calibration_sample(belief_, rig_.T_imu_camera, rig_.camera_time_offset_ns));

@@ -90,6 +90,8 @@ class Estimator {
   void check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t);
   core::Vec3 body_rate() const;  // rad/s, IMU frame, bias removed, at the last update
   void join_map_update();
+  // After a visual update: the LiDAR extrinsic as it was before it (estimator.cpp).
+  void keep_lidar_extrinsic(const Belief& before);
   // The camera in I for the image of the update just done (FrontendFrame::T_imu_camera).
   core::SE3 frame_T_imu_camera(const Request& r) const;
 
