@@ -64,74 +64,78 @@ void PhotometricUpdate::select_visible(const ImagePyramid& pyr, const PinholeCam
   st->occluded += static_cast<int>(cands_.end() - hidden);
   cands_.erase(hidden, cands_.end());
 
-  // Warp each reference into the prior's view: A = ∂u_cur/∂u_ref for the plane through the
-  // point fronto-parallel to the reference camera (the same at every level).
+  // Warp each reference into the prior's view (compacting cands_ to those that warp).
   if (warped_.size() < cands_.size() * kMaxPyramidLevels * kPatchArea)
     warped_.resize(cands_.size() * kMaxPyramidLevels * kPatchArea);
   if (ref_calib_jac_.size() < cands_.size()) ref_calib_jac_.resize(cands_.size());
-  const core::SE3& T_ic = camera.T_imu_camera();
   // The warp's shape hardly depends on the row's few ms of motion: the stamp's pose.
   const core::SE3 T_cw = camera.T_camera_world(x);
   std::size_t n = 0;
-  constexpr double h = 4.0;  // finite-difference step, level-0 px (A is affine: exact for it)
   for (std::size_t ci = 0; ci < cands_.size(); ++ci) {
-    const VisualMapPoint& p = pts[static_cast<std::size_t>(cands_[ci].point)];
-    // The reference view under the calibration of x: where its window was sampled (the
-    // calibration then) and where the point is now seen in it differ by `shift`.
-    const core::SE3 T_ref_cw = reference_T_camera_world(p, camera, x);
-    const core::Vec3 pr = T_ref_cw * p.p_world, pr_then = p.ref_T_camera_world * p.p_world;
-    if (!(pr.z() > 0) || !(pr_then.z() > 0)) continue;
-    const core::SE3 T_cur_ref = T_cw * T_ref_cw.inverse();
-    const Eigen::Vector2d ur = camera.project(pr);
-    const Eigen::Vector2d shift = ur - camera.project(pr_then);  // level-0 px
-    const Eigen::Vector2d uc = camera.project(T_cur_ref * pr);
-    Eigen::Matrix2d A;
-    bool ok = true;
-    for (int k = 0; k < 2 && ok; ++k) {
-      const core::Vec3 q = T_cur_ref * camera.unproject(ur + h * Eigen::Vector2d::Unit(k), pr.z());
-      ok = q.z() > 0;
-      if (ok) A.col(k) = (camera.project(q) - uc) / h;
-    }
-    const double det = ok ? A.determinant() : 0.0;
-    if (!(det > 0.25 && det < 4.0)) continue;  // a view too different from the reference
-    const Eigen::Matrix2d Ainv = A.inverse();
-    // Window coordinates of patch sample (i, j): w0 + i·a0 + j·a1 (affine, so the four
-    // corners bound them all).
-    constexpr double half_p = 0.5 * (kPatchSize - 1), half_w = 0.5 * (kRefSide - 1);
-    const Eigen::Vector2d a0 = Ainv.col(0), a1 = Ainv.col(1);
-    const Eigen::Vector2d centred = Eigen::Vector2d::Constant(half_w) - half_p * (a0 + a1);
     Candidate c = cands_[ci];
-    c.level_mask = 0;
-    for (int l = 0; l < kMaxPyramidLevels; ++l) {
-      if (!(p.level_mask & (1u << l))) continue;
-      const Eigen::Vector2d w0 = centred + shift / double(1 << l);
-      bool inside = true;
-      for (int corner = 0; corner < 4; ++corner) {
-        const Eigen::Vector2d w = w0 + (kPatchSize - 1) * ((corner & 1) * a0 + (corner >> 1) * a1);
-        inside =
-            inside && w.x() >= 0 && w.y() >= 0 && w.x() <= kRefSide - 1 && w.y() <= kRefSide - 1;
-      }
-      if (!inside) continue;  // the view changed too much for the stored window
-      float* out = warped_.data() + (n * kMaxPyramidLevels + std::size_t(l)) * kPatchArea;
-      for (int j = 0; j < kPatchSize; ++j)
-        for (int i = 0; i < kPatchSize; ++i) {
-          const Eigen::Vector2d w = w0 + double(i) * a0 + double(j) * a1;
-          window_value(p.window(l), w.x(), w.y(), out + j * kPatchSize + i);
-        }
-      c.level_mask |= 1u << l;
-    }
-    if (!(c.level_mask & 1u)) continue;
-    if (estimates_calibration()) {
-      // How the reference pixel moves with the calibration, seen in the current view.
-      const core::Mat3 R_cw_ref = T_ref_cw.rotation().matrix();
-      const Mat26 J_ref = camera.pose_jacobian(T_ic * pr, pr, R_cw_ref);
-      ref_calib_jac_[n] =
-          A * camera.calibration_jacobian(pr, J_ref, p.ref_omega_imu, p.ref_v_world);
-    }
-    cands_[n++] = c;
+    if (warp_reference(camera, x, T_cw, pts[static_cast<std::size_t>(c.point)], n, &c))
+      cands_[n++] = c;
   }
   cands_.resize(n);
   st->visible = static_cast<int>(cands_.size());
+}
+
+bool PhotometricUpdate::warp_reference(const PinholeCamera& camera, const NavState& x,
+                                       const core::SE3& T_cw, const VisualMapPoint& p,
+                                       std::size_t slot, Candidate* c) {
+  constexpr double h = 4.0;  // finite-difference step, level-0 px (A is affine: exact for it)
+  // The reference view under the calibration of x: where its window was sampled (the
+  // calibration then) and where the point is now seen in it differ by `shift`.
+  const core::SE3 T_ref_cw = reference_T_camera_world(p, camera, x);
+  const core::Vec3 pr = T_ref_cw * p.p_world, pr_then = p.ref_T_camera_world * p.p_world;
+  if (!(pr.z() > 0) || !(pr_then.z() > 0)) return false;
+  const core::SE3 T_cur_ref = T_cw * T_ref_cw.inverse();
+  const Eigen::Vector2d ur = camera.project(pr);
+  const Eigen::Vector2d shift = ur - camera.project(pr_then);  // level-0 px
+  const Eigen::Vector2d uc = camera.project(T_cur_ref * pr);
+  // A = ∂u_cur/∂u_ref for the plane through the point fronto-parallel to the reference
+  // camera (the same at every level).
+  Eigen::Matrix2d A;
+  for (int k = 0; k < 2; ++k) {
+    const core::Vec3 q = T_cur_ref * camera.unproject(ur + h * Eigen::Vector2d::Unit(k), pr.z());
+    if (!(q.z() > 0)) return false;
+    A.col(k) = (camera.project(q) - uc) / h;
+  }
+  const double det = A.determinant();
+  if (!(det > 0.25 && det < 4.0)) return false;  // a view too different from the reference
+  const Eigen::Matrix2d Ainv = A.inverse();
+  // Window coordinates of patch sample (i, j): w0 + i·a0 + j·a1 (affine, so the four corners
+  // bound them all).
+  constexpr double half_p = 0.5 * (kPatchSize - 1), half_w = 0.5 * (kRefSide - 1);
+  const Eigen::Vector2d a0 = Ainv.col(0), a1 = Ainv.col(1);
+  const Eigen::Vector2d centred = Eigen::Vector2d::Constant(half_w) - half_p * (a0 + a1);
+  c->level_mask = 0;
+  for (int l = 0; l < kMaxPyramidLevels; ++l) {
+    if (!(p.level_mask & (1u << l))) continue;
+    const Eigen::Vector2d w0 = centred + shift / double(1 << l);
+    bool inside = true;
+    for (int corner = 0; corner < 4; ++corner) {
+      const Eigen::Vector2d w = w0 + (kPatchSize - 1) * ((corner & 1) * a0 + (corner >> 1) * a1);
+      inside = inside && w.x() >= 0 && w.y() >= 0 && w.x() <= kRefSide - 1 && w.y() <= kRefSide - 1;
+    }
+    if (!inside) continue;  // the view changed too much for the stored window
+    float* out = warped_.data() + (slot * kMaxPyramidLevels + std::size_t(l)) * kPatchArea;
+    for (int j = 0; j < kPatchSize; ++j)
+      for (int i = 0; i < kPatchSize; ++i) {
+        const Eigen::Vector2d w = w0 + double(i) * a0 + double(j) * a1;
+        window_value(p.window(l), w.x(), w.y(), out + j * kPatchSize + i);
+      }
+    c->level_mask |= 1u << l;
+  }
+  if (!(c->level_mask & 1u)) return false;
+  if (estimates_calibration()) {
+    // How the reference pixel moves with the calibration, seen in the current view.
+    const Mat26 J_ref =
+        camera.pose_jacobian(camera.T_imu_camera() * pr, pr, T_ref_cw.rotation().matrix());
+    ref_calib_jac_[slot] =
+        A * camera.calibration_jacobian(pr, J_ref, p.ref_omega_imu, p.ref_v_world);
+  }
+  return true;
 }
 
 int PhotometricUpdate::build(const ImagePyramid& pyr, const PinholeCamera& nominal,

@@ -96,6 +96,11 @@ class PhotometricUpdate {
   // reference patches warped into the view of x; counts into st.
   void select_visible(const ImagePyramid& pyr, const PinholeCamera& camera, const VisualMap& map,
                       const NavState& x, const cv::Mat& depth, VisualUpdateStats* st);
+  // Warps the reference of map point p into the view of x (camera corrected by x, T_cw its
+  // stamp's camera) at slot `slot` of warped_ (and ref_calib_jac_); sets c->level_mask.
+  // False when the view is too different or the level-0 patch leaves the stored window.
+  bool warp_reference(const PinholeCamera& camera, const NavState& x, const core::SE3& T_cw,
+                      const VisualMapPoint& p, std::size_t slot, Candidate* c);
   // Marks candidates of the last build whose mean squared error exceeds outlier_threshold.
   int mark_outliers();
   bool estimates_calibration() const {
