@@ -1,6 +1,6 @@
-// The campus on non-flat ground (terrain.hpp): the ground grid, the raised pavement and
-// the objects moved onto the hills. The campus is built flat and then every vertex is moved
-// up by the hills under it, as `tilt` does for a plane: vertical faces stay vertical, and
+// The campus on non-flat ground (terrain.hpp): the ground grid, the raised pavement, the
+// speed humps and the objects moved onto the hills. The campus is built flat and then every vertex
+// is moved up by the hills under it, as `tilt` does for a plane: vertical faces stay vertical, and
 // the grid and the road strips are fine enough that the flat faces between vertices stay
 // within millimetres of the height field.
 #include <algorithm>

@@ -78,10 +78,10 @@ struct CampusLayout {
   // walls stay vertical, roofs and road follow the ground. Zero: the level campus, built
   // exactly as without it. |slope| <= 0.15 per axis.
   Eigen::Vector2d ground_slope = Eigen::Vector2d::Zero();
-  // Hills and kerbs (terrain.hpp; null: the flat campus): the ground becomes a grid that
-  // follows the hills, the kerbs a pavement kPavementWidth wide, and every object is moved
-  // onto the ground under it (campus_terrain.cpp). Not with corridors, the facade street or
-  // a ground slope.
+  // Hills, kerbs and speed humps (terrain.hpp; null: the flat campus): the ground becomes a
+  // grid that follows the hills, the kerbs a pavement kPavementWidth wide, humps lie across
+  // the road, and every object is moved onto the ground under it (campus_terrain.cpp). Not with
+  // corridors, the facade street or a ground slope.
   std::shared_ptr<const Terrain> terrain;
 };
 

@@ -1,7 +1,7 @@
 // Non-flat ground for the road presets (issue 19 item 1, "Motion"): smooth hills that the
-// ground mesh, the objects on it and the vehicle all follow, and kerbs that put the road a
-// step below the pavement. Both are realism effects (realism.hpp, group "terrain"): all
-// options 0 is the flat campus, built and driven exactly as without them.
+// ground mesh, the objects on it and the vehicle all follow, kerbs that put the road a step
+// below the pavement, and speed humps. Each is a realism effect (realism.hpp, group
+// "terrain"): all options 0 is the flat campus, built and driven exactly as without them.
 //
 // Hills: h(x, y) = w(r) · Σ_i A [sin(k_i · p + φ_i) - sin φ_i], three plane waves with seeded
 // directions (about 120° apart), wavelengths λ, 0.77 λ and 1.3 λ and seeded phases, in the

@@ -1,5 +1,6 @@
 // Non-flat ground (issue 19 item 1, "Motion"): the hills' height field, the vehicle driving
-// on it, the campus mesh following it, and the kerb step the LiDAR sees.
+// on it and over the speed humps, the campus mesh following it, and the kerb step the LiDAR
+// sees.
 #include <gtest/gtest.h>
 
 #include <algorithm>
