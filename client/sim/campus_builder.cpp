@@ -333,7 +333,8 @@ Scene build_campus(const CampusLayout& layout) {
   add_roadside_trees(scene, placer, rng, pal);
   scatter_open_areas(scene, placer, rng, pal, lo, hi);
   tilt(scene, layout.ground_slope);
-  if (layout.terrain) settle_on_terrain(scene, first_object_vertex, *layout.terrain);
+  if (layout.terrain)
+    settle_on_terrain(scene, first_object_vertex, *layout.terrain, placer.occupied());
   return scene;
 }
 

@@ -56,6 +56,8 @@ class Placer {
 
   const RoadCenterline& road() const { return road_; }
   double half_width() const { return half_width_; }
+  // Every footprint occupied so far, in order.
+  const std::vector<Footprint>& occupied() const { return occupied_; }
 
  private:
   const RoadCenterline& road_;
@@ -108,8 +110,11 @@ void add_terrain_ground(Scene& scene, const RoadCenterline& road, double half_wi
 // The terrain's speed humps across the carriageway (with a material of their own).
 void add_speed_bumps(Scene& scene, const Terrain& terrain, double half_width);
 // Lifts the objects (vertices from `first_object_vertex` on) onto the pavement level and
-// sinks their bases into the ground, then moves every vertex up by the hills under it.
-void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain);
+// sinks their bases into the ground; moves each object standing in one of the `placed`
+// footprints rigidly up by the lowest hill under that footprint (a building stays a box),
+// and every other vertex up by the hills under it.
+void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain,
+                       const std::vector<Footprint>& placed);
 
 // The street of identical facades (facade_street.cpp), for layout.facade_street.bay_m > 0.
 Scene build_facade_street(const CampusLayout& layout);

@@ -1,11 +1,12 @@
 // The campus on non-flat ground (terrain.hpp): the ground grid, the raised pavement, the
-// speed humps and the objects moved onto the hills. The campus is built flat and then every vertex
-// is moved up by the hills under it, as `tilt` does for a plane: vertical faces stay vertical, and
-// the grid and the road strips are fine enough that the flat faces between vertices stay
-// within millimetres of the height field.
+// speed humps and the objects moved onto the hills. The campus is built flat, then the
+// ground and the road are moved up by the hills under each vertex (the grid and the road
+// strips are fine enough that the faces between vertices stay within millimetres of the
+// height field), and each object rigidly by the lowest hill under its footprint.
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "sim/campus_placement.hpp"
@@ -26,8 +27,8 @@ constexpr double kCellGrowth = 1.25;      // outside the populated area, per cel
 constexpr double kRoadStripWidth = 1.0;   // m: the carriageway's strips across it
 constexpr double kRoadClearance = 0.1;    // m: raised cells keep this far off the road edge
 constexpr double kPavementInset = 0.005;  // m: raised ground below the pavement (no z-fight)
-// Objects' bases go this far into the ground: a 30 m wall spans a dip of up to ~0.5 m
-// between its corners, so it must not end at the corners' height.
+// Objects' bases go this far into the ground below the lowest hill under them: the ground
+// may dip a little between the points the lowest is taken at.
 constexpr double kFoundationDepth = 1.0;  // m
 // A hump's surface: this many rows along it (0.23 m: within 1 mm of the profile), this
 // far over the road surface it covers.
@@ -147,7 +148,87 @@ void add_speed_bumps(Scene& scene, const Terrain& terrain, double half_width) {
   }
 }
 
-void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain) {
+namespace {
+
+constexpr double kFootprintTolerance = 0.05;  // m: wheels and lamp heads at the edge count
+constexpr double kGridCell = 8.0;             // m: cells of the footprint lookup
+
+// The lowest hill under a footprint (corners, edge midpoints, centre): the height the
+// object is moved up by, so its base is nowhere above the ground.
+double lowest_hill(const Terrain& terrain, const Footprint& f) {
+  const Vector2d ey(-f.axis.y(), f.axis.x());
+  double lowest = 1e300;
+  for (int i = -1; i <= 1; ++i)
+    for (int j = -1; j <= 1; ++j)
+      lowest = std::min(lowest, terrain.height(f.center + i * f.hx * f.axis + j * f.hy * ey));
+  return lowest;
+}
+
+// The footprints by the cells of a uniform grid their bounding boxes overlap.
+class FootprintGrid {
+ public:
+  explicit FootprintGrid(const std::vector<Footprint>& placed) : placed_(placed) {
+    if (placed.empty()) return;
+    lo_ = hi_ = placed.front().center;
+    for (const Footprint& f : placed)
+      lo_ = lo_.cwiseMin(f.center - Vector2d::Constant(reach(f))),
+      hi_ = hi_.cwiseMax(f.center + Vector2d::Constant(reach(f)));
+    nx_ = static_cast<int>((hi_.x() - lo_.x()) / kGridCell) + 1;
+    ny_ = static_cast<int>((hi_.y() - lo_.y()) / kGridCell) + 1;
+    cells_.resize(static_cast<std::size_t>(nx_) * ny_);
+    for (std::size_t k = 0; k < placed.size(); ++k) {
+      const Vector2d r = Vector2d::Constant(reach(placed[k]));
+      const auto [i0, j0] = cell(placed[k].center - r);
+      const auto [i1, j1] = cell(placed[k].center + r);
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i)
+          cells_[static_cast<std::size_t>(j) * nx_ + i].push_back(static_cast<int>(k));
+    }
+  }
+  // The footprints placed before footprint k that touch it (a building's wing its main
+  // block: they move as one).
+  std::vector<int> touching_earlier(std::size_t k) const {
+    std::vector<int> out;
+    const Vector2d r = Vector2d::Constant(reach(placed_[k]));
+    const auto [i0, j0] = cell(placed_[k].center - r);
+    const auto [i1, j1] = cell(placed_[k].center + r);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i)
+        for (const int o : cells_[static_cast<std::size_t>(j) * nx_ + i])
+          if (o < static_cast<int>(k) && overlaps(placed_[o], placed_[k], kFootprintTolerance))
+            out.push_back(o);
+    return out;
+  }
+  // The first footprint placed that contains p (within kFootprintTolerance), or -1.
+  int find(const Vector2d& p) const {
+    if (cells_.empty() || (p.array() < lo_.array()).any() || (p.array() > hi_.array()).any())
+      return -1;
+    const auto [i, j] = cell(p);
+    for (const int k : cells_[static_cast<std::size_t>(j) * nx_ + i]) {
+      Footprint f = placed_[k];
+      f.hx += kFootprintTolerance;
+      f.hy += kFootprintTolerance;
+      if (contains(f, p)) return k;
+    }
+    return -1;
+  }
+
+ private:
+  static double reach(const Footprint& f) { return std::hypot(f.hx, f.hy) + kFootprintTolerance; }
+  std::pair<int, int> cell(const Vector2d& p) const {
+    return {std::clamp(static_cast<int>((p.x() - lo_.x()) / kGridCell), 0, nx_ - 1),
+            std::clamp(static_cast<int>((p.y() - lo_.y()) / kGridCell), 0, ny_ - 1)};
+  }
+  const std::vector<Footprint>& placed_;
+  Vector2d lo_ = Vector2d::Zero(), hi_ = Vector2d::Zero();
+  int nx_ = 0, ny_ = 0;
+  std::vector<std::vector<int>> cells_;  // footprint indices, in placement order
+};
+
+}  // namespace
+
+void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terrain& terrain,
+                       const std::vector<Footprint>& placed) {
   const float lift = static_cast<float>(raised_ground_z(terrain));
   for (std::size_t i = first_object_vertex; i < scene.vertices.size(); ++i) {
     Eigen::Vector3f& v = scene.vertices[i];
@@ -156,8 +237,27 @@ void settle_on_terrain(Scene& scene, std::size_t first_object_vertex, const Terr
     v.z() += lift;
   }
   if (!terrain.has_hills()) return;
-  for (Eigen::Vector3f& v : scene.vertices)
-    v.z() += static_cast<float>(terrain.height(v.head<2>().cast<double>()));
+  // Objects move rigidly with their footprint; the ground, the road and what stands in no
+  // footprint (fence posts and rails between segments) follow the hills vertex by vertex.
+  const FootprintGrid grid(placed);
+  // Touching footprints share the lowest rise of their group (union by the earliest).
+  std::vector<std::size_t> group(placed.size());
+  std::vector<double> rise(placed.size());
+  for (std::size_t k = 0; k < placed.size(); ++k) {
+    group[k] = k;
+    for (const int o : grid.touching_earlier(k))
+      group[k] = std::min(group[k], group[static_cast<std::size_t>(o)]);
+    rise[k] = lowest_hill(terrain, placed[k]);
+    rise[group[k]] = std::min(rise[group[k]], rise[k]);
+  }
+  for (std::size_t k = 0; k < placed.size(); ++k)
+    rise[k] = rise[group[k]];
+  for (std::size_t i = 0; i < scene.vertices.size(); ++i) {
+    Eigen::Vector3f& v = scene.vertices[i];
+    const Vector2d p = v.head<2>().cast<double>();
+    const int k = i >= first_object_vertex ? grid.find(p) : -1;
+    v.z() += static_cast<float>(k >= 0 ? rise[static_cast<std::size_t>(k)] : terrain.height(p));
+  }
 }
 
 }  // namespace rmgs::sim::campus

@@ -225,6 +225,28 @@ TEST(TerrainScene, TheVehicleRidesOnTheRoadSurface) {
   }
 }
 
+// On the hills a building moves up as a whole: its roof stays level (the lowest hill under
+// its footprint lifts it, the uphill side stands deeper in the ground).
+TEST(TerrainScene, BuildingsStayLevelBoxes) {
+  const TerrainWorld w("campus_loop", "harsh");
+  int flat = 0;
+  for (std::size_t i = 0; i < w.scene.triangles.size(); ++i) {
+    if (w.scene.materials[w.scene.triangle_material[i]].kind != SurfaceKind::kFacade) continue;
+    const Eigen::Vector3i& t = w.scene.triangles[i];
+    const Eigen::Vector3f a = w.scene.vertices[t[0]], b = w.scene.vertices[t[1]],
+                          c = w.scene.vertices[t[2]];
+    if (std::abs((b - a).cross(c - a).normalized().z()) < 0.99) continue;  // walls
+    ++flat;
+    EXPECT_LT(std::max({a.z(), b.z(), c.z()}) - std::min({a.z(), b.z(), c.z()}), 1e-3) << i;
+  }
+  // Every box: 2 roof and 2 base triangles of its 12.
+  const auto facades = std::count_if(
+      w.scene.triangle_material.begin(), w.scene.triangle_material.end(),
+      [&](std::uint32_t m) { return w.scene.materials[m].kind == SurfaceKind::kFacade; });
+  EXPECT_GT(flat, 40);
+  EXPECT_EQ(3 * flat, facades);
+}
+
 // Every wall's base reaches into the ground all along it, so no wall stands on its corners
 // over a dip.
 TEST(TerrainScene, BuildingsStandInTheGround) {
