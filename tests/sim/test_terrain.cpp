@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "sim/camera_renderer.hpp"
 #include "sim/dataset_generator.hpp"
 #include "sim/lidar_model.hpp"
 #include "sim/presets.hpp"
@@ -276,19 +277,14 @@ TEST(TerrainScene, BuildingsStandInTheGround) {
   EXPECT_EQ(3 * walls, facades);
 }
 
-// The median height above the hills of LiDAR points on the carriageway and on the pavement.
-std::pair<double, double> road_and_pavement_heights(const TerrainWorld& w, std::int64_t scan) {
-  const LidarModel lidar(*w.caster, w.preset.lidar, w.preset.T_imu_lidar, 1, true);
-  const sensors::LidarScan s = lidar.scan(*w.trajectory, 0, scan);
+// The median height above the hills of scene points on the carriageway and on the pavement.
+std::pair<double, double> road_and_pavement_heights(const TerrainWorld& w,
+                                                    const std::vector<Eigen::Vector3d>& points) {
   const RoadCenterline road(w.preset.layout.road_centerline);
   const double hw = w.preset.layout.road_half_width;
   const Terrain* t = w.preset.trajectory.terrain.get();
   std::vector<double> on_road, on_pavement;
-  for (const sensors::LidarPoint& pt : s.points) {
-    if (pt.x == 0 && pt.y == 0 && pt.z == 0) continue;  // no return
-    const double time = core::to_seconds(s.stamp + pt.offset_ns);
-    const Eigen::Vector3d p =
-        w.trajectory->pose_scene(time) * w.preset.T_imu_lidar * Eigen::Vector3d(pt.x, pt.y, pt.z);
+  for (const Eigen::Vector3d& p : points) {
     const double d = road.distance(p.head<2>());
     const double z = p.z() - (t ? t->height(p.head<2>()) : 0.0);
     if (z > 0.5) continue;  // objects, not the ground
@@ -297,6 +293,7 @@ std::pair<double, double> road_and_pavement_heights(const TerrainWorld& w, std::
   }
   EXPECT_GT(on_road.size(), 500u);
   EXPECT_GT(on_pavement.size(), 100u);
+  if (on_road.empty() || on_pavement.empty()) return {0, 0};
   auto median = [](std::vector<double>& v) {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
@@ -304,19 +301,61 @@ std::pair<double, double> road_and_pavement_heights(const TerrainWorld& w, std::
   return {median(on_road), median(on_pavement)};
 }
 
+// A noise-free LiDAR scan's points in the scene frame, each from the pose at its own time.
+std::vector<Eigen::Vector3d> lidar_points(const TerrainWorld& w, std::int64_t scan) {
+  const LidarModel lidar(*w.caster, w.preset.lidar, w.preset.T_imu_lidar, 1, true);
+  const sensors::LidarScan s = lidar.scan(*w.trajectory, 0, scan);
+  std::vector<Eigen::Vector3d> out;
+  for (const sensors::LidarPoint& pt : s.points) {
+    if (pt.x == 0 && pt.y == 0 && pt.z == 0) continue;  // no return
+    const double time = core::to_seconds(s.stamp + pt.offset_ns);
+    out.push_back(w.trajectory->pose_scene(time) * w.preset.T_imu_lidar *
+                  Eigen::Vector3d(pt.x, pt.y, pt.z));
+  }
+  return out;
+}
+
+// The camera's depth image at trajectory time t, back-projected to scene points.
+std::vector<Eigen::Vector3d> camera_points(const TerrainWorld& w, double t) {
+  const CameraRenderer renderer(*w.caster, w.preset.camera.intrinsics);
+  const core::SE3 T = w.trajectory->pose_scene(t) * w.preset.T_imu_camera;
+  cv::Mat depth;
+  renderer.render(T, ShadingParams{}, &depth);
+  std::vector<Eigen::Vector3d> out;
+  for (int r = 0; r < depth.rows; r += 2)
+    for (int c = 0; c < depth.cols; c += 2) {
+      const float z = depth.at<float>(r, c);
+      const Eigen::Vector3f& ray = renderer.pixel_ray(c, r);
+      if (z > 0 && ray.z() > 0) out.push_back(T * (ray.cast<double>() * (z / ray.z())));
+    }
+  return out;
+}
+
 TEST(TerrainScene, TheLidarSeesTheKerbStep) {
   const TerrainWorld w("small_loop");
   const double kerb = w.preset.trajectory.terrain->effects().kerb_height_m;
   for (const std::int64_t scan : {10, 80, 200}) {  // standing, then driving on the hills
-    const auto [road, pavement] = road_and_pavement_heights(w, scan);
+    const auto [road, pavement] = road_and_pavement_heights(w, lidar_points(w, scan));
     EXPECT_NEAR(road, kRoadSurfaceHeight, 0.005) << scan;
     EXPECT_NEAR(pavement - road, kerb, 0.01) << scan;
   }
   // On the flat campus the ground beside the road is level with it (the kerb is a 20 cm
   // stone), so the step is the terrain's.
   const TerrainWorld flat("small_loop", "ideal");
-  const auto [road, pavement] = road_and_pavement_heights(flat, 80);
+  const auto [road, pavement] = road_and_pavement_heights(flat, lidar_points(flat, 80));
   EXPECT_NEAR(pavement - road, -kRoadSurfaceHeight, 0.005);
+}
+
+// The camera's depth (the same scene, ray cast per pixel) puts the pavement the kerb above
+// the road too.
+TEST(TerrainScene, TheCameraSeesTheKerbStep) {
+  const TerrainWorld w("small_loop");
+  const double kerb = w.preset.trajectory.terrain->effects().kerb_height_m;
+  for (const double t : {1.0, 8.0, 20.0}) {
+    const auto [road, pavement] = road_and_pavement_heights(w, camera_points(w, t));
+    EXPECT_NEAR(road, kRoadSurfaceHeight, 0.005) << t;
+    EXPECT_NEAR(pavement - road, kerb, 0.01) << t;
+  }
 }
 
 }  // namespace
