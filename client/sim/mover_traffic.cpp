@@ -58,7 +58,7 @@ struct RoadFrame {
   double half_width;
   Vector2d slope;
   std::vector<CorridorSpec> corridors;
-  std::shared_ptr<const Terrain> terrain;  // hills (null: flat); kerbs and humps not followed
+  std::shared_ptr<const Terrain> terrain;  // hills and kerbs (null: flat); humps not followed
   std::vector<double> arc_of_u;            // arc length at u = k / (size - 1)
 
   RoadFrame(const CampusLayout& layout, const LoopCurve& curve)
@@ -103,9 +103,13 @@ struct RoadFrame {
     const RoadCenterline::Sample c = road.at(s);
     const Vector2d p = c.point + lateral * c.left;
     MoverSample m;
+    // On the hills; off the road on the pavement, which kerbs raise above the road.
     const double hills = terrain ? terrain->height(p) : 0.0;
+    const double kerb = terrain && terrain->has_kerbs()
+                            ? kRoadSurfaceHeight + terrain->effects().kerb_height_m
+                            : 0.0;
     m.position =
-        Vector3d(p.x(), p.y(), slope.dot(p) + hills + (on_road ? kRoadSurfaceHeight : 0.0));
+        Vector3d(p.x(), p.y(), slope.dot(p) + hills + (on_road ? kRoadSurfaceHeight : kerb));
     m.yaw = std::atan2(c.tangent.y(), c.tangent.x()) + heading;
     m.present = !in_corridor(p);
     return m;
