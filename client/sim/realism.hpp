@@ -42,7 +42,7 @@ struct RealismProfile {
   ImuErrors imu;
   LidarEffects lidar;
   CameraEffects camera;
-  MoverEffects movers;  // a world that moves (mover_traffic.hpp)
+  MoverEffects movers;     // a world that moves (mover_traffic.hpp)
   TerrainEffects terrain;  // hills and kerbs on the road presets
 };
 

@@ -71,19 +71,28 @@ std::vector<core::Vec3> room_points(std::mt19937& rng, double spacing) {
   return out;
 }
 
-TEST(LioUpdate, ConvergesFromPerturbedPose) {
-  std::mt19937 rng(7);
-  const std::vector<core::Vec3> world = room_points(rng, 0.08);
-  VoxelMapConfig vc;
-  VoxelMap map(vc);
+// The map of `world` with exact points (1 cm σ), and a pose inside the room.
+VoxelMap exact_map(const std::vector<core::Vec3>& world) {
+  VoxelMap map;
   std::vector<VoxelPoint> vp;
   for (const auto& p : world)
     vp.push_back({p, core::Mat3::Identity() * 1e-4});
   map.update(vp);
+  return map;
+}
 
+NavState room_pose() {
   NavState truth;
   truth.R_world_imu = core::SO3::exp(core::Vec3(0.02, -0.03, 0.4));
   truth.p_world_imu = core::Vec3(0.5, -0.3, 1.2);
+  return truth;
+}
+
+TEST(LioUpdate, ConvergesFromPerturbedPose) {
+  std::mt19937 rng(7);
+  const std::vector<core::Vec3> world = room_points(rng, 0.08);
+  const VoxelMap map = exact_map(world);
+  const NavState truth = room_pose();
   const core::SE3 T_imu_lidar;  // identity extrinsic
   // The scan: points seen from the true pose (every third, with 1 cm noise), in I.
   std::normal_distribution<double> noise(0, 0.01);
@@ -122,14 +131,8 @@ TEST(LioUpdate, ConvergesFromPerturbedPose) {
 TEST(LioUpdate, EstimatesTheExtrinsicWhenThePoseIsKnown) {
   std::mt19937 rng(11);
   const std::vector<core::Vec3> world = room_points(rng, 0.08);
-  VoxelMap map;
-  std::vector<VoxelPoint> vp;
-  for (const auto& p : world)
-    vp.push_back({p, core::Mat3::Identity() * 1e-4});
-  map.update(vp);
-  NavState truth;
-  truth.R_world_imu = core::SO3::exp(core::Vec3(0.02, -0.03, 0.4));
-  truth.p_world_imu = core::Vec3(0.5, -0.3, 1.2);
+  const VoxelMap map = exact_map(world);
+  const NavState truth = room_pose();
   // True correction of the nominal extrinsic: 0.4° and 2 cm; the scan is placed with the
   // nominal, so each point is at ΔR⁻¹(p − Δt).
   const core::SE3 correction(core::SO3::exp(core::Vec3(0.004, -0.005, 0.003)),
