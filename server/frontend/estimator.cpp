@@ -190,22 +190,24 @@ void Estimator::check_divergence(FrontendFrame& f, bool lio_diverged, core::Time
 // would read the current extrinsic as confirmed (σ collapsed to 0.001° on small_loop and
 // the estimate never moved). Its estimate and variance stay as the LiDAR update left them;
 // its correlations with the rest are dropped (a block-diagonal split keeps P positive).
-void Estimator::keep_lidar_extrinsic(const Belief& before) {
+Estimator::LidarExtrinsicBlock Estimator::lidar_extrinsic_block() const {
+  return {belief_.x.lidar_correction(), belief_.P.block<6, 6>(kLidRot, kLidRot)};
+}
+
+void Estimator::restore_lidar_extrinsic(const LidarExtrinsicBlock& before) {
   const LioUpdateConfig& c = config_.lio;
   if (!c.estimate_extrinsic_rotation && !c.estimate_extrinsic_translation) return;
-  belief_.x.lidar_rot_correction = before.x.lidar_rot_correction;
-  belief_.x.lidar_pos_correction = before.x.lidar_pos_correction;
-  belief_.P.middleRows<6>(kLidRot).setZero();
-  belief_.P.middleCols<6>(kLidRot).setZero();
-  belief_.P.block<6, 6>(kLidRot, kLidRot) = before.P.block<6, 6>(kLidRot, kLidRot);
+  belief_.x.lidar_rot_correction = before.correction.rotation();
+  belief_.x.lidar_pos_correction = before.correction.translation();
+  set_prior_block<6>(kLidRot, before.P, &belief_.P);  // correlations with the rest dropped
 }
 
 core::SE3 Estimator::frame_T_imu_camera(const Request& r) const {
   const NavState& x = belief_.x;
   const double dt0 = x.camera_time_correction_s - r.scheduled_time_correction_s;
   // I at the image's time seen from I at the stamp (rolling_shutter.hpp's motion model).
-  const core::SE3 T_stamp_image(core::SO3::exp(body_rate() * dt0),
-                                x.R_world_imu.inverse() * (x.v_world * dt0));
+  const core::SE3 T_wi = x.T_world_imu();
+  const core::SE3 T_stamp_image = T_wi.inverse() * moved_along(T_wi, body_rate(), x.v_world, dt0);
   return T_stamp_image * rig_.T_imu_camera * x.camera_correction();
 }
 
@@ -291,12 +293,12 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
     // Held-out views are evaluation data: the front-end does not track on them either.
     if (visual_ && !f.recovered && !r.image->held_out) {
       const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
-      const Belief before_visual = belief_;
+      const LidarExtrinsicBlock lidar_before = lidar_extrinsic_block();
       const VisualUpdateStats vs =
           visual_->update(rgb, belief_, depth_mat, body_rate(), r.scheduled_time_correction_s);
       f.visual_applied = vs.applied;
       if (vs.applied) {
-        keep_lidar_extrinsic(before_visual);
+        restore_lidar_extrinsic(lidar_before);
         ++status_.visual_applied;
         calibration_.add(
             calibration_sample(belief_, rig_.T_imu_camera, rig_.camera_time_offset_ns));

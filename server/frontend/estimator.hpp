@@ -90,8 +90,14 @@ class Estimator {
   void check_divergence(FrontendFrame& f, bool lio_diverged, core::TimeNs t);
   core::Vec3 body_rate() const;  // rad/s, IMU frame, bias removed, at the last update
   void join_map_update();
-  // After a visual update: the LiDAR extrinsic as it was before it (estimator.cpp).
-  void keep_lidar_extrinsic(const Belief& before);
+  // The LiDAR extrinsic's estimate and covariance block; after a visual update they are
+  // put back as they were before it (estimator.cpp).
+  struct LidarExtrinsicBlock {
+    core::SE3 correction;
+    core::Mat6 P;
+  };
+  LidarExtrinsicBlock lidar_extrinsic_block() const;
+  void restore_lidar_extrinsic(const LidarExtrinsicBlock& before);
   // The camera in I for the image of the update just done (FrontendFrame::T_imu_camera).
   core::SE3 frame_T_imu_camera(const Request& r) const;
 

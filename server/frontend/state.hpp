@@ -72,4 +72,13 @@ struct Belief {
   StateCov P = StateCov::Identity();
 };
 
+// Makes the block of N error components from `at` uncorrelated with the rest of the state,
+// with covariance `block` (the calibration priors; a block-diagonal split keeps P positive).
+template <int N>
+void set_prior_block(int at, const Eigen::Matrix<double, N, N>& block, StateCov* P) {
+  P->template middleRows<N>(at).setZero();
+  P->template middleCols<N>(at).setZero();
+  P->template block<N, N>(at, at) = block;
+}
+
 }  // namespace rmgs::frontend

@@ -47,17 +47,13 @@ LioUpdateConfig parse_lio_update_config(const core::ConfigNode& s) {
 void set_lidar_extrinsic_prior(const LioUpdateConfig& c, Belief* belief) {
   belief->x.lidar_rot_correction = core::SO3();
   belief->x.lidar_pos_correction.setZero();
-  StateCov& P = belief->P;
-  P.middleRows<6>(kLidRot).setZero();
-  P.middleCols<6>(kLidRot).setZero();
   const double rot = c.extrinsic_prior_rotation_deg * M_PI / 180.0;
   const double pos = c.extrinsic_prior_translation_m;
-  for (int k = 0; k < 3; ++k) {
-    P(kLidRot + k, kLidRot + k) =
-        c.estimate_extrinsic_rotation ? rot * rot : kFixedCalibrationVariance;
-    P(kLidPos + k, kLidPos + k) =
-        c.estimate_extrinsic_translation ? pos * pos : kFixedCalibrationVariance;
-  }
+  Eigen::Matrix<double, 6, 1> var;
+  var.head<3>().setConstant(c.estimate_extrinsic_rotation ? rot * rot : kFixedCalibrationVariance);
+  var.tail<3>().setConstant(c.estimate_extrinsic_translation ? pos * pos
+                                                             : kFixedCalibrationVariance);
+  set_prior_block<6>(kLidRot, core::Mat6(var.asDiagonal()), &belief->P);
 }
 
 namespace {

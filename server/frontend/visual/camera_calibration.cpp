@@ -56,16 +56,14 @@ void set_calibration_prior(const CameraCalibrationConfig& c, Belief* belief) {
   x.camera_rot_correction = core::SO3();
   x.camera_pos_correction.setZero();
   x.camera_time_correction_s = 0;
-  StateCov& P = belief->P;
-  P.middleRows<kCamDim>(kCamRot).setZero();
-  P.middleCols<kCamDim>(kCamRot).setZero();
   const double rot = c.prior_rotation_deg * kDeg, pos = c.prior_translation_m;
   const double dt = c.prior_time_offset_ms * 1e-3;
-  for (int k = 0; k < 3; ++k) {
-    P(kCamRot + k, kCamRot + k) = c.estimate_rotation ? rot * rot : kFixedCalibrationVariance;
-    P(kCamPos + k, kCamPos + k) = c.estimate_translation ? pos * pos : kFixedCalibrationVariance;
-  }
-  P(kCamTime, kCamTime) = c.estimate_time_offset ? dt * dt : kFixedCalibrationVariance;
+  Eigen::Matrix<double, kCamDim, 1> var;
+  var.head<3>().setConstant(c.estimate_rotation ? rot * rot : kFixedCalibrationVariance);
+  var.segment<3>(3).setConstant(c.estimate_translation ? pos * pos : kFixedCalibrationVariance);
+  var(6) = c.estimate_time_offset ? dt * dt : kFixedCalibrationVariance;
+  set_prior_block<kCamDim>(kCamRot, Eigen::Matrix<double, kCamDim, kCamDim>(var.asDiagonal()),
+                           &belief->P);
 }
 
 CameraCalibrationSample calibration_sample(const Belief& b, const core::SE3& nominal_T_imu_camera,

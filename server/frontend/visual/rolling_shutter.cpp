@@ -23,8 +23,14 @@ RowPoint RowPoses::at_offset(const core::Vec3& p_world, double dt) const {
   return r;
 }
 
+core::SE3 moved_along(const core::SE3& T_world_imu, const core::Vec3& omega_imu,
+                      const core::Vec3& v_world, double dt) {
+  return core::SE3(T_world_imu.rotation() * core::SO3::exp(omega_imu * dt),
+                   T_world_imu.translation() + v_world * dt);
+}
+
 core::SE3 RowPoses::first_row_T_world_imu() const {
-  return core::SE3(R_wi_ * core::SO3::exp(motion_.omega_imu * dt0_), p_wi_ + v_w_ * dt0_);
+  return moved_along(core::SE3(R_wi_, p_wi_), motion_.omega_imu, v_w_, dt0_);
 }
 
 RowPoint RowPoses::at(const core::Vec3& p_world) const {

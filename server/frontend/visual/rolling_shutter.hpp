@@ -24,6 +24,12 @@ struct RowMotion {
   double scheduled_time_correction_s = 0;
 };
 
+// The IMU pose dt seconds after T_world_imu under the motion model above:
+// (R·Exp(ω dt), p + v dt), ω in I (bias removed), v in W. Shared by the rows, the reference
+// views re-placed under a new time offset (visual_map.hpp) and the frames' camera pose.
+core::SE3 moved_along(const core::SE3& T_world_imu, const core::Vec3& omega_imu,
+                      const core::Vec3& v_world, double dt);
+
 // A map point as the row that sees it saw it: p_i in I and R_iw (I from W) at that row's
 // time.
 struct RowPoint {

@@ -67,10 +67,9 @@ void set_reference_view(const NavState& x, const core::SE3& T_world_imu, const c
 core::SE3 reference_T_camera_world(const VisualMapPoint& p, const PinholeCamera& camera,
                                    const NavState& x) {
   const double dt = x.camera_time_correction_s - p.ref_time_correction_s;
-  core::SE3 T_wi = p.ref_T_world_imu;
-  if (dt != 0)
-    T_wi = core::SE3(T_wi.rotation() * core::SO3::exp(p.ref_omega_imu * dt),
-                     T_wi.translation() + p.ref_v_world * dt);
+  const core::SE3 T_wi = dt == 0
+                             ? p.ref_T_world_imu
+                             : moved_along(p.ref_T_world_imu, p.ref_omega_imu, p.ref_v_world, dt);
   return camera.T_camera_imu() * T_wi.inverse();
 }
 
