@@ -26,8 +26,9 @@ PACKAGES=(
   python3-grpcio curl
   # the config tests' PyYAML-written YAML
   python3-yaml
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks; python3 for the integration scripts' checks, jq for the bench
+  # scripts' JSON (bench_realism.sh, bench_mapping.sh, bench_service.sh)
+  libgtest-dev libgmock-dev libbenchmark-dev python3 jq
   # the browser viewer's end-to-end test (headless, SwiftShader WebGL2)
   chromium
   # the libFuzzer targets (tests/fuzz; skipped without them)
