@@ -18,6 +18,7 @@
 #include "core/command_line.hpp"
 #include "core/error.hpp"
 #include "core/progress_bar.hpp"
+#include "core/stream_pacer.hpp"
 #include "lib/rpc_error.hpp"
 #include "lib/sensor_stream.hpp"
 #include "lib/session_watcher.hpp"
@@ -248,6 +249,7 @@ int run(const Options& o) {
   std::uint64_t n = 0, unreadable = 0;
   core::TimeNs first = 0, newest = 0;
   clock::time_point wall0;
+  core::StreamPacer pacer(o.rate);
   {
     core::ProgressBar bar("upload", reader.message_count());
     for (;;) {
@@ -266,9 +268,8 @@ int run(const Options& o) {
         wall0 = clock::now();
       }
       newest = std::max(newest, stamp);
-      if (o.rate > 0) {
-        const auto target = wall0 + std::chrono::nanoseconds(static_cast<std::int64_t>(
-                                        static_cast<double>(newest - first) / o.rate));
+      if (pacer.paced()) {
+        const auto target = pacer.due(stamp);
         const auto now = clock::now();
         if (target > now) {
           if (target - now >= so.max_delay) stream.flush();  // do not hold data while idle

@@ -261,15 +261,9 @@ int rmgs::app::run_map_command(int argc, char** argv, int first, const char* too
         r.stream_s, r.live_wall_s, r.live_wall_s > 0 ? r.stream_s / r.live_wall_s : 0.0,
         (unsigned long long)r.actor.iterations, r.refine_wall_s, r.eval_wall_s, r.total_wall_s,
         r.stream_s > 0 ? r.total_wall_s / r.stream_s : 0.0, r.peak_rss_mib, r.backend_name.c_str());
-    const frontend::TrackingFigures& t = r.tracking;
-    std::printf(
-        "tracking: %llu poses, latency p50 %.1f / p90 %.1f / p99 %.1f / max %.1f ms, late %llu, "
-        "dropped %llu, resets %llu; shed: max level %d, %llu optimizer iterations, %llu "
-        "keyframes\n",
-        (unsigned long long)t.frames, t.p50_ms, t.p90_ms, t.p99_ms, t.max_ms,
-        (unsigned long long)t.late, (unsigned long long)t.dropped, (unsigned long long)t.resets,
-        r.shedding.max_level_reached, (unsigned long long)r.actor.iterations_shed,
-        (unsigned long long)m.keyframes_shed);
+    std::printf("%s; shed: max level %d, %llu optimizer iterations, %llu keyframes\n",
+                frontend::format_tracking_line(r.tracking).c_str(), r.shedding.max_level_reached,
+                (unsigned long long)r.actor.iterations_shed, (unsigned long long)m.keyframes_shed);
     std::printf("outputs in %s\n", o.out.c_str());
     if (heldout) std::printf("%s", eval::format_heldout_markdown(*heldout).c_str());
   } catch (const std::exception& e) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "core/log.hpp"
 #include "core/process_memory.hpp"
 #include "core/progress_bar.hpp"
+#include "core/stream_pacer.hpp"
 #include "frontend/estimator.hpp"
 #include "frontend/tracking_figures.hpp"
 #include "sensors/sensor_config.hpp"
@@ -114,9 +116,9 @@ int main(int argc, char** argv) {
       o.log_level = value();
     else if (a == "--rate") {
       const std::string v = value();
-      char* end = nullptr;
-      o.rate = v == "max" ? 0.0 : std::strtod(v.c_str(), &end);
-      if (v != "max" && (end == v.c_str() || *end != '\0' || !(o.rate > 0))) {
+      const std::optional<double> r = v == "max" ? 0.0 : core::parse_decimal(v);
+      o.rate = r.value_or(0.0);
+      if (v != "max" && !(o.rate > 0)) {
         std::fprintf(stderr, "rmgs-odometry: --rate wants a positive number or max, got %s\n",
                      v.c_str());
         return 2;
@@ -177,14 +179,12 @@ int main(int argc, char** argv) {
     std::uint64_t n = 0;
     core::TimeNs first = 0, last = 0;
     frontend::TrackingRecorder tracking;
+    core::StreamPacer pacer(o.rate);
     while (auto p = reader.next()) {
       const core::TimeNs s = sensors::packet_stamp(*p);
       if (n == 0) first = s;
       last = std::max(last, s);
-      if (o.rate > 0)  // as run_offline_mapping paces: stream time s at wall time s / rate
-        std::this_thread::sleep_until(
-            t0 + std::chrono::duration_cast<clock::duration>(
-                     std::chrono::duration<double>(double(last - first) * 1e-9 / o.rate)));
+      pacer.wait(s);  // as run_offline_mapping paces
       const auto a = clock::now();
       est.push(*p, &frames);
       // The packet arrives when it is read: the latency of the poses it completes is the
@@ -235,12 +235,7 @@ int main(int argc, char** argv) {
         (unsigned long long)st.lio_downweighted, (unsigned long long)st.free_space_rays,
         (unsigned long long)st.map_planes_cleared, (unsigned long long)st.map_voxels_cleared);
     tracking.set_counts(st.images_dropped, st.recoveries);
-    const frontend::TrackingFigures t = tracking.figures();
-    std::printf(
-        "tracking: %llu poses, latency p50 %.1f / p90 %.1f / p99 %.1f / max %.1f ms, late %llu, "
-        "dropped %llu, resets %llu\n",
-        (unsigned long long)t.frames, t.p50_ms, t.p90_ms, t.p99_ms, t.max_ms,
-        (unsigned long long)t.late, (unsigned long long)t.dropped, (unsigned long long)t.resets);
+    std::printf("%s\n", frontend::format_tracking_line(tracking.figures()).c_str());
     print_calibration(est.calibration_trace());
     print_lidar_extrinsic(est.config().lio, est.belief(), rig.T_imu_lidar);
     if (!o.calibration_out.empty()) {

@@ -1,5 +1,7 @@
 #include "frontend/tracking_figures.hpp"
 
+#include <cstdio>
+
 #include <algorithm>
 #include <cmath>
 
@@ -43,7 +45,7 @@ void TrackingRecorder::add_frame(core::TimeNs stamp, double latency_ms) {
 }
 
 void TrackingRecorder::add_wait(double ms) {
-  if (!(ms > 1.0)) return;
+  if (!(ms > kMinWaitMs)) return;
   f_.waited_ms += ms;
   ++f_.waits;
 }
@@ -53,25 +55,42 @@ void TrackingRecorder::set_counts(std::uint64_t dropped, std::uint64_t resets) {
   f_.resets = resets;
 }
 
-double TrackingRecorder::percentile(double q) const {
-  if (f_.frames == 0) return 0;
+template <std::size_t N>
+std::array<double, N> TrackingRecorder::percentiles(const std::array<double, N>& qs) const {
+  std::array<double, N> out{};
+  if (f_.frames == 0) return out;
+  out.fill(f_.max_ms);
   // Nearest rank: the smallest value with at least q of the frames at or below it.
-  const auto rank = std::max<std::uint64_t>(1, std::uint64_t(std::ceil(q * double(f_.frames))));
+  std::size_t next = 0;
   std::uint64_t seen = 0;
-  for (int b = 0; b < kBins; ++b) {
+  for (int b = 0; b < kBins && next < N; ++b) {
     seen += bins_[std::size_t(b)];
-    if (seen >= rank) return std::min(upper_edge(b), f_.max_ms);
+    while (next < N && seen >= std::max<std::uint64_t>(
+                                   1, std::uint64_t(std::ceil(qs[next] * double(f_.frames)))))
+      out[next++] = std::min(upper_edge(b), f_.max_ms);
   }
-  return f_.max_ms;
+  return out;
 }
 
 TrackingFigures TrackingRecorder::figures() const {
   TrackingFigures out = f_;
-  out.p50_ms = percentile(0.50);
-  out.p90_ms = percentile(0.90);
-  out.p99_ms = percentile(0.99);
+  const std::array<double, 3> p = percentiles<3>({0.50, 0.90, 0.99});
+  out.p50_ms = p[0];
+  out.p90_ms = p[1];
+  out.p99_ms = p[2];
   out.mean_ms = f_.frames > 0 ? sum_ms_ / double(f_.frames) : 0.0;
   return out;
+}
+
+std::string format_tracking_line(const TrackingFigures& t) {
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "tracking: %llu poses, latency p50 %.1f / p90 %.1f / p99 %.1f / max %.1f ms, "
+                "late %llu, dropped %llu, resets %llu",
+                (unsigned long long)t.frames, t.p50_ms, t.p90_ms, t.p99_ms, t.max_ms,
+                (unsigned long long)t.late, (unsigned long long)t.dropped,
+                (unsigned long long)t.resets);
+  return line;
 }
 
 }  // namespace rmgs::frontend

@@ -4,7 +4,9 @@
 // inside the full pipeline compare one to one.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/time.hpp"
@@ -34,6 +36,10 @@ struct TrackingFigures {
   std::uint64_t waits = 0;
 };
 
+// The "tracking: …" summary line rmgs-odometry and `rmgs run` print (no newline; bench
+// scripts parse it): poses, latency p50/p90/p99/max, late, dropped, resets.
+std::string format_tracking_line(const TrackingFigures& t);
+
 // Accumulates latencies in a fixed histogram, so memory stays bounded over any session
 // length. Not thread-safe: one recording thread; copy figures() out under the caller's lock.
 class TrackingRecorder {
@@ -49,8 +55,14 @@ class TrackingRecorder {
   void set_counts(std::uint64_t dropped, std::uint64_t resets);
   TrackingFigures figures() const;
 
+ public:
+  // A hand-off shorter than this is not a wait on the mapper (a queue push's own cost).
+  static constexpr double kMinWaitMs = 1.0;
+
  private:
-  double percentile(double q) const;
+  // The nearest-rank percentiles for each q of `qs` (ascending), in one pass over the bins.
+  template <std::size_t N>
+  std::array<double, N> percentiles(const std::array<double, N>& qs) const;
 
   std::vector<std::uint32_t> bins_;
   TrackingFigures f_;

@@ -7,6 +7,7 @@
 
 #include "bag/bag_reader.hpp"
 #include "core/process_memory.hpp"
+#include "core/stream_pacer.hpp"
 
 namespace rmgs::service {
 
@@ -32,15 +33,14 @@ OfflineMappingResult run_offline_mapping(
   lp.packets_total = reader.message_count();
   core::TimeNs first = 0, last = 0;
   double next_report = 0;
+  core::StreamPacer pacer(o.rate);
   while (auto p = reader.next()) {
     const core::TimeNs s = sensors::packet_stamp(*p);
     if (lp.packets == 0) first = s;
     last = std::max(last, s);
     ++lp.packets;
     lp.stream_s = double(last - first) * 1e-9;
-    if (o.rate > 0)  // pace: the packet at stream time s is fed at wall time s / rate
-      std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(lp.stream_s / o.rate)));
+    pacer.wait(s);                 // the packet at stream time s is fed at wall time s / rate
     pipeline.push(std::move(*p));  // a rejected packet is counted in the status
     lp.wall_s = seconds_since(t0);
     if (lp.wall_s >= next_report || lp.packets == lp.packets_total) {

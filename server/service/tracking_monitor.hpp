@@ -27,6 +27,7 @@ class TrackingMonitor {
   }
   // The front-end waited `ms` for the mapper to take a frame.
   void frame_wait(double ms) {
+    if (!(ms > frontend::TrackingRecorder::kMinWaitMs)) return;  // not a wait: no lock
     std::lock_guard<std::mutex> lock(mutex_);
     recorder_.add_wait(ms);
   }
