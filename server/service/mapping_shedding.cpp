@@ -34,6 +34,10 @@ TrackingFirstConfig parse_tracking_first_config(const core::ConfigNode& s) {
   return c;
 }
 
+bool live_paced(double stream_s, double wall_s) {
+  return stream_s <= 1.25 * wall_s + 1.0;
+}
+
 MappingShedPolicy::MappingShedPolicy(const TrackingFirstConfig& config) : config_(config) {
   config_.check();
 }

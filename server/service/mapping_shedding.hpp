@@ -54,6 +54,12 @@ struct SheddingFigures {
   std::uint64_t raises = 0;           // times the level went up
 };
 
+// Whether a stream that has covered `stream_s` of sensor time in `wall_s` since its first
+// packet is live-paced (the policy's `paced`). Chosen: a live stream covers at most its wall
+// time, plus a second of network burst and 25 % of clock disagreement; an upload at 2× or as
+// fast as possible soon covers more.
+bool live_paced(double stream_s, double wall_s);
+
 class MappingShedPolicy {
  public:
   explicit MappingShedPolicy(const TrackingFirstConfig& config);  // config.check()

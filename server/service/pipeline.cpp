@@ -180,10 +180,7 @@ void Pipeline::yield_to_tracking(const char* thread_name, int nice) const {
 bool Pipeline::stream_paced() const {
   std::lock_guard<std::mutex> lock(status_mutex_);
   if (!have_stamp_) return true;
-  const double stream = double(last_stamp_ - first_stamp_) * 1e-9;
-  // Chosen: a live stream covers at most its wall time, plus a second of network burst and
-  // 25 % of clock disagreement; an upload at 2x or as fast as possible soon covers more.
-  return stream <= 1.25 * seconds_since(first_push_) + 1.0;
+  return live_paced(double(last_stamp_ - first_stamp_) * 1e-9, seconds_since(first_push_));
 }
 
 double Pipeline::wall_s() const {

@@ -76,6 +76,18 @@ TEST(MappingShedPolicy, AStreamThatIsNotLivePacedShedsNothing) {
   EXPECT_EQ(p.figures().raises, 3u);
 }
 
+// Live pacing from stream and wall time: 1× (and a little faster: bursts, clock skew) is
+// live; an upload at 2× or as fast as possible is not, once past the first second.
+TEST(MappingShedPolicy, LivePacedMeansStreamTimeNoFasterThanWallTime) {
+  EXPECT_TRUE(live_paced(0.0, 0.0));
+  EXPECT_TRUE(live_paced(60.0, 60.0));    // 1×
+  EXPECT_TRUE(live_paced(60.0, 50.0));    // 1.2×: skew and bursts
+  EXPECT_TRUE(live_paced(1.0, 0.0));      // the first second's burst
+  EXPECT_FALSE(live_paced(120.0, 60.0));  // 2×
+  EXPECT_FALSE(live_paced(30.0, 2.0));    // as fast as possible
+  EXPECT_FALSE(live_paced(1.5, 0.0));
+}
+
 TEST(MappingShedPolicy, RejectsABadConfig) {
   TrackingFirstConfig c = config();
   c.calm_below_ms = 40;
