@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <random>
 #include <thread>
 #include <utility>
@@ -318,7 +319,6 @@ TEST(MapActor, IdleSlotsAreCountedPerIterationAndCommandsStillGetThrough) {
   actor->insert_segment(perturbed(truth, 4), 0, {keyframe(0, 0.0, truth)}, intrinsics());
   ASSERT_TRUE(wait_for([&] { return actor->stats().iterations >= 3; },
                        60.0));  // a hang guard: returns as soon as it holds
-  EXPECT_EQ(actor->request_snapshot().get().size(), truth.size());
   actor->stop();
   MapActorStats s = actor->stats();
   EXPECT_TRUE(s.error.empty()) << s.error;
@@ -326,15 +326,35 @@ TEST(MapActor, IdleSlotsAreCountedPerIterationAndCommandsStillGetThrough) {
   EXPECT_NE(hook_thread, std::thread::id());
   EXPECT_NE(hook_thread, std::this_thread::get_id());
 
+  // An idle that would last for hours: the optimizer really gives its time away (no
+  // iteration runs during it), a snapshot is still answered within seconds, and stop() cuts
+  // it short.
+  actor->set_idle_slots(1'000'000);
+  const std::uint64_t at_start = s.iterations;
+  actor->start();
+  ASSERT_TRUE(wait_for([&] { return actor->stats().iterations >= at_start + 1; }, 60.0));
+  const std::uint64_t idling_at = actor->stats().iterations;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(actor->stats().iterations, idling_at) << "an iteration ran during the idle";
+  auto snapshot = actor->request_snapshot();
+  ASSERT_EQ(snapshot.wait_for(std::chrono::seconds(10)), std::future_status::ready)
+      << "a snapshot waited out the idle";
+  EXPECT_EQ(snapshot.get().size(), truth.size());
+  const auto stop_start = std::chrono::steady_clock::now();
+  actor->stop();
+  EXPECT_LT(std::chrono::steady_clock::now() - stop_start, std::chrono::seconds(10));
+  s = actor->stats();
+  actor->set_idle_slots(3);
+
   actor->set_idle_slots(0);  // back to full time: no more slots shed
-  const std::uint64_t before = s.iterations;
+  const std::uint64_t before = s.iterations, shed = s.iterations_shed;
   actor->start();
   ASSERT_TRUE(wait_for([&] { return actor->stats().iterations >= before + 2; },
                        60.0));  // a hang guard: returns as soon as it holds
   actor->stop();
-  EXPECT_EQ(actor->stats().iterations_shed, 3 * before);
+  EXPECT_EQ(actor->stats().iterations_shed, shed);
   EXPECT_EQ(actor->refine({2, 0}).iterations, 2u);
-  EXPECT_EQ(actor->stats().iterations_shed, 3 * before) << "refinement never idles";
+  EXPECT_EQ(actor->stats().iterations_shed, shed) << "refinement never idles";
 }
 
 TEST(MapActor, AFailedActorReportsAndDoesNotBlockReaders) {
