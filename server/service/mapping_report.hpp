@@ -44,12 +44,12 @@ struct RevisitSummary {
 RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& segments,
                                   double radius_m = 3.0, std::size_t min_gap = 10);
 
-// report.json's "tracking" object (docs/service.md, "Tracking first"): the front-end's
-// latency percentiles (ms), late and dropped frames, resets, and the mapping work shed.
-// The online camera calibration: the last estimate and the trace (estimate and 1σ per sample),
-// null when nothing was estimated.
+// report.json's "camera_calibration" object: the online camera calibration's last estimate
+// and its trace (estimate and 1σ per sample), null when nothing was estimated.
 nlohmann::json camera_calibration_json(const frontend::CameraCalibrationTrace& trace);
 
+// report.json's "tracking" object (docs/service.md, "Tracking first"): the front-end's
+// latency percentiles (ms), late and dropped frames, resets, and the mapping work shed.
 nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingFigures& shed,
                              std::uint64_t optimizer_iterations_shed, std::uint64_t keyframes_shed);
 
