@@ -48,12 +48,8 @@ mkdir -p "$out"
 cpu=$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')
 IFS=, read -r -a list <<< "$presets"
 
-prepare() {  # prepare PRESET: the dataset, generated when missing, with its held-out views
-  local dir=$data/$1
-  [ -s "$dir/$1.bag" ] || { echo "generating $dir" >&2; "$bin/rmgs-sim" --preset "$1" --out "$dir" > /dev/null; }
-  grep -q '^evaluation:' "$dir/dataset.yaml" ||
-    printf 'evaluation:\n  held_out_stamps: held_out.txt\n' >> "$dir/dataset.yaml"
-}
+. "$(dirname "$0")/preset_data.sh"
+prepare() { prepare_preset "$data" "$bin" "$1"; }  # the dataset, with its held-out views
 
 run() {  # run PRESET NAME CONFIG [args]: rmgs run into $out/NAME
   local p=$1 name=$2 cfg=$3 dir=$data/$1

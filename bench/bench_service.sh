@@ -106,9 +106,8 @@ upload() {
     { echo "bench_service.sh: rejected packets: $(tail -1 "$log")" >&2; exit 1; }
 }
 
-ate() {  # ate GT EST: the SE3-aligned ATE RMSE in m
-  "$bin/rmgs-eval" ate --gt "$1" --est "$2" | sed -n 's/^ate_rmse_m=//p'
-}
+. "$(dirname "$0")/preset_data.sh"
+ate() { ate_m "$bin" "$1" "$2"; }  # ate GT EST: metres (preset_data.sh)
 
 sl="$data/small_loop"
 gen small_loop "$sl"

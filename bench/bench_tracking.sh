@@ -36,9 +36,7 @@ mkdir -p "$out"
 
 . "$(dirname "$0")/preset_data.sh"
 
-ate() {  # gt est -> metres
-  "$bin/rmgs-eval" ate --gt "$1" --est "$2" | sed -n 's/^ate_rmse_m=//p'
-}
+ate() { ate_m "$bin" "$1" "$2"; }  # ate GT EST: metres (preset_data.sh)
 
 # The "tracking:" line both tools print -> JSON fields for the table.
 tracking_fields() {

@@ -78,9 +78,7 @@ run() {
     { tail -5 "$out/$p-$v.log" >&2; echo "paper_tables.sh: $p ($v) failed" >&2; exit 1; }
 }
 
-ate() {  # gt est -> metres
-  "$bin/rmgs-eval" ate --gt "$1" --est "$2" | sed -n 's/^ate_rmse_m=//p'
-}
+ate() { ate_m "$bin" "$1" "$2"; }  # ate GT EST: metres (preset_data.sh)
 
 IFS=, read -r -a list <<< "$presets"
 IFS=, read -r -a abl <<< "$ablation"
