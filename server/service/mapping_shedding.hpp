@@ -32,8 +32,11 @@ struct TrackingFirstConfig {
   int mapper_nice = 0;
   // Shedding on (it still stays off while the stream is not live-paced, see above).
   bool shed = true;
-  // Chosen from the front-end alone on 2 cores (docs/benchmarks.md: p99 20-34 ms, median
-  // 11-16 ms): above 40 ms a frame was held up, below 25 ms it was not.
+  // Chosen from the front-end alone's arrival-to-pose latency at the recorded rate on 2 cores
+  // (bench_tracking.sh's "front-end alone" rows, docs/benchmarks.md "Tracking first": p50
+  // 16-25 ms, p99 31-32 ms on small_loop and campus_loop): above 40 ms a frame was held up,
+  // below 25 ms it was not. long_drive alone reaches p99 65 ms, so there the policy sheds
+  // on the front-end's own slow frames too (a margin of none at its tail).
   double shed_above_ms = 40;
   double calm_below_ms = 25;
   int calm_frames = 20;  // chosen: 2 s at a 10 Hz camera before giving mapping time back
