@@ -16,6 +16,7 @@
 #include "sensors/packet_error.hpp"
 #include "service/frame_conversion.hpp"
 #include "service/loop_trials.hpp"
+#include "service/worker_pool.hpp"
 
 namespace rmgs::service {
 
@@ -107,6 +108,8 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
               [](const Arrival& a) { return sensors::packet_bytes(a.packet); }),
       frames_(config.frame_capacity),
       t_start_(Clock::now()) {
+  // Every TBB worker created at this thread's priority, before any mapping thread is niced.
+  start_worker_pool();
   // Mapping needs images: a LiDAR-only rig, or the front-end in lio mode (updates at scan
   // ends, no image), tracks only.
   const bool maps =
