@@ -189,9 +189,10 @@ int main(int argc, char** argv) {
       est.push(*p, &frames);
       // The packet arrives when it is read: the latency of the poses it completes is the
       // push's time, as the pipeline measures from its push().
+      const double spent = ms(clock::now() - a);
       for (const auto& f : frames)
-        tracking.add_frame(f.stamp, ms(clock::now() - a));
-      if (!frames.empty()) take(ms(clock::now() - a));
+        tracking.add_frame(f.stamp, spent);
+      if (!frames.empty()) take(spent);
       if (++n % 200 == 0) bar.update(n, "frames " + std::to_string(est.status().frames));
     }
     const auto a = clock::now();
