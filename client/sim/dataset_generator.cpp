@@ -246,7 +246,7 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   if (!options.camera) dataset.camera_topic.clear();
   write_text_file((dir / "dataset.yaml").string(), bag::dataset_config_to_yaml(dataset));
   write_text_file((dir / "manifest.json").string(),
-                  make_manifest(preset, options, traj, sum).dump(2) + "\n");
+                  make_manifest(preset, options, traj, sum, movers.movers()).dump(2) + "\n");
   sum.wall_s = seconds_since(t_start);
   return sum;
 }

@@ -159,7 +159,8 @@ json robustness_json(const SimPreset& preset, const GeneratorOptions& o,
 }  // namespace
 
 json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
-                   const Trajectory& trajectory, const GeneratorSummary& summary) {
+                   const Trajectory& trajectory, const GeneratorSummary& summary,
+                   const std::vector<Mover>& movers) {
   const auto& L = preset.layout;
   json j;
   j["generator"] = kGeneratorVersion;
@@ -214,8 +215,7 @@ json make_manifest(const SimPreset& preset, const GeneratorOptions& options,
     truth["imu"] =
         imu_errors_json(draw_imu_errors(options.realism.imu, preset.seed, preset.imu.rate_hz));
     if (any_movers(options.realism.movers)) {
-      truth["movers"] = movers_json(
-          make_movers(options.realism.movers, L, trajectory, preset.duration_s, preset.seed));
+      truth["movers"] = movers_json(movers);
       truth["movers"]["lidar_points"] = summary.lidar_mover_points;
     }
     truth["terrain"] = terrain_truth_json(preset.trajectory.terrain.get(), trajectory);

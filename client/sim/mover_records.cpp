@@ -58,10 +58,16 @@ nlohmann::json movers_json(const std::vector<Mover>& movers) {
                     {"present_s", {first, last}},
                     {"mean_speed_mps", speed}});
   }
-  return {{"movers", list},
-          {"tracks", "mover_tracks.csv"},
-          {"per_scan", "movers.csv"},
-          {"body_frame", "x forward (heading yaw about z), y left, z up; origin on the ground"}};
+  nlohmann::json out = {
+      {"movers", list},
+      {"body_frame", "x forward (heading yaw about z), y left, z up; origin on the ground"}};
+  // The generator writes the files only for a non-empty list (a footpath with only cars
+  // asked for has none).
+  if (!movers.empty()) {
+    out["tracks"] = "mover_tracks.csv";
+    out["per_scan"] = "movers.csv";
+  }
+  return out;
 }
 
 std::string mover_tracks_csv(const std::vector<Mover>& movers) {

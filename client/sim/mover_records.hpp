@@ -7,7 +7,10 @@
 //                  the world frame shifted up by the trajectory's IMU height; positions
 //                  between samples are linear, so the file reproduces each pose exactly)
 //   movers.csv     stamp_ns,returns,mover_returns,fraction: per LiDAR scan (its bag stamp)
-// Written only when some mover effect is on: the ideal profile's files stay as they were.
+// The manifest's record is written only when some mover effect is on (the ideal profile's
+// files stay as they were); the two files, and their names in it, only when the effects
+// placed at least one mover (small_loop, a footpath, gets no cars: only cars asked for
+// leaves the list empty).
 #pragma once
 
 #include <cstddef>

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
@@ -274,6 +275,42 @@ std::string read_file(const fs::path& p) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
+}
+
+// A LiDAR-only run of `duration_s` into a fresh directory `name` under the build tree.
+GeneratorOptions lidar_run(const std::string& name, double duration_s, RealismProfile realism) {
+  GeneratorOptions o;
+  o.out_dir =
+      (fs::path(RMGS_BINARY_DIR) / "test-sim-out" / (std::to_string(::getpid()) + "-" + name))
+          .string();
+  fs::remove_all(o.out_dir);
+  o.duration_s = duration_s;
+  o.camera = false;
+  o.realism = std::move(realism);
+  return o;
+}
+
+nlohmann::json read_manifest(const fs::path& dir) {
+  return nlohmann::json::parse(read_file(dir / "manifest.json"));
+}
+
+// small_loop is a footpath: cars asked for place no mover, so neither mover file is
+// written, and the manifest, which still says the effect was on, names neither.
+TEST(Movers, NoMoverPlacedMeansNoMoverFilesAndNoneNamedInTheManifest) {
+  const GeneratorOptions o =
+      lidar_run("no-movers", 0.3, only_effects(realism_profile("typical"), {"traffic"}));
+  const fs::path dir = o.out_dir;
+  ASSERT_TRUE(any_movers(o.realism.movers));
+  const GeneratorSummary sum = generate_dataset(make_preset("small_loop"), o);
+  EXPECT_EQ(sum.lidar_mover_points, 0u);
+  EXPECT_FALSE(fs::exists(dir / "movers.csv"));
+  EXPECT_FALSE(fs::exists(dir / "mover_tracks.csv"));
+  const nlohmann::json truth = read_manifest(dir)["realism"]["truth"]["movers"];
+  EXPECT_TRUE(truth["movers"].empty());
+  EXPECT_EQ(truth["lidar_points"], 0);
+  EXPECT_FALSE(truth.contains("tracks"));
+  EXPECT_FALSE(truth.contains("per_scan"));
+  fs::remove_all(dir);
 }
 
 TEST(Movers, SameSeedSameFilesAndTheScanCountsAddUp) {
