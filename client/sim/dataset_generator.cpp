@@ -205,7 +205,8 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
         sum.lidar_points += st.returned;
         sum.lidar_shots += st.shots;
         sum.lidar_mover_points += st.movers;
-        mover_scans += mover_scan_line(scan.stamp, st.returned, st.movers);
+        // movers.csv is written only with movers.
+        if (!movers.empty()) mover_scans += mover_scan_line(scan.stamp, st.returned, st.movers);
       }
       if (camera) {
         if (in_camera_blackout(options.camera_blackout,
