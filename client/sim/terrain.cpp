@@ -46,6 +46,7 @@ Terrain::Terrain(const TerrainEffects& effects, std::uint64_t seed,
     const double k = has_hills() ? kTwoPi / (effects.hill_wavelength_m * kWavelengthFactor[i]) : 0;
     waves_[i].k = k * Eigen::Vector2d(std::cos(dir), std::sin(dir));
     waves_[i].phase = kTwoPi * hashed_uniform(key, 4 + i);
+    waves_[i].sin_phase = std::sin(waves_[i].phase);
   }
   if (!has_bumps()) return;
   road_ = road;
@@ -90,14 +91,14 @@ T Terrain::hills(const T& x, const T& y) const {
   const double A = effects_.hill_amplitude_m;
   T waves{};
   for (const Wave& w : waves_)
-    waves = waves + A * (sin(w.k.x() * x + w.k.y() * y + w.phase) + -std::sin(w.phase));
+    waves = waves + A * (sin(w.k.x() * x + w.k.y() * y + w.phase) + -w.sin_phase);
   const double c = -0.5 / (kLevelRadius * kLevelRadius);
   const T level = -1.0 * exp(c * (x * x + y * y)) + 1.0;  // w(r)
   return level * waves;
 }
 
 template <class T>
-void Terrain::hills_gradient(const T& x, const T& y, T& gx, T& gy) const {
+T Terrain::hills_with_gradient(const T& x, const T& y, T& gx, T& gy) const {
   using std::cos;
   using std::exp;
   using std::sin;
@@ -105,7 +106,7 @@ void Terrain::hills_gradient(const T& x, const T& y, T& gx, T& gy) const {
   T waves{}, wx{}, wy{};
   for (const Wave& w : waves_) {
     const T arg = w.k.x() * x + w.k.y() * y + w.phase;
-    waves = waves + A * (sin(arg) + -std::sin(w.phase));
+    waves = waves + A * (sin(arg) + -w.sin_phase);
     const T slope = A * cos(arg);
     wx = wx + w.k.x() * slope;
     wy = wy + w.k.y() * slope;
@@ -116,6 +117,7 @@ void Terrain::hills_gradient(const T& x, const T& y, T& gx, T& gy) const {
   // d/dx of 1 - exp(c r²) is -2 c x exp(c r²).
   gx = (-2.0 * c) * (x * e) * waves + level * wx;
   gy = (-2.0 * c) * (y * e) * waves + level * wy;
+  return level * waves;
 }
 
 double Terrain::height(const Eigen::Vector2d& p) const {
@@ -125,7 +127,7 @@ double Terrain::height(const Eigen::Vector2d& p) const {
 Eigen::Vector2d Terrain::gradient(const Eigen::Vector2d& p) const {
   if (!has_hills()) return Eigen::Vector2d::Zero();
   double gx = 0, gy = 0;
-  hills_gradient(p.x(), p.y(), gx, gy);
+  hills_with_gradient(p.x(), p.y(), gx, gy);
   return {gx, gy};
 }
 
@@ -142,10 +144,9 @@ Terrain::Road Terrain::road(double u, const double x[4], const double y[4]) cons
     const PathJet X{x[0], x[1], x[2]}, Y{y[0], y[1], y[2]};
     const PathJet tx = dx * inv, ty = dy * inv;
     PathJet gx, gy;
-    hills_gradient(X, Y, gx, gy);
+    r.height = hills_with_gradient(X, Y, gx, gy);
     along = gx * tx + gy * ty;
     across = gy * tx - gx * ty;
-    r.height = hills(X, Y);
   }
   if (has_bumps()) {  // a hump lies across the road: it only pitches the vehicle
     PathJet h, slope;

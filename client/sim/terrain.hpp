@@ -98,14 +98,16 @@ class Terrain {
  private:
   template <class T>
   T hills(const T& x, const T& y) const;
+  // The height of the hills at (x, y), as hills() gives it, and their gradient (gx, gy).
   template <class T>
-  void hills_gradient(const T& x, const T& y, T& gx, T& gy) const;
+  T hills_with_gradient(const T& x, const T& y, T& gx, T& gy) const;
   // The hump under u as jets: its height and its slope d(height)/du.
   void bump_jets(double u, PathJet& height, PathJet& slope) const;
 
   struct Wave {
-    Eigen::Vector2d k;  // rad/m, along the wave's direction
-    double phase = 0;   // rad
+    Eigen::Vector2d k;     // rad/m, along the wave's direction
+    double phase = 0;      // rad
+    double sin_phase = 0;  // sin(phase): the wave's height at the origin, subtracted
   };
   TerrainEffects effects_;
   std::array<Wave, 3> waves_;
