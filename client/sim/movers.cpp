@@ -138,7 +138,8 @@ struct RayGroup {
   Vector3f origin = Vector3f::Zero();
   float origin_radius = 0;
   Vector3f axis = Vector3f::UnitZ();
-  float cos_half_angle = -1;  // -1: every direction
+  float cos_half_angle = -1;                    // -1: every direction
+  float half_angle = static_cast<float>(M_PI);  // acos(cos_half_angle), rad
 
   double t_mid() const { return 0.5 * (t_lo + t_hi); }
   bool may_meet(const Vector3f& centre, float radius) const {
@@ -146,7 +147,7 @@ struct RayGroup {
     const float r = radius + origin_radius, len = w.norm();
     if (len <= r || cos_half_angle <= -1) return true;
     const float angle = std::acos(std::clamp(w.dot(axis) / len, -1.0f, 1.0f));
-    return angle <= std::acos(cos_half_angle) + std::asin(r / len);
+    return angle <= half_angle + std::asin(r / len);
   }
 };
 
@@ -175,6 +176,7 @@ RayGroup bound_group(const Ray* rays, std::size_t m) {
   }
   // A margin for float round-off in the angles.
   g.cos_half_angle = cone && cos_min > 0 ? std::max(-1.0f, cos_min - 1e-6f) : -1.0f;
+  g.half_angle = std::acos(g.cos_half_angle);
   g.origin_radius += 1e-4f;
   return g;
 }
