@@ -81,25 +81,58 @@ bool intersect_cylinder(const MoverPart& p, const Vector3f& o, const Vector3f& d
   return true;
 }
 
-// The nearest part of `mover` at its pose along `ray` within (0, t_max].
-bool intersect_mover(const Mover& mover, const Ray& ray, float t_max, Hit& hit) {
+bool intersect_part(const MoverPart& p, const Vector3f& o, const Vector3f& d, float t_max, float& t,
+                    Vector3f& n) {
+  return p.kind == MoverPart::kBox ? intersect_box(p, o, d, t_max, t, n)
+                                   : intersect_cylinder(p, o, d, t_max, t, n);
+}
+
+// A ray in a mover's body frame at the ray's time: origin o, direction d, and the cosine
+// and sine of the mover's heading (body to world: rotate by +yaw about z).
+struct BodyRay {
+  Vector3f o, d;
+  float c = 1, s = 0;
+};
+
+// False where the mover is absent at the ray's time.
+bool body_ray(const Mover& mover, const Ray& ray, BodyRay& b) {
   Vector3d pos;
   double yaw = 0;
   if (!mover.pose(ray.time_s, pos, yaw)) return false;
   const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
   const Vector3f w = ray.origin - pos.cast<float>();
   // World to body: rotate by -yaw about z.
-  const Vector3f o(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());
-  const Vector3f d(c * ray.direction.x() + s * ray.direction.y(),
-                   -s * ray.direction.x() + c * ray.direction.y(), ray.direction.z());
+  b.o = Vector3f(c * w.x() + s * w.y(), -s * w.x() + c * w.y(), w.z());
+  b.d = Vector3f(c * ray.direction.x() + s * ray.direction.y(),
+                 -s * ray.direction.x() + c * ray.direction.y(), ray.direction.z());
+  b.c = c;
+  b.s = s;
+  return true;
+}
+
+// Whether some part of `mover` at its pose lies along `ray` within (0, t_max]: the first
+// part hit answers (an occlusion needs no nearest hit).
+bool mover_blocks(const Mover& mover, const Ray& ray, float t_max) {
+  BodyRay b;
+  if (!body_ray(mover, ray, b)) return false;
+  float t = 0;
+  Vector3f n;
+  for (const MoverPart& part : mover.parts)
+    if (intersect_part(part, b.o, b.d, t_max, t, n)) return true;
+  return false;
+}
+
+// The nearest part of `mover` at its pose along `ray` within (0, t_max]; `hit` is left as
+// it was on a miss.
+bool intersect_mover(const Mover& mover, const Ray& ray, float t_max, Hit& hit) {
+  BodyRay b;
+  if (!body_ray(mover, ray, b)) return false;
+  const float c = b.c, s = b.s;
   bool found = false;
   for (std::size_t k = 0; k < mover.parts.size(); ++k) {
-    const MoverPart& part = mover.parts[k];
     float t = 0;
     Vector3f n;
-    const bool h = part.kind == MoverPart::kBox ? intersect_box(part, o, d, t_max, t, n)
-                                                : intersect_cylinder(part, o, d, t_max, t, n);
-    if (!h) continue;
+    if (!intersect_part(mover.parts[k], b.o, b.d, t_max, t, n)) continue;
     found = true;
     t_max = t;
     hit.valid = true;
@@ -108,7 +141,7 @@ bool intersect_mover(const Mover& mover, const Ray& ray, float t_max, Hit& hit) 
     hit.normal = Vector3f(c * n.x() - s * n.y(), s * n.x() + c * n.y(), n.z());
     hit.triangle = static_cast<std::uint32_t>(k);
     hit.material = 0;
-    hit.u = o.z() + t * d.z();
+    hit.u = b.o.z() + t * b.d.z();
     hit.v = 0;
   }
   return found;
@@ -231,49 +264,64 @@ MovingWorld::MovingWorld(std::vector<Mover> movers) : movers_(std::move(movers))
   }
 }
 
+template <class Visit>
+void MovingWorld::visit_near(const Ray* rays, std::size_t m, Visit&& visit) const {
+  const RayGroup g = bound_group(rays, m);
+  if (g.active == 0) return;
+  for (std::size_t j = 0; j < movers_.size(); ++j) {
+    const Bound& b = bounds_[j];
+    if (g.t_hi < b.first_s || g.t_lo > b.last_s) continue;
+    Vector3d pos;
+    double yaw = 0;
+    // Absent at the group's middle and both ends: absent over it (presence changes at
+    // samples 0.1 s or more apart, a group spans well under 1 ms).
+    const Mover& mover = movers_[j];
+    if (!mover.pose(g.t_mid(), pos, yaw) && !mover.pose(g.t_lo, pos, yaw) &&
+        !mover.pose(g.t_hi, pos, yaw))
+      continue;
+    const Vector3f centre = (pos + Vector3d(0, 0, b.height)).cast<float>();
+    const float radius = b.radius + static_cast<float>(b.speed * (g.t_hi - g.t_lo)) + 0.01f;
+    if (g.may_meet(centre, radius) && !visit(j, centre, radius)) return;
+  }
+}
+
 void MovingWorld::intersect(const Ray* rays, std::size_t n, Hit* hits) const {
   for (std::size_t base = 0; base < n; base += kGroup) {
-    const std::size_t m = std::min(kGroup, n - base);
-    const RayGroup g = bound_group(rays + base, m);
-    if (g.active == 0) continue;
-    for (std::size_t j = 0; j < movers_.size(); ++j) {
-      const Bound& b = bounds_[j];
-      if (g.t_hi < b.first_s || g.t_lo > b.last_s) continue;
-      const Mover& mover = movers_[j];
-      Vector3d pos;
-      double yaw = 0;
-      // Absent at the group's middle and both ends: absent over it (presence changes at
-      // samples 0.1 s or more apart, a group spans well under 1 ms).
-      if (!mover.pose(g.t_mid(), pos, yaw) && !mover.pose(g.t_lo, pos, yaw) &&
-          !mover.pose(g.t_hi, pos, yaw))
-        continue;
-      const Vector3f centre = (pos + Vector3d(0, 0, b.height)).cast<float>();
-      const float radius = b.radius + static_cast<float>(b.speed * (g.t_hi - g.t_lo)) + 0.01f;
-      if (!g.may_meet(centre, radius)) continue;
-      for (std::size_t i = base; i < base + m; ++i) {
+    const std::size_t end = base + std::min(kGroup, n - base);
+    visit_near(rays + base, end - base, [&](std::size_t j, const Vector3f& centre, float radius) {
+      for (std::size_t i = base; i < end; ++i) {
         const Ray& ray = rays[i];
         if (ray.max_range < 0) continue;
         Hit& hit = hits[i];
         const float t_max = hit.valid ? hit.distance : ray.max_range;
         if (!meets_sphere(ray, centre, radius, t_max)) continue;
-        Hit h = hit;
-        if (intersect_mover(mover, ray, t_max, h)) {
-          hit = h;
-          hit.mover = static_cast<std::int32_t>(j);
-        }
+        if (intersect_mover(movers_[j], ray, t_max, hit)) hit.mover = static_cast<std::int32_t>(j);
       }
-    }
+      return true;
+    });
   }
 }
 
 void MovingWorld::occludes(const Ray* rays, std::size_t n, std::uint8_t* out) const {
-  std::vector<Hit> hits(std::min(n, kGroup));
   for (std::size_t base = 0; base < n; base += kGroup) {
-    const std::size_t m = std::min(kGroup, n - base);
-    std::fill(hits.begin(), hits.begin() + m, Hit{});
-    intersect(rays + base, m, hits.data());
-    for (std::size_t i = 0; i < m; ++i)
-      if (hits[i].valid) out[base + i] = 1;
+    const std::size_t end = base + std::min(kGroup, n - base);
+    std::size_t open = 0;  // rays of the group still to test
+    for (std::size_t i = base; i < end; ++i)
+      open += rays[i].max_range >= 0 && !out[i];
+    if (open == 0) continue;
+    // The group is bounded with its blocked rays too: every ray meets the culls it meets
+    // in intersect, so the answers are those of a nearest-hit search.
+    visit_near(rays + base, end - base, [&](std::size_t j, const Vector3f& centre, float radius) {
+      for (std::size_t i = base; i < end; ++i) {
+        const Ray& ray = rays[i];
+        if (ray.max_range < 0 || out[i]) continue;
+        if (!meets_sphere(ray, centre, radius, ray.max_range)) continue;
+        if (!mover_blocks(movers_[j], ray, ray.max_range)) continue;
+        out[i] = 1;
+        --open;
+      }
+      return open > 0;
+    });
   }
 }
 

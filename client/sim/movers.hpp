@@ -78,6 +78,7 @@ class MovingWorld {
   // True if a mover lies along the ray within (0, max_range] at its time.
   bool occludes(const Ray& ray) const;
   // Batched: sets out[i] = 1 where a mover blocks rays[i] (leaves the others unchanged).
+  // Rays with out[i] already set (blocked by the static scene) are not tested again.
   void occludes(const Ray* rays, std::size_t n, std::uint8_t* out) const;
   // Albedo and reflectivity of a mover hit (Hit::mover >= 0): its part's plain material.
   SurfaceSample surface(const Hit& hit) const;
@@ -88,6 +89,12 @@ class MovingWorld {
     double speed = 0;
     double first_s = 0, last_s = 0;  // the samples' time span
   };
+  // Calls visit(j, centre, radius) for each mover j that may meet one of rays[0, m)
+  // (m <= 16) by the group cull: its bounding sphere (centre, radius; scene frame, m)
+  // swept over the rays' times, in the rays' cone. Stops when visit returns false.
+  template <class Visit>
+  void visit_near(const Ray* rays, std::size_t m, Visit&& visit) const;
+
   std::vector<Mover> movers_;
   std::vector<Bound> bounds_;
 };

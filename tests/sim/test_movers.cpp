@@ -93,6 +93,42 @@ TEST(Movers, RaysHitTheSolidWhereItIsAtTheRayTime) {
   EXPECT_FALSE(world.occludes(r));
 }
 
+// Batched occlusion answers what the nearest-hit search finds within each ray's range,
+// keeps the rays already marked blocked, and skips the rays with a negative range.
+TEST(Movers, OcclusionIsTheNearestHitsValidityAndKeepsBlockedRays) {
+  const MovingWorld world({walker(5, -2, 1.0), walker(6, 1, -0.5, 0.4), walker(3, 0.5, 0.0)});
+  std::vector<Ray> rays;
+  for (int i = 0; i < 100; ++i) {  // a fan at the walkers' middle height, over 1.5 s
+    Ray r;
+    const double a = -0.8 + 1.6 * i / 99.0;
+    r.origin = Vector3f(0, 0, 1);
+    r.direction = Vector3f(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0);
+    r.max_range = i % 7 == 0 ? 4.0f : 30.0f;  // some stop short of the far walkers
+    if (i % 11 == 0) r.max_range = -1;
+    r.time_s = 0.015 * i;
+    rays.push_back(r);
+  }
+  std::vector<Hit> hits(rays.size());
+  world.intersect(rays.data(), rays.size(), hits.data());
+  std::vector<std::uint8_t> out(rays.size(), 0);
+  for (std::size_t i = 0; i < out.size(); i += 5)
+    out[i] = 1;  // as if the static scene had blocked them
+  world.occludes(rays.data(), rays.size(), out.data());
+  int hit = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    hit += hits[i].valid;
+    if (i % 5 == 0) {
+      EXPECT_EQ(out[i], 1) << i;
+    } else {
+      EXPECT_EQ(out[i] != 0, hits[i].valid) << i;
+      EXPECT_EQ(world.occludes(rays[i]), hits[i].valid) << i;
+    }
+    if (rays[i].max_range < 0) EXPECT_FALSE(hits[i].valid) << i;
+  }
+  EXPECT_GT(hit, 10);  // the fan both meets the walkers and misses them
+  EXPECT_LT(hit, 90);
+}
+
 TEST(Movers, TheCasterReturnsTheNearestOfSceneAndMovers) {
   const Scene scene = ground_scene();
   const MovingWorld world({walker(5, 0, 0.0)});
