@@ -59,8 +59,7 @@ std::vector<double> grid_lines(double glo, double lo, double hi, double ghi) {
 
 // Height of the raised ground off the road, above the flat ground plane.
 double raised_ground_z(const Terrain& terrain) {
-  return terrain.has_kerbs() ? kRoadSurfaceHeight + terrain.effects().kerb_height_m - kPavementInset
-                             : 0.0;
+  return terrain.has_kerbs() ? terrain.pavement_height() - kPavementInset : 0.0;
 }
 
 }  // namespace
@@ -69,7 +68,7 @@ RoadSection terrain_road_section(const Terrain& terrain, double half_width,
                                  const RoadSection& flat) {
   RoadSection s = flat;
   if (terrain.has_kerbs()) {
-    s.kerb_top_m = kRoadSurfaceHeight + terrain.effects().kerb_height_m;
+    s.kerb_top_m = terrain.pavement_height();
     s.kerb_width_m = kPavementWidth;
   }
   if (terrain.has_hills())

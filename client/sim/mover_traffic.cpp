@@ -105,9 +105,7 @@ struct RoadFrame {
     MoverSample m;
     // On the hills; off the road on the pavement, which kerbs raise above the road.
     const double hills = terrain ? terrain->height(p) : 0.0;
-    const double kerb = terrain && terrain->has_kerbs()
-                            ? kRoadSurfaceHeight + terrain->effects().kerb_height_m
-                            : 0.0;
+    const double kerb = terrain ? terrain->pavement_height() : 0.0;
     m.position =
         Vector3d(p.x(), p.y(), slope.dot(p) + hills + (on_road ? kRoadSurfaceHeight : kerb));
     m.yaw = std::atan2(c.tangent.y(), c.tangent.x()) + heading;

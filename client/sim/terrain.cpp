@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "sim/noise.hpp"
 #include "sim/presets.hpp"
+#include "sim/scene.hpp"
 
 namespace rmgs::sim {
 namespace {
@@ -118,6 +119,10 @@ T Terrain::hills_with_gradient(const T& x, const T& y, T& gx, T& gy) const {
   gx = (-2.0 * c) * (x * e) * waves + level * wx;
   gy = (-2.0 * c) * (y * e) * waves + level * wy;
   return level * waves;
+}
+
+double Terrain::pavement_height() const {
+  return has_kerbs() ? kRoadSurfaceHeight + effects_.kerb_height_m : 0.0;
 }
 
 double Terrain::height(const Eigen::Vector2d& p) const {

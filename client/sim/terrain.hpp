@@ -64,6 +64,9 @@ class Terrain {
   bool has_kerbs() const { return effects_.kerb_height_m > 0; }
   bool has_bumps() const { return effects_.bump_height_m > 0; }
 
+  // Height of the pavement, and of all the ground beyond it, above the hills, m: the road
+  // surface (kRoadSurfaceHeight, scene.hpp) plus the kerb; 0 without kerbs.
+  double pavement_height() const;
   // Height of the hills above the flat campus at p = (x, y) (scene frame), m.
   double height(const Eigen::Vector2d& p) const;
   // (dh/dx, dh/dy): the grade along x and y (0.05 = 5 %).

@@ -66,6 +66,13 @@ TEST(Terrain, RefusesHillsWithoutAWavelengthAndTallKerbs) {
   EXPECT_NO_THROW(Terrain({0.0, 0.0, 0.0, 0.03, 10}, 1, road));
 }
 
+// The road surface lies 2 cm above the ground plane (scene.hpp), the pavement a kerb above
+// it; without kerbs the ground beside the road is the plane.
+TEST(Terrain, ThePavementStandsAKerbAboveTheRoadSurface) {
+  EXPECT_NEAR(Terrain({0.0, 0.0, 0.12}, 1).pavement_height(), 0.14, 1e-6);
+  EXPECT_EQ(Terrain({1.0, 30.0, 0.0}, 1).pavement_height(), 0.0);
+}
+
 TEST(Terrain, OnlyTheRoadPresetsAndOnlyWhenOn) {
   for (const std::string name : {"small_loop", "campus_loop", "long_drive", "drive_fast"}) {
     EXPECT_TRUE(on_terrain(name, "typical").trajectory.terrain) << name;
@@ -97,7 +104,7 @@ TEST(Terrain, RoadGradesAreThoseOfRealHills) {
 // The ground's height at p as the mesh was built for it: the hills, plus the kerb off the
 // road (terrain.hpp).
 double ground_z(const Terrain& t, const Eigen::Vector2d& p) {
-  return t.height(p) + (t.has_kerbs() ? kRoadSurfaceHeight + t.effects().kerb_height_m : 0.0);
+  return t.height(p) + t.pavement_height();
 }
 
 struct TerrainWorld {
