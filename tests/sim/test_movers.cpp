@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,7 +14,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <variant>
 
+#include "bag/bag_reader.hpp"
 #include "core/error.hpp"
 #include "sim/camera_model.hpp"
 #include "sim/dataset_generator.hpp"
@@ -349,39 +352,92 @@ TEST(Movers, NoMoverPlacedMeansNoMoverFilesAndNoneNamedInTheManifest) {
   fs::remove_all(dir);
 }
 
-TEST(Movers, SameSeedSameFilesAndTheScanCountsAddUp) {
-  const fs::path base =
-      fs::path(RMGS_BINARY_DIR) / "test-sim-out" / (std::to_string(::getpid()) + "-movers");
+// The rows of a CSV file below its header (checked), each split at its commas.
+std::vector<std::vector<std::string>> csv_rows(const fs::path& path, const std::string& header) {
+  std::istringstream lines(read_file(path));
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, header) << path;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    rows.emplace_back();
+    for (std::string f; std::getline(fields, f, ',');)
+      rows.back().push_back(f);
+  }
+  return rows;
+}
+
+// movers.csv has one row per LiDAR scan of the bag, with its stamp and its number of
+// returns, and its mover returns add up to the manifest's; mover_tracks.csv holds the
+// manifest's movers, each from its first to its last present time.
+void expect_mover_records_match(const fs::path& dir, const std::string& bag_name) {
+  const nlohmann::json manifest = read_manifest(dir);
+  const nlohmann::json& truth = manifest["realism"]["truth"]["movers"];
+  bag::DatasetConfig lidar_only = sim_dataset_config();
+  lidar_only.camera_topic.clear();  // a bag without images
+  bag::BagReader reader((dir / bag_name).string(), lidar_only);
+  const auto scans = csv_rows(dir / "movers.csv", "stamp_ns,returns,mover_returns,fraction");
+  std::size_t k = 0;
+  std::uint64_t returns = 0, mover_returns = 0;
+  while (auto p = reader.next()) {
+    const auto* scan = std::get_if<sensors::LidarScan>(&*p);
+    if (!scan) continue;
+    ASSERT_LT(k, scans.size());
+    const auto& row = scans[k++];
+    ASSERT_EQ(row.size(), 4u);
+    EXPECT_EQ(std::stoll(row[0]), scan->stamp) << k;
+    // Shots without a return are written as zero points (LidarParams).
+    const auto real = std::count_if(scan->points.begin(), scan->points.end(),
+                                    [](const sensors::LidarPoint& q) { return q.x || q.y || q.z; });
+    EXPECT_EQ(std::stoll(row[1]), real) << k;
+    const double fraction = static_cast<double>(std::stoull(row[2])) / std::stoull(row[1]);
+    EXPECT_NEAR(std::stod(row[3]), fraction, 1e-6) << k;
+    returns += std::stoull(row[1]);
+    mover_returns += std::stoull(row[2]);
+  }
+  EXPECT_EQ(k, scans.size());
+  EXPECT_EQ(k, manifest["counts"]["lidar"].get<std::size_t>());
+  EXPECT_EQ(returns, manifest["counts"]["lidar_points"].get<std::uint64_t>());
+  EXPECT_EQ(mover_returns, truth["lidar_points"].get<std::uint64_t>());
+  EXPECT_GT(mover_returns, 0u);
+
+  std::map<std::uint32_t, std::pair<double, double>> present;  // id: first and last t
+  for (const auto& row : csv_rows(dir / "mover_tracks.csv", "id,t_s,x,y,z,yaw_rad")) {
+    ASSERT_EQ(row.size(), 6u);
+    const double t = std::stod(row[1]);
+    const auto [it, fresh] =
+        present.try_emplace(static_cast<std::uint32_t>(std::stoul(row[0])), t, t);
+    if (!fresh) it->second.second = t;
+  }
+  ASSERT_EQ(present.size(), truth["movers"].size());
+  for (const nlohmann::json& m : truth["movers"]) {
+    const auto it = present.find(m["id"].get<std::uint32_t>());
+    ASSERT_NE(it, present.end()) << m["id"];
+    EXPECT_NEAR(it->second.first, m["present_s"][0].get<double>(), 1e-4) << m["id"];
+    EXPECT_NEAR(it->second.second, m["present_s"][1].get<double>(), 1e-4) << m["id"];
+  }
+}
+
+TEST(Movers, SameSeedSameFilesAndTheMoverRecordsMatchTheBagAndTheManifest) {
   std::string first_bag, first_csv;
   for (int run = 0; run < 2; ++run) {
-    const fs::path dir = base / std::to_string(run);
-    fs::remove_all(dir);
-    GeneratorOptions o;
-    o.duration_s = 1.0;
-    o.out_dir = dir.string();
-    o.camera = false;
-    o.realism = only_effects(realism_profile("harsh"), {"pedestrians", "traffic", "parked_cars"});
-    const GeneratorSummary sum = generate_dataset(make_preset("campus_loop"), o);
-    EXPECT_GT(sum.lidar_mover_points, 0u);
-    const std::string csv = read_file(dir / "movers.csv");
-    std::istringstream lines(csv);
-    std::string line;
-    std::getline(lines, line);
-    EXPECT_EQ(line, "stamp_ns,returns,mover_returns,fraction");
-    std::uint64_t total = 0;
-    while (std::getline(lines, line))
-      total += std::stoull(line.substr(line.find(',', line.find(',') + 1) + 1));
-    EXPECT_EQ(total, sum.lidar_mover_points);
-    EXPECT_TRUE(fs::exists(dir / "mover_tracks.csv"));
+    const GeneratorOptions o = lidar_run(
+        "movers-" + std::to_string(run), 1.0,
+        only_effects(realism_profile("harsh"), {"pedestrians", "traffic", "parked_cars"}));
+    const fs::path dir = o.out_dir;
+    generate_dataset(make_preset("campus_loop"), o);
+    const std::string bag = read_file(dir / "campus_loop.bag"), csv = read_file(dir / "movers.csv");
     if (run == 0) {
-      first_bag = read_file(dir / "campus_loop.bag");
+      expect_mover_records_match(dir, "campus_loop.bag");
+      first_bag = bag;
       first_csv = csv;
     } else {
-      EXPECT_TRUE(read_file(dir / "campus_loop.bag") == first_bag);
+      EXPECT_TRUE(bag == first_bag);
       EXPECT_EQ(csv, first_csv);
     }
+    fs::remove_all(dir);
   }
-  fs::remove_all(base);
 }
 
 }  // namespace
