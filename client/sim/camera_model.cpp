@@ -46,19 +46,19 @@ int CameraModel::jpeg_quality() const {
 }
 
 std::vector<core::SE3> CameraModel::row_poses(const Trajectory& trajectory, double t,
-                                              std::vector<double>* times) const {
+                                              std::vector<double>& times) const {
   const double readout_s = params_.effects.rolling_shutter_readout_ms * 1e-3;
-  times->clear();
+  times.clear();
   if (!(readout_s > 0)) {
-    times->push_back(t);
+    times.push_back(t);
     return {trajectory.pose_scene(t) * T_imu_camera_};
   }
   const int H = static_cast<int>(params_.intrinsics.height);
   std::vector<core::SE3> poses;
   poses.reserve(H);
   for (int row = 0; row < H; ++row) {
-    times->push_back(t + readout_s * row / H);
-    poses.push_back(trajectory.pose_scene(times->back()) * T_imu_camera_);
+    times.push_back(t + readout_s * row / H);
+    poses.push_back(trajectory.pose_scene(times.back()) * T_imu_camera_);
   }
   return poses;
 }
@@ -82,7 +82,7 @@ cv::Mat CameraModel::develop(const Trajectory& trajectory, double t) {
   std::vector<double> times;
   for (int j = 0; j < sub_exposures_; ++j) {
     const double offset = ((j + 0.5) / sub_exposures_ - 0.5) * exposure_s;
-    const std::vector<core::SE3> poses = row_poses(trajectory, t + offset, &times);
+    const std::vector<core::SE3> poses = row_poses(trajectory, t + offset, times);
     const cv::Mat L = renderer_->render_linear(poses, shading, times);
     if (linear.empty())
       linear = L;

@@ -63,9 +63,9 @@ class CameraModel {
 
  private:
   // The camera's pose for every row at time t (one pose under a global shutter), and each
-  // row's time in *times.
+  // row's time in `times` (replaced).
   std::vector<core::SE3> row_poses(const Trajectory& trajectory, double t,
-                                   std::vector<double>* times) const;
+                                   std::vector<double>& times) const;
   // Image motion over the exposure at t, pixels: rotation plus translation against a
   // scene 4 m away (kNearestSceneM: the ground at the image bottom).
   double blur_px(const Trajectory& trajectory, double t) const;

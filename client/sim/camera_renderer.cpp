@@ -131,16 +131,6 @@ bool CameraRenderer::unproject(const Vector2d& pixel, Vector3d& ray) const {
   return true;
 }
 
-cv::Mat CameraRenderer::render(const core::SE3& T_world_camera,
-                               const ShadingParams& shading) const {
-  return render(T_world_camera, shading, nullptr);
-}
-
-cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingParams& shading,
-                               cv::Mat* depth) const {
-  return render(T_world_camera, shading, depth, 0.0);
-}
-
 cv::Mat CameraRenderer::render(const core::SE3& T_world_camera, const ShadingParams& shading,
                                cv::Mat* depth, double time_s) const {
   cv::Mat image;

@@ -30,15 +30,12 @@ class CameraRenderer {
                  int supersample = 1);
 
   // RGB8 image (CV_8UC3, R first) as seen by the distorted camera at T_world_camera
-  // (OpenCV camera frame: x right, y down, z forward).
-  cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading) const;
-  // As above; also writes the z-depth (metres along the camera z axis, 0 = no hit) of each
-  // pixel centre ray to *depth (CV_32FC1) when depth is not null.
+  // (OpenCV camera frame: x right, y down, z forward), every ray cast at trajectory time
+  // time_s (where the caster's movers are). When depth is not null, also writes the z-depth
+  // (metres along the camera z axis, 0 = no hit) of each pixel centre ray to *depth
+  // (CV_32FC1).
   cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading,
-                 cv::Mat* depth) const;
-  // As above, every ray cast at trajectory time time_s (where the caster's movers are).
-  cv::Mat render(const core::SE3& T_world_camera, const ShadingParams& shading, cv::Mat* depth,
-                 double time_s) const;
+                 cv::Mat* depth = nullptr, double time_s = 0.0) const;
   // Linear radiance (CV_32FC3, R first; exposure applied, not clipped) with row r seen from
   // T_world_camera_rows[r]: a rolling shutter's rows, each from the pose at its own time.
   // One pose: every row from it. tone_map(render_linear({T}, shading)) == render(T, shading),
