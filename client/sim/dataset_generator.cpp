@@ -205,7 +205,8 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
         sum.lidar_points += st.returned;
         sum.lidar_shots += st.shots;
         sum.lidar_mover_points += st.movers;
-        mover_scans += mover_scan_line(scan.stamp, st.returned, st.movers);
+        // movers.csv is written only with movers.
+        if (!movers.empty()) mover_scans += mover_scan_line(scan.stamp, st.returned, st.movers);
       }
       if (camera) {
         if (in_camera_blackout(options.camera_blackout,
@@ -246,7 +247,7 @@ GeneratorSummary generate_dataset(const SimPreset& preset_in, const GeneratorOpt
   if (!options.camera) dataset.camera_topic.clear();
   write_text_file((dir / "dataset.yaml").string(), bag::dataset_config_to_yaml(dataset));
   write_text_file((dir / "manifest.json").string(),
-                  make_manifest(preset, options, traj, sum).dump(2) + "\n");
+                  make_manifest(preset, options, traj, sum, movers.movers()).dump(2) + "\n");
   sum.wall_s = seconds_since(t_start);
   return sum;
 }

@@ -64,6 +64,9 @@ class Terrain {
   bool has_kerbs() const { return effects_.kerb_height_m > 0; }
   bool has_bumps() const { return effects_.bump_height_m > 0; }
 
+  // Height of the pavement, and of all the ground beyond it, above the hills, m: the road
+  // surface (kRoadSurfaceHeight, scene.hpp) plus the kerb; 0 without kerbs.
+  double pavement_height() const;
   // Height of the hills above the flat campus at p = (x, y) (scene frame), m.
   double height(const Eigen::Vector2d& p) const;
   // (dh/dx, dh/dy): the grade along x and y (0.05 = 5 %).
@@ -98,14 +101,16 @@ class Terrain {
  private:
   template <class T>
   T hills(const T& x, const T& y) const;
+  // The height of the hills at (x, y), as hills() gives it, and their gradient (gx, gy).
   template <class T>
-  void hills_gradient(const T& x, const T& y, T& gx, T& gy) const;
+  T hills_with_gradient(const T& x, const T& y, T& gx, T& gy) const;
   // The hump under u as jets: its height and its slope d(height)/du.
   void bump_jets(double u, PathJet& height, PathJet& slope) const;
 
   struct Wave {
-    Eigen::Vector2d k;  // rad/m, along the wave's direction
-    double phase = 0;   // rad
+    Eigen::Vector2d k;     // rad/m, along the wave's direction
+    double phase = 0;      // rad
+    double sin_phase = 0;  // sin(phase): the wave's height at the origin, subtracted
   };
   TerrainEffects effects_;
   std::array<Wave, 3> waves_;

@@ -6,13 +6,17 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <variant>
 
+#include "bag/bag_reader.hpp"
 #include "core/error.hpp"
 #include "sim/camera_model.hpp"
 #include "sim/dataset_generator.hpp"
@@ -90,6 +94,42 @@ TEST(Movers, RaysHitTheSolidWhereItIsAtTheRayTime) {
   r.time_s = 20;
   r.origin.y() = 8;
   EXPECT_FALSE(world.occludes(r));
+}
+
+// Batched occlusion answers what the nearest-hit search finds within each ray's range,
+// keeps the rays already marked blocked, and skips the rays with a negative range.
+TEST(Movers, OcclusionIsTheNearestHitsValidityAndKeepsBlockedRays) {
+  const MovingWorld world({walker(5, -2, 1.0), walker(6, 1, -0.5, 0.4), walker(3, 0.5, 0.0)});
+  std::vector<Ray> rays;
+  for (int i = 0; i < 100; ++i) {  // a fan at the walkers' middle height, over 1.5 s
+    Ray r;
+    const double a = -0.8 + 1.6 * i / 99.0;
+    r.origin = Vector3f(0, 0, 1);
+    r.direction = Vector3f(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0);
+    r.max_range = i % 7 == 0 ? 4.0f : 30.0f;  // some stop short of the far walkers
+    if (i % 11 == 0) r.max_range = -1;
+    r.time_s = 0.015 * i;
+    rays.push_back(r);
+  }
+  std::vector<Hit> hits(rays.size());
+  world.intersect(rays.data(), rays.size(), hits.data());
+  std::vector<std::uint8_t> out(rays.size(), 0);
+  for (std::size_t i = 0; i < out.size(); i += 5)
+    out[i] = 1;  // as if the static scene had blocked them
+  world.occludes(rays.data(), rays.size(), out.data());
+  int hit = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    hit += hits[i].valid;
+    if (i % 5 == 0) {
+      EXPECT_EQ(out[i], 1) << i;
+    } else {
+      EXPECT_EQ(out[i] != 0, hits[i].valid) << i;
+      EXPECT_EQ(world.occludes(rays[i]), hits[i].valid) << i;
+    }
+    if (rays[i].max_range < 0) EXPECT_FALSE(hits[i].valid) << i;
+  }
+  EXPECT_GT(hit, 10);  // the fan both meets the walkers and misses them
+  EXPECT_LT(hit, 90);
 }
 
 TEST(Movers, TheCasterReturnsTheNearestOfSceneAndMovers) {
@@ -276,39 +316,128 @@ std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
-TEST(Movers, SameSeedSameFilesAndTheScanCountsAddUp) {
-  const fs::path base =
-      fs::path(RMGS_BINARY_DIR) / "test-sim-out" / (std::to_string(::getpid()) + "-movers");
+// A LiDAR-only run of `duration_s` into a fresh directory `name` under the build tree.
+GeneratorOptions lidar_run(const std::string& name, double duration_s, RealismProfile realism) {
+  GeneratorOptions o;
+  o.out_dir =
+      (fs::path(RMGS_BINARY_DIR) / "test-sim-out" / (std::to_string(::getpid()) + "-" + name))
+          .string();
+  fs::remove_all(o.out_dir);
+  o.duration_s = duration_s;
+  o.camera = false;
+  o.realism = std::move(realism);
+  return o;
+}
+
+nlohmann::json read_manifest(const fs::path& dir) {
+  return nlohmann::json::parse(read_file(dir / "manifest.json"));
+}
+
+// small_loop is a footpath: cars asked for place no mover, so neither mover file is
+// written, and the manifest, which still says the effect was on, names neither.
+TEST(Movers, NoMoverPlacedMeansNoMoverFilesAndNoneNamedInTheManifest) {
+  const GeneratorOptions o =
+      lidar_run("no-movers", 0.3, only_effects(realism_profile("typical"), {"traffic"}));
+  const fs::path dir = o.out_dir;
+  ASSERT_TRUE(any_movers(o.realism.movers));
+  const GeneratorSummary sum = generate_dataset(make_preset("small_loop"), o);
+  EXPECT_EQ(sum.lidar_mover_points, 0u);
+  EXPECT_FALSE(fs::exists(dir / "movers.csv"));
+  EXPECT_FALSE(fs::exists(dir / "mover_tracks.csv"));
+  const nlohmann::json truth = read_manifest(dir)["realism"]["truth"]["movers"];
+  EXPECT_TRUE(truth["movers"].empty());
+  EXPECT_EQ(truth["lidar_points"], 0);
+  EXPECT_FALSE(truth.contains("tracks"));
+  EXPECT_FALSE(truth.contains("per_scan"));
+  fs::remove_all(dir);
+}
+
+// The rows of a CSV file below its header (checked), each split at its commas.
+std::vector<std::vector<std::string>> csv_rows(const fs::path& path, const std::string& header) {
+  std::istringstream lines(read_file(path));
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, header) << path;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    rows.emplace_back();
+    for (std::string f; std::getline(fields, f, ',');)
+      rows.back().push_back(f);
+  }
+  return rows;
+}
+
+// movers.csv has one row per LiDAR scan of the bag, with its stamp and its number of
+// returns, and its mover returns add up to the manifest's; mover_tracks.csv holds the
+// manifest's movers, each from its first to its last present time.
+void expect_mover_records_match(const fs::path& dir, const std::string& bag_name) {
+  const nlohmann::json manifest = read_manifest(dir);
+  const nlohmann::json& truth = manifest["realism"]["truth"]["movers"];
+  bag::DatasetConfig lidar_only = sim_dataset_config();
+  lidar_only.camera_topic.clear();  // a bag without images
+  bag::BagReader reader((dir / bag_name).string(), lidar_only);
+  const auto scans = csv_rows(dir / "movers.csv", "stamp_ns,returns,mover_returns,fraction");
+  std::size_t k = 0;
+  std::uint64_t returns = 0, mover_returns = 0;
+  while (auto p = reader.next()) {
+    const auto* scan = std::get_if<sensors::LidarScan>(&*p);
+    if (!scan) continue;
+    ASSERT_LT(k, scans.size());
+    const auto& row = scans[k++];
+    ASSERT_EQ(row.size(), 4u);
+    EXPECT_EQ(std::stoll(row[0]), scan->stamp) << k;
+    // Shots without a return are written as zero points (LidarParams).
+    const auto real = std::count_if(scan->points.begin(), scan->points.end(),
+                                    [](const sensors::LidarPoint& q) { return q.x || q.y || q.z; });
+    EXPECT_EQ(std::stoll(row[1]), real) << k;
+    const double fraction = static_cast<double>(std::stoull(row[2])) / std::stoull(row[1]);
+    EXPECT_NEAR(std::stod(row[3]), fraction, 1e-6) << k;
+    returns += std::stoull(row[1]);
+    mover_returns += std::stoull(row[2]);
+  }
+  EXPECT_EQ(k, scans.size());
+  EXPECT_EQ(k, manifest["counts"]["lidar"].get<std::size_t>());
+  EXPECT_EQ(returns, manifest["counts"]["lidar_points"].get<std::uint64_t>());
+  EXPECT_EQ(mover_returns, truth["lidar_points"].get<std::uint64_t>());
+  EXPECT_GT(mover_returns, 0u);
+
+  std::map<std::uint32_t, std::pair<double, double>> present;  // id: first and last t
+  for (const auto& row : csv_rows(dir / "mover_tracks.csv", "id,t_s,x,y,z,yaw_rad")) {
+    ASSERT_EQ(row.size(), 6u);
+    const double t = std::stod(row[1]);
+    const auto [it, fresh] =
+        present.try_emplace(static_cast<std::uint32_t>(std::stoul(row[0])), t, t);
+    if (!fresh) it->second.second = t;
+  }
+  ASSERT_EQ(present.size(), truth["movers"].size());
+  for (const nlohmann::json& m : truth["movers"]) {
+    const auto it = present.find(m["id"].get<std::uint32_t>());
+    ASSERT_NE(it, present.end()) << m["id"];
+    EXPECT_NEAR(it->second.first, m["present_s"][0].get<double>(), 1e-4) << m["id"];
+    EXPECT_NEAR(it->second.second, m["present_s"][1].get<double>(), 1e-4) << m["id"];
+  }
+}
+
+TEST(Movers, SameSeedSameFilesAndTheMoverRecordsMatchTheBagAndTheManifest) {
   std::string first_bag, first_csv;
   for (int run = 0; run < 2; ++run) {
-    const fs::path dir = base / std::to_string(run);
-    fs::remove_all(dir);
-    GeneratorOptions o;
-    o.duration_s = 1.0;
-    o.out_dir = dir.string();
-    o.camera = false;
-    o.realism = only_effects(realism_profile("harsh"), {"pedestrians", "traffic", "parked_cars"});
-    const GeneratorSummary sum = generate_dataset(make_preset("campus_loop"), o);
-    EXPECT_GT(sum.lidar_mover_points, 0u);
-    const std::string csv = read_file(dir / "movers.csv");
-    std::istringstream lines(csv);
-    std::string line;
-    std::getline(lines, line);
-    EXPECT_EQ(line, "stamp_ns,returns,mover_returns,fraction");
-    std::uint64_t total = 0;
-    while (std::getline(lines, line))
-      total += std::stoull(line.substr(line.find(',', line.find(',') + 1) + 1));
-    EXPECT_EQ(total, sum.lidar_mover_points);
-    EXPECT_TRUE(fs::exists(dir / "mover_tracks.csv"));
+    const GeneratorOptions o = lidar_run(
+        "movers-" + std::to_string(run), 1.0,
+        only_effects(realism_profile("harsh"), {"pedestrians", "traffic", "parked_cars"}));
+    const fs::path dir = o.out_dir;
+    generate_dataset(make_preset("campus_loop"), o);
+    const std::string bag = read_file(dir / "campus_loop.bag"), csv = read_file(dir / "movers.csv");
     if (run == 0) {
-      first_bag = read_file(dir / "campus_loop.bag");
+      expect_mover_records_match(dir, "campus_loop.bag");
+      first_bag = bag;
       first_csv = csv;
     } else {
-      EXPECT_TRUE(read_file(dir / "campus_loop.bag") == first_bag);
+      EXPECT_TRUE(bag == first_bag);
       EXPECT_EQ(csv, first_csv);
     }
+    fs::remove_all(dir);
   }
-  fs::remove_all(base);
 }
 
 }  // namespace
