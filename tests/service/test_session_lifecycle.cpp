@@ -98,10 +98,15 @@ TEST_F(ServiceFixture, AnAbandonedSessionIsFinishedAfterTheIdleTimeout) {
     ASSERT_TRUE(w->WritesDone());
     ASSERT_TRUE(w->Finish().ok());
   }
+  // The state, the finished mark and the cap's count are set one after another: wait for all
+  // three (bounded; 30 s leaves room for a loaded shared machine).
   v1::SessionStatus s;
-  for (int i = 0; i < 300; ++i) {
+  for (int i = 0; i < 600; ++i) {
     s = get(id);
-    if (s.state() == v1::SESSION_STATE_FINISHED || s.state() == v1::SESSION_STATE_FAILED) break;
+    const bool ended =
+        s.state() == v1::SESSION_STATE_FINISHED || s.state() == v1::SESSION_STATE_FAILED;
+    if (ended && service_->sessions().find(id)->finished && service_->sessions().active() == 0)
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   // IMU only: the front-end makes no frame, so the session ends failed, but it ends.
