@@ -77,11 +77,13 @@ frontend:
     estimate_exposure: true
     grid_cell_px: 40
     max_map_points: 2000
+    max_correction_nis: 2.0   # the camera moves the LiDAR's pose at most this far (dᵀP⁻¹d; 0: off)
     calibration:               # online camera calibration (docs/frontend.md)
-      estimate_rotation: false   # opt-in: chases a wrong LiDAR-IMU extrinsic
+      estimate_rotation: true
       estimate_translation: false
       estimate_time_offset: true
       prior_rotation_deg: 1.0    # 1 sigma of sensors.yaml's values
       prior_translation_m: 0.05
       prior_time_offset_ms: 10.0
       trace_period_s: 1.0
+      settle_s: 5.0            # held at the prior this long after the IMU initialized

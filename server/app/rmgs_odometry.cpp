@@ -223,13 +223,13 @@ int main(int argc, char** argv) {
         stage_sum.propagate / nf, stage_sum.undistort / nf, stage_sum.lio / nf,
         stage_sum.visual / nf, stage_sum.map / nf, stage_sum.image / nf, stage_sum.output / nf);
     std::printf(
-        "LiDAR updates rejected %llu, recoveries %llu, visual updates %llu, images "
-        "dropped %llu, LiDAR-only updates (camera timeout) %llu, IMU gaps over max_gap_s "
-        "%llu, IMU samples skipped %llu\n",
+        "LiDAR updates rejected %llu, recoveries %llu, visual updates %llu (limited by the "
+        "LiDAR %llu), images dropped %llu, LiDAR-only updates (camera timeout) %llu, IMU gaps "
+        "over max_gap_s %llu, IMU samples skipped %llu\n",
         (unsigned long long)st.lio_rejected, (unsigned long long)st.recoveries,
-        (unsigned long long)st.visual_applied, (unsigned long long)st.images_dropped,
-        (unsigned long long)st.lidar_only_updates, (unsigned long long)st.imu_long_gaps,
-        (unsigned long long)st.imu_skipped);
+        (unsigned long long)st.visual_applied, (unsigned long long)st.visual_limited,
+        (unsigned long long)st.images_dropped, (unsigned long long)st.lidar_only_updates,
+        (unsigned long long)st.imu_long_gaps, (unsigned long long)st.imu_skipped);
     std::printf(
         "moving objects: LiDAR rows down-weighted %llu, free-space beams %llu, map planes "
         "cleared %llu, voxels cleared %llu\n",

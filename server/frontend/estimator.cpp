@@ -87,6 +87,7 @@ void Estimator::on_imu(const sensors::ImuSample& s) {
     check_imu_stream(imu_, rig_);
     have_belief_ = true;
     status_.initialized = true;
+    initialized_at_ = s.stamp;
     status_.init_message = init_.status().message;
     spdlog::info("front-end: IMU initialized from {} samples, |g| = {:.3f} m/s², accel in {}{}",
                  r.samples_used, r.gravity_norm, r.unit == sensors::AccelUnit::kG ? "g" : "m/s²",
@@ -294,12 +295,15 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
     if (visual_ && !f.recovered && !r.image->held_out) {
       const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
       const LidarExtrinsicBlock lidar_before = lidar_extrinsic_block();
-      const VisualUpdateStats vs =
-          visual_->update(rgb, belief_, depth_mat, body_rate(), r.scheduled_time_correction_s);
+      const bool settled =
+          1e-9 * double(r.t - initialized_at_) >= config_.visual.calibration.settle_s;
+      const VisualUpdateStats vs = visual_->update(rgb, belief_, depth_mat, body_rate(),
+                                                   r.scheduled_time_correction_s, settled);
       f.visual_applied = vs.applied;
       if (vs.applied) {
         restore_lidar_extrinsic(lidar_before);
         ++status_.visual_applied;
+        if (vs.information_scale < 1) ++status_.visual_limited;
         calibration_.add(
             calibration_sample(belief_, rig_.T_imu_camera, rig_.camera_time_offset_ns));
       }

@@ -30,8 +30,11 @@ struct EstimatorStatus {
   bool initialized = false;
   std::string init_message;  // the IMU initializer's progress while not initialized
   std::uint64_t frames = 0;
-  std::uint64_t lio_rejected = 0;        // updates left at the propagated prior
-  std::uint64_t visual_applied = 0;      // updates refined by the visual update
+  std::uint64_t lio_rejected = 0;    // updates left at the propagated prior
+  std::uint64_t visual_applied = 0;  // updates refined by the visual update
+  // Of those, the ones whose pull on the LiDAR's pose was limited (visual.max_correction_nis):
+  // the camera disagreed with the LiDAR.
+  std::uint64_t visual_limited = 0;
   std::uint64_t recoveries = 0;          // divergences reset to the last good state
   std::uint64_t images_dropped = 0;      // before initialization or older than the state
   std::uint64_t lidar_only_updates = 0;  // livo: camera timeouts
@@ -118,6 +121,7 @@ class Estimator {
   std::deque<Request> requests_;
   core::TimeNs imu_latest_ = INT64_MIN;
   core::TimeNs last_update_ = INT64_MIN;
+  core::TimeNs initialized_at_ = 0;  // the IMU sample that initialized the filter
   Belief belief_, last_good_;
   bool have_belief_ = false;
   std::uint64_t next_frame_id_ = 0;

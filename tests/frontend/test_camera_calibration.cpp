@@ -110,13 +110,16 @@ TEST(CameraCalibration, PriorSetsOnlyTheEstimatedParts) {
 TEST(CameraCalibration, ConfigParsesAndRejects) {
   const auto node = [](const std::string& y) { return core::ConfigNode::from_string(y, "<test>"); };
   const CameraCalibrationConfig d = parse_camera_calibration_config(node("{}"));
-  EXPECT_FALSE(d.estimate_rotation);
+  EXPECT_TRUE(d.estimate_rotation);
   EXPECT_FALSE(d.estimate_translation);
   EXPECT_TRUE(d.estimate_time_offset);
+  EXPECT_EQ(d.settle_s, 5.0);
   const VisualConfig v = parse_visual_config(
-      node("calibration:\n  estimate_rotation: true\n  prior_time_offset_ms: 20"));
-  EXPECT_TRUE(v.calibration.estimate_rotation);
+      node("calibration:\n  estimate_rotation: false\n  prior_time_offset_ms: 20\n  settle_s: 0"));
+  EXPECT_FALSE(v.calibration.estimate_rotation);
   EXPECT_EQ(v.calibration.prior_time_offset_ms, 20);
+  EXPECT_EQ(v.calibration.settle_s, 0.0);
+  EXPECT_THROW(parse_camera_calibration_config(node("settle_s: -1")), core::ConfigError);
   EXPECT_THROW(parse_camera_calibration_config(node("estimate_rotaton: true")), core::ConfigError);
   EXPECT_THROW(parse_camera_calibration_config(node("prior_rotation_deg: 0")), core::ConfigError);
   CameraCalibrationConfig bad;

@@ -125,6 +125,7 @@ std::vector<KeyCase> frontend_keys() {
       NUM("visual.min_points", 12, visual.min_points),
       NUM("visual.max_correction_m", 0.4, visual.max_correction_m),
       NUM("visual.max_correction_deg", 6.0, visual.max_correction_deg),
+      NUM("visual.max_correction_nis", 3.0, visual.max_correction_nis),
       NUM("visual.min_depth_m", 0.2, visual.min_depth_m),
       NUM("visual.occlusion_margin_m", 0.6, visual.occlusion_margin_m),
       NUM("visual.grid_cell_px", 32, visual.grid_cell_px),
@@ -136,7 +137,7 @@ std::vector<KeyCase> frontend_keys() {
       NUM("visual.refresh_depth_ratio", 1.3, visual.refresh_depth_ratio),
       NUM("visual.refresh_angle_deg", 9.0, visual.refresh_angle_deg),
       NUM("visual.estimate_exposure", false, visual.estimate_exposure),
-      NUM("visual.calibration.estimate_rotation", true, visual.calibration.estimate_rotation),
+      NUM("visual.calibration.estimate_rotation", false, visual.calibration.estimate_rotation),
       NUM("visual.calibration.estimate_translation", true, visual.calibration.estimate_translation),
       NUM("visual.calibration.estimate_time_offset", false,
           visual.calibration.estimate_time_offset),
@@ -144,6 +145,7 @@ std::vector<KeyCase> frontend_keys() {
       NUM("visual.calibration.prior_translation_m", 0.1, visual.calibration.prior_translation_m),
       NUM("visual.calibration.prior_time_offset_ms", 20.0, visual.calibration.prior_time_offset_ms),
       NUM("visual.calibration.trace_period_s", 2.0, visual.calibration.trace_period_s),
+      NUM("visual.calibration.settle_s", 2.0, visual.calibration.settle_s),
   };
   return k;
 }

@@ -85,6 +85,68 @@ TEST(VisualUpdate, PerturbedPriorIsCorrected) {
   EXPECT_EQ(st.outliers, 0);
 }
 
+// A camera that disagrees with a confident prior (the LiDAR's posterior in livo): a 4.9 cm
+// offset against 5 mm of prior σ is ~10σ. Unlimited, the camera moves the pose all the way;
+// with max_correction_nis it moves it exactly that many squared σ, toward the image.
+TEST(VisualUpdate, MaxCorrectionNisLimitsHowFarTheCameraPullsAConfidentPrior) {
+  NavState prior = kCur;
+  prior.p_world_imu += Vec3(0.03, -0.03, 0.025);
+  const StateCov P0 = prior_cov(0.05 * kDeg, Vec3::Constant(0.005), 0.05);
+  const auto run = [&](double max_nis, VisualUpdateStats* st) {
+    VisualConfig cfg;
+    cfg.max_correction_nis = max_nis;
+    VisualUpdate v = mapped_room(cfg);
+    Belief b{prior, P0};
+    *st = v.update(room_current().image, b);
+    return b;
+  };
+  VisualUpdateStats free_st, capped_st;
+  const Belief free_b = run(0, &free_st), capped_b = run(9, &capped_st);
+  ASSERT_TRUE(free_st.applied && capped_st.applied);
+  EXPECT_GT(free_st.correction_nis, 50);  // it disagrees by far more than the cap
+  EXPECT_EQ(free_st.information_scale, 1);
+  EXPECT_NEAR(capped_st.correction_nis, 9, 0.1);
+  EXPECT_LT(capped_st.information_scale, 0.5);
+  EXPECT_GT(capped_st.information_scale, 0);
+  // Toward the image, not as far: the error shrinks, but less than without the cap.
+  const double e0 = pos_err(prior, kCur);
+  std::printf("[ visual  ] nis %.1f -> %.2f (scale %.3f), error %.1f -> %.1f (free) / %.1f mm\n",
+              free_st.correction_nis, capped_st.correction_nis, capped_st.information_scale,
+              1e3 * e0, 1e3 * pos_err(free_b.x, kCur), 1e3 * pos_err(capped_b.x, kCur));
+  EXPECT_LT(pos_err(free_b.x, kCur), 0.25 * e0);
+  EXPECT_LT(pos_err(capped_b.x, kCur), 0.9 * e0);
+  EXPECT_GT(pos_err(capped_b.x, kCur), 3 * pos_err(free_b.x, kCur));
+  // The limited camera also claims less: its posterior is wider.
+  EXPECT_GT(capped_b.P(kPos, kPos), free_b.P(kPos, kPos));
+}
+
+// While the calibration settles (the estimator's calibration.settle_s) the update is told
+// not to estimate it: the calibration block keeps its estimate and its covariance exactly.
+TEST(VisualUpdate, HeldCalibrationIsNeitherMovedNorNarrowed) {
+  NavState prior = kCur;
+  prior.p_world_imu += Vec3(0.01, -0.01, 0.01);
+  const auto run = [&](bool estimate) {
+    VisualConfig cfg;
+    cfg.calibration.estimate_rotation = true;
+    VisualUpdate v = mapped_room(cfg);
+    Belief b{prior, prior_cov(0.5 * kDeg, Vec3::Constant(0.05), 0.05)};
+    set_calibration_prior(cfg.calibration, &b);
+    const StateCov P0 = b.P;
+    EXPECT_TRUE(v.update(room_current().image, b, cv::Mat(), Vec3::Zero(), 0, estimate).applied);
+    return std::make_pair(b, P0);
+  };
+  const auto [held, held_P0] = run(false);
+  EXPECT_EQ(held.x.camera_time_correction_s, 0.0);
+  EXPECT_EQ((held.P.block<kCamDim, kCamDim>(kCamRot, kCamRot) -
+             held_P0.block<kCamDim, kCamDim>(kCamRot, kCamRot))
+                .cwiseAbs()
+                .maxCoeff(),
+            0.0);
+  EXPECT_LT(pos_err(held.x, kCur), 0.005);  // the pose is still corrected
+  const auto [est, est_P0] = run(true);
+  EXPECT_LT(est.P(kCamRot, kCamRot), est_P0(kCamRot, kCamRot));  // estimated: it learns
+}
+
 TEST(VisualUpdate, FixesTheCorridorAxisThatGeometryLeavesFree) {
   const Scene corridor = corridor_scene();
   const NavState ref = state_at(Vec3::Zero(), Vec3::Zero());

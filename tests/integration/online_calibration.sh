@@ -3,7 +3,9 @@
 # the images 5 ms late (`--realism typical --realism-only camera_time_offset`) while
 # sensors.yaml says 0. rmgs-odometry's calibration trace (CSV), read by Python's csv module
 # through bench/calibration_error.py against the manifest's truth, must end within the bound;
-# with the estimation off the same check must fail (the data really is miscalibrated).
+# with the estimation off the same check must fail (the data really is miscalibrated). The
+# trace must also hold sensors.yaml's offset while the filter settles
+# (frontend.visual.calibration.settle_s, 5 s after the IMU initialized).
 # usage: online_calibration.sh BIN_DIR SOURCE_DIR WORK_DIR [MAX_ERROR_MS]
 set -euo pipefail
 bin=$1
@@ -24,6 +26,15 @@ check() {  # check NAME [rmgs-odometry options]: prints the final time offset er
 }
 on=$(check on)
 off=$(check off --config "$work/off.yaml")
+python3 - "$work/calib_on.csv" <<'PY' || { echo "FAIL: the offset moved while settling"; exit 1; }
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+t0 = float(rows[0]["t_s"])  # the first applied image, after the IMU initialized
+early = [r for r in rows if float(r["t_s"]) < t0 + 4.0]
+moved = [r for r in early if abs(float(r["time_offset_ms"])) > 0]
+print(f"{len(early)} trace rows in the first 4 s, {len(moved)} moved")
+sys.exit(1 if not early or moved else 0)
+PY
 echo "time offset error: estimated $on ms, not estimated $off ms (bound $max_ms ms)"
 awk -v e="$on" -v m="$max_ms" 'BEGIN { exit !(e < m && e > -m) }' ||
   { echo "FAIL: the estimated offset is $on ms off"; exit 1; }

@@ -22,6 +22,7 @@ void for_each_numeric(Config& c, F&& f) {
   f("prior_translation_m", c.prior_translation_m, 1e-5, 1.0);
   f("prior_time_offset_ms", c.prior_time_offset_ms, 1e-3, 500.0);
   f("trace_period_s", c.trace_period_s, 0.0, 3600.0);
+  f("settle_s", c.settle_s, 0.0, 3600.0);
 }
 
 core::Vec3 sigmas(const StateCov& P, int at, double unit) {

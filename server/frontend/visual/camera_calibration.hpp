@@ -9,11 +9,12 @@
 // only the difference between two views is observed (photometric_update.hpp): the rotation
 // through the parallax between reference and current view, the time offset through changes
 // of motion (turns, accelerations), the translation only through the parallax of near
-// points, weakly. Defaults, from bench/bench_realism.sh on small_loop (docs/frontend.md):
-// the time offset is estimated (5 ms → within 0.3 ms in 20 s, and typical livo ATE 14.8 →
-// 11.1 mm); the rotation is not: alone it converges (0.5° → 0.1° in 20 s, ATE 11.0 → 4.3
-// mm), but with the LiDAR–IMU extrinsic also wrong (every typical rig) it chases the LiDAR
-// map's disagreement with the camera (to 1–2°) and costs accuracy; the translation is off.
+// points, weakly. Defaults, from bench/bench_realism.sh (docs/frontend.md): the rotation and
+// the time offset are estimated, the translation is not; the calibration is held for
+// settle_s after initialization (the start's transients otherwise read as a time offset of
+// tens of ms). With the LiDAR–IMU extrinsic also wrong the rotation converges to the one that
+// agrees with the LiDAR map (0.2° off on typical, the LiDAR's own error), which is what keeps
+// the camera from pulling against the LiDAR (with visual.max_correction_nis).
 #pragma once
 
 #include <vector>
@@ -26,7 +27,7 @@
 namespace rmgs::frontend {
 
 struct CameraCalibrationConfig {
-  bool estimate_rotation = false;
+  bool estimate_rotation = true;
   bool estimate_translation = false;
   bool estimate_time_offset = true;
   // 1σ of sensors.yaml's values (the prior of the correction, zero mean). Chosen to cover
@@ -36,6 +37,10 @@ struct CameraCalibrationConfig {
   double prior_time_offset_ms = 10.0;
   // The trace keeps one sample per this much IMU time (s).
   double trace_period_s = 1.0;
+  // The calibration is held at its prior for this long after the IMU initialized (s): while
+  // the velocity, the biases and the first maps settle, their transients look like a time
+  // offset and would be taken for one (drive_fast, docs/frontend.md).
+  double settle_s = 5.0;
   // The calibration is constant in the filter (no random walk: propagation leaves it as it
   // is), so its σ only shrinks; a mount that moves during a session is not followed.
 };

@@ -53,6 +53,12 @@ struct VisualUpdateStats {
   double final_rms_error = 0;  // RMS pixel residual of the inliers at the result, level 0
   double correction_pos_m = 0;  // |result ⊟ prior| position part, m
   double correction_rot_rad = 0;
+  // (result ⊟ prior)ᵀ P⁻¹ (result ⊟ prior) over the pose block [δθ, δp]: how many squared σ
+  // of the prior (the LiDAR update's posterior in livo) the camera moved the pose.
+  double correction_nis = 0;
+  // The factor the camera's information was scaled by to keep correction_nis within
+  // max_correction_nis (1: not limited); correction_nis is the limited correction's.
+  double information_scale = 1;
 };
 
 class PhotometricUpdate {
@@ -71,10 +77,11 @@ class PhotometricUpdate {
   // map.frame_index() (last_update_*, last_seen_frame, consecutive_outliers).
   // Allocates only when the number of visible points grows beyond earlier calls. With a
   // rolling shutter (motion.readout_s > 0) every point is projected from the pose of the
-  // row it lands on (rolling_shutter.hpp), the prior's and every iterate's.
+  // row it lands on (rolling_shutter.hpp), the prior's and every iterate's. The calibration
+  // is estimated as config.calibration says when estimate_calibration, otherwise held.
   VisualUpdateStats update(const ImagePyramid& pyr, const PinholeCamera& camera, VisualMap& map,
                            Belief& belief, const cv::Mat& depth = cv::Mat(),
-                           const RowMotion& motion = {});
+                           const RowMotion& motion = {}, bool estimate_calibration = true);
 
  private:
   struct Candidate {
@@ -105,11 +112,13 @@ class PhotometricUpdate {
   int mark_outliers();
   bool estimates_calibration() const {
     const CameraCalibrationConfig& c = config_.calibration;
-    return c.estimate_rotation || c.estimate_translation || c.estimate_time_offset;
+    return calibration_active_ &&
+           (c.estimate_rotation || c.estimate_translation || c.estimate_time_offset);
   }
 
   VisualConfig config_;
-  RowMotion motion_;  // of the update() in progress
+  RowMotion motion_;                // of the update() in progress
+  bool calibration_active_ = true;  // of the update() in progress
   std::vector<Candidate> cands_;
   std::vector<float> zbuf_;
   std::vector<double> rms_scratch_;

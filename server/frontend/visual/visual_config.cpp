@@ -23,6 +23,7 @@ void for_each_numeric(Config& c, F&& f) {
   f("min_points", c.min_points, 1, 1000000);
   f("max_correction_m", c.max_correction_m, 1e-6, 1e3);
   f("max_correction_deg", c.max_correction_deg, 1e-6, 180.0);
+  f("max_correction_nis", c.max_correction_nis, 0.0, 1e9);
   f("min_depth_m", c.min_depth_m, 1e-6, 1e3);
   f("occlusion_margin_m", c.occlusion_margin_m, 0.0, 1e3);
   f("grid_cell_px", c.grid_cell_px, 8, 1000);

@@ -44,7 +44,13 @@ struct VisualConfig {
   int min_points = 10;              // own choice: fewer inliers and the update is not applied
   double max_correction_m = 0.3;    // own choice: a larger position change is not applied
   double max_correction_deg = 5.0;  // own choice: a larger rotation change is not applied
-  double min_depth_m = 0.1;         // own choice: nearer points (camera z) are not used
+  // Disagreement with the LiDAR: when the camera would move the pose by more than this many
+  // squared σ of the prior (dᵀP⁻¹d over [δθ, δp]; in livo the prior is the LiDAR update's
+  // posterior), its information is scaled down until it moves the pose exactly that far.
+  // 0: off. 2 is what bench/bench_realism.sh chose (1–4 tried; docs/frontend.md, "LiDAR and
+  // camera that disagree"): on the ideal presets it limits 1–4 % of the images.
+  double max_correction_nis = 2.0;
+  double min_depth_m = 0.1;  // own choice: nearer points (camera z) are not used
   // Occlusion: a map point is hidden when another map point (8 px z-buffer cells) or the
   // caller's depth image (5×5 window) is nearer by more than this. Own choice (FAST-LIVO
   // tests a depth map of the current scan in a similar way).

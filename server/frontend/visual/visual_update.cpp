@@ -38,14 +38,16 @@ bool VisualUpdate::prepare(const cv::Mat& image) {
 
 VisualUpdateStats VisualUpdate::update(const cv::Mat& image, Belief& belief, const cv::Mat& depth,
                                        const core::Vec3& omega_imu,
-                                       double scheduled_time_correction_s) {
+                                       double scheduled_time_correction_s,
+                                       bool estimate_calibration) {
   if (!prepare(image)) {
     VisualUpdateStats st;
     st.map_points = static_cast<int>(map_.size());
     return st;
   }
   return photometric_.update(pyr_, camera_, map_, belief, depth,
-                             RowMotion{readout_s_, omega_imu, scheduled_time_correction_s});
+                             RowMotion{readout_s_, omega_imu, scheduled_time_correction_s},
+                             estimate_calibration);
 }
 
 VisualMapAddStats VisualUpdate::add_frame(const cv::Mat& image, const NavState& x,

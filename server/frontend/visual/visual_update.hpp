@@ -35,10 +35,12 @@ class VisualUpdate {
   // omega_imu: the bias-corrected angular rate at the image time (rad/s, IMU frame), for the
   // rows of a rolling shutter and the online time offset. scheduled_time_correction_s: the
   // camera time correction the belief's stamp was computed with (rolling_shutter.hpp).
-  // The camera calibration in the belief is estimated as config.calibration says.
+  // The camera calibration in the belief is estimated as config.calibration says when
+  // estimate_calibration, otherwise held where it is.
   VisualUpdateStats update(const cv::Mat& image, Belief& belief, const cv::Mat& depth = cv::Mat(),
                            const core::Vec3& omega_imu = core::Vec3::Zero(),
-                           double scheduled_time_correction_s = 0);
+                           double scheduled_time_correction_s = 0,
+                           bool estimate_calibration = true);
 
   // Ends the frame: adds map points from world_points at the state x (the belief after
   // update()), see VisualMap::add_frame. Reuses the pyramid of update() when `image` is the
