@@ -48,7 +48,7 @@ struct VisualConfig {
   // squared σ of the prior (dᵀP⁻¹d over [δθ, δp]; in livo the prior is the LiDAR update's
   // posterior), its information is scaled down until it moves the pose exactly that far.
   // 0: off. 2 is what bench/bench_realism.sh chose (1–4 tried; docs/frontend.md, "LiDAR and
-  // camera that disagree"): on the ideal presets it limits 1–4 % of the images.
+  // camera that disagree"): it limits 0.3–15 % of the images on the ideal presets.
   double max_correction_nis = 2.0;
   double min_depth_m = 0.1;  // own choice: nearer points (camera z) are not used
   // Occlusion: a map point is hidden when another map point (8 px z-buffer cells) or the
