@@ -17,3 +17,11 @@ frontend:
   lio:
     downsample_m: 0.5
     max_iterations: 2
+  # The camera as it was when the loop-closure figures were measured (time offset only, from
+  # the first image, nothing limited). With issue 19's defaults this weak LiDAR lets the
+  # camera rotation estimate run away (facades: 1.1° in 10 s, three resets; docs/frontend.md).
+  visual:
+    max_correction_nis: 0
+    calibration:
+      estimate_rotation: false
+      settle_s: 0
