@@ -46,16 +46,18 @@ void NormalEquations::add_with_extrinsic(const PoseRow& h, const PoseRow& h_ext,
   ++rows;
 }
 
-namespace {
 StateCov prior_information(const Belief& prior) {
   return prior.P.ldlt().solve(StateCov::Identity());
 }
-}  // namespace
 
 IeskfStep ieskf_iterate(const Belief& prior, const NavState& x_k, const NormalEquations& eq) {
+  return ieskf_iterate(prior, prior_information(prior), x_k, eq);
+}
+
+IeskfStep ieskf_iterate(const Belief& prior, const StateCov& P0inv, const NavState& x_k,
+                        const NormalEquations& eq) {
   IeskfStep s;
   s.x = x_k;
-  const StateCov P0inv = prior_information(prior);
   const StateVec delta_k = x_k.boxminus(prior.x);
   const StateCov H = eq.A + P0inv;
   const Eigen::LDLT<StateCov> ldlt(H);

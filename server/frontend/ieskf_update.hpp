@@ -41,8 +41,14 @@ struct IeskfStep {
   bool ok = true;       // false: the system was not positive definite (x unchanged)
 };
 
+// P0⁻¹, the prior's information.
+StateCov prior_information(const Belief& prior);
+
 // One Gauss-Newton iteration from iterate x_k (prior x0, P0).
 IeskfStep ieskf_iterate(const Belief& prior, const NavState& x_k, const NormalEquations& eq);
+// The same with P0⁻¹ given (prior_information), for callers that iterate on one prior.
+IeskfStep ieskf_iterate(const Belief& prior, const StateCov& P0inv, const NavState& x_k,
+                        const NormalEquations& eq);
 
 // The posterior covariance with the rows of the final iterate, symmetrized.
 StateCov ieskf_posterior(const Belief& prior, const NormalEquations& eq);

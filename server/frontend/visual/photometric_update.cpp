@@ -22,29 +22,39 @@ bool hidden_by_depth(const cv::Mat& depth, const Eigen::Vector2d& u, double z, d
   return false;
 }
 
-// dᵀ P⁻¹ d over the pose block (rotation then position, contiguous in the state).
-double pose_nis(const StateCov& P, const StateVec& d) {
-  static_assert(kPos == kRot + 3, "the pose block is contiguous");
-  const Eigen::Matrix<double, 6, 6> P_pose = P.block<6, 6>(kRot, kRot);
-  const Eigen::Matrix<double, 6, 1> d_pose = d.segment<6>(kRot);
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(P_pose);
-  if (ldlt.info() != Eigen::Success) return 0;
-  return d_pose.dot(ldlt.solve(d_pose));
-}
+// dᵀ P⁻¹ d over the pose block (rotation then position, contiguous in the state), with P's
+// pose block factored once per prior.
+class PoseNis {
+ public:
+  explicit PoseNis(const StateCov& P)
+      : ldlt_(Eigen::Matrix<double, 6, 6>(P.block<6, 6>(kRot, kRot))) {
+    static_assert(kPos == kRot + 3, "the pose block is contiguous");
+  }
+  double operator()(const StateVec& d) const {
+    if (ldlt_.info() != Eigen::Success) return 0;
+    const Eigen::Matrix<double, 6, 1> d_pose = d.segment<6>(kRot);
+    return d_pose.dot(ldlt_.solve(d_pose));
+  }
+
+ private:
+  Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt_;
+};
 
 // The information scale α in (0, 1] at which the camera moves the pose by `max_nis` squared
 // σ of the prior: from the converged iterate x and its normal equations, one Gauss–Newton step
 // with the rows scaled by α is the α-weighted solution (the photometric rows are close to
 // linear this near the solution); the NIS grows with α, so α is bisected. Writes the scaled
 // solution into *x and the scaled equations into *eq.
-double limit_disagreement(const Belief& prior, double max_nis, NavState* x, NormalEquations* eq) {
+double limit_disagreement(const Belief& prior, const PoseNis& pose_nis, double max_nis, NavState* x,
+                          NormalEquations* eq) {
+  const StateCov P0inv = prior_information(prior);  // once for the whole bisection
   const auto nis_at = [&](double alpha, NavState* out) {
     NormalEquations scaled = *eq;
     scaled.A *= alpha;
     scaled.b *= alpha;
-    const IeskfStep step = ieskf_iterate(prior, *x, scaled);
+    const IeskfStep step = ieskf_iterate(prior, P0inv, *x, scaled);
     if (out) *out = step.x;
-    return step.ok ? pose_nis(prior.P, step.x.boxminus(prior.x)) : 0.0;
+    return step.ok ? pose_nis(step.x.boxminus(prior.x)) : 0.0;
   };
   double lo = 0, hi = 1;
   for (int i = 0; i < 20; ++i) {
@@ -350,13 +360,16 @@ VisualUpdateStats PhotometricUpdate::update(const ImagePyramid& pyr, const Pinho
   if (used < config_.min_points) return st;  // kTooFewPoints
 
   StateVec d = x.boxminus(belief.x);
-  if (config_.max_correction_nis > 0 && pose_nis(belief.P, d) > config_.max_correction_nis) {
-    st.information_scale = limit_disagreement(belief, config_.max_correction_nis, &x, &eq);
+  const PoseNis pose_nis(belief.P);
+  st.correction_nis = pose_nis(d);
+  if (config_.max_correction_nis > 0 && st.correction_nis > config_.max_correction_nis) {
+    st.information_scale =
+        limit_disagreement(belief, pose_nis, config_.max_correction_nis, &x, &eq);
     d = x.boxminus(belief.x);
+    st.correction_nis = pose_nis(d);
   }
   st.correction_pos_m = d.segment<3>(kPos).norm();
   st.correction_rot_rad = d.segment<3>(kRot).norm();
-  st.correction_nis = pose_nis(belief.P, d);
   if (!(st.correction_pos_m <= config_.max_correction_m) ||
       !(st.correction_rot_rad <= config_.max_correction_deg * M_PI / 180.0)) {
     st.outcome = VisualOutcome::kCorrectionTooLarge;
