@@ -28,6 +28,11 @@ TEST(VisualConfig, ParsesValidatesAndRejectsUnknownKeys) {
   EXPECT_THROW(parse_visual_config(node("pyramid_level: 3")), core::ConfigError);
   EXPECT_THROW(parse_visual_config(node("pyramid_levels: 9")), core::ConfigError);
   EXPECT_THROW(parse_visual_config(node("img_point_cov: -1")), core::ConfigError);
+  // A user's YAML: a negative limit, text where a number belongs, a non-finite settle time.
+  EXPECT_THROW(parse_visual_config(node("max_correction_nis: -1")), core::ConfigError);
+  EXPECT_THROW(parse_visual_config(node("max_correction_nis: strict")), core::ConfigError);
+  EXPECT_THROW(parse_visual_config(node("calibration: {settle_s: .nan}")), core::ConfigError);
+  EXPECT_THROW(parse_visual_config(node("calibration: {settle_s: .inf}")), core::ConfigError);
   VisualConfig bad;
   bad.grid_cell_px = 2;
   EXPECT_THROW(validate(bad), std::invalid_argument);
