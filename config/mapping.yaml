@@ -68,6 +68,7 @@ render:
 tracking:                     # tracking first (docs/service.md): mapping yields to the front-end
   mapping_nice: 10            # niceness added to the optimizer and loop-closure threads
   mapper_nice: 0              # ... to the mapper's (niced, it holds tracking up: service.md)
+  mapping_threads: 1          # threads for each mapping thread's parallel loops (0: all cores)
   shed: true                  # shed mapping work when a live stream's front-end falls behind
   shed_above_ms: 40           # a pose later than this after its data raises the shed level
   calm_below_ms: 25           # calm_frames poses in a row faster than this lower it

@@ -4,6 +4,7 @@
 // process may only raise a niceness, never lower it again.
 #pragma once
 
+#include <functional>
 #include <string>
 
 namespace rmgs::core {
@@ -16,5 +17,15 @@ std::string raise_thread_niceness(int increment);
 
 // The calling thread's niceness (-20..19).
 int thread_niceness();
+
+// How a long-running thread is entered: called on the new thread with the thread's loop,
+// which it must call exactly once (e.g. after lowering the thread's priority, inside a task
+// arena of its own). Empty: the loop runs as it is.
+using ThreadEntry = std::function<void(const std::function<void()>& loop)>;
+
+// Runs `loop` through `entry` (directly when entry is empty).
+inline void enter_thread(const ThreadEntry& entry, const std::function<void()>& loop) {
+  entry ? entry(loop) : loop();
+}
 
 }  // namespace rmgs::core

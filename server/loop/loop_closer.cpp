@@ -104,16 +104,14 @@ void LoopCloser::add_stored(const LoopframeEvent& e) {
   has_stored_ = true;
 }
 
-void LoopCloser::start(std::function<void()> on_thread) {
+void LoopCloser::start(core::ThreadEntry entry) {
   if (thread_.joinable()) return;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = false;
   }
-  thread_ = std::thread([this, on_thread = std::move(on_thread)] {
-    if (on_thread) on_thread();
-    run();
-  });
+  thread_ = std::thread(
+      [this, entry = std::move(entry)] { core::enter_thread(entry, [this] { run(); }); });
 }
 
 void LoopCloser::post(LoopframeEvent e) {

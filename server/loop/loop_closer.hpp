@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "core/se3.hpp"
+#include "core/thread_priority.hpp"
 #include "core/time.hpp"
 #include "loop/loop_candidates.hpp"
 #include "loop/loop_closure_config.hpp"
@@ -143,9 +144,9 @@ class LoopCloser {
 
   // A loopframe of a stored map (before start()): a candidate, fixed in the graph.
   void add_stored(const LoopframeEvent& e);
-  // Starts the closer's thread; `on_thread` (may be empty) runs first on it (e.g. to lower
-  // its priority below tracking's).
-  void start(std::function<void()> on_thread = {});
+  // Starts the closer's thread; `entry` (may be empty) runs the closer's loop on it (e.g.
+  // after lowering its priority below tracking's; core/thread_priority.hpp).
+  void start(core::ThreadEntry entry = {});
   // Queues a closed segment (any thread; events are handled in order).
   void post(LoopframeEvent e);
   // Blocks until every event posted so far is handled (or the thread failed).

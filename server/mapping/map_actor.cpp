@@ -73,13 +73,11 @@ MapActor::~MapActor() {
   stop();
 }
 
-void MapActor::start(std::function<void()> on_thread) {
+void MapActor::start(core::ThreadEntry entry) {
   if (thread_.joinable()) return;
   stop_requested_ = false;
-  thread_ = std::thread([this, on_thread = std::move(on_thread)] {
-    if (on_thread) on_thread();
-    run();
-  });
+  thread_ = std::thread(
+      [this, entry = std::move(entry)] { core::enter_thread(entry, [this] { run(); }); });
 }
 
 void MapActor::set_idle_slots(int slots) {

@@ -28,6 +28,7 @@
 
 #include "core/config_node.hpp"
 #include "core/se3.hpp"
+#include "core/thread_priority.hpp"
 #include "map/gaussians.hpp"
 #include "map/keyframe.hpp"
 #include "mapping/window_sampler.hpp"
@@ -117,8 +118,9 @@ class MapActor {
   // start(), stop(), running() and refine() belong to one controlling thread (the owner);
   // the commands and the readers below may be called from any thread.
   // Starts the optimizer thread; no-op while it runs. May be called again after stop().
-  // `on_thread` (may be empty) runs first on the new thread (e.g. to lower its priority).
-  void start(std::function<void()> on_thread = {});
+  // `entry` (may be empty) runs the optimizer's loop on the new thread (e.g. after lowering
+  // its priority, inside a task arena of its own; core/thread_priority.hpp).
+  void start(core::ThreadEntry entry = {});
   // Asks the thread to finish its current iteration and joins it. Idempotent; safe when
   // never started. Commands still queued stay queued (a later start()/refine() applies them).
   void stop();

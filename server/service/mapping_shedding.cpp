@@ -10,6 +10,8 @@ namespace rmgs::service {
 void TrackingFirstConfig::check() const {
   if (mapping_nice < 0 || mapping_nice > 19 || mapper_nice < 0 || mapper_nice > 19)
     throw std::invalid_argument("tracking: mapping_nice and mapper_nice must be in [0, 19]");
+  if (mapping_threads < 0 || mapping_threads > 1024)
+    throw std::invalid_argument("tracking: mapping_threads must be in [0, 1024]");
   if (!(shed_above_ms > 0) || !std::isfinite(shed_above_ms))
     throw std::invalid_argument("tracking: shed_above_ms must be positive");
   if (!(calm_below_ms > 0) || !(calm_below_ms < shed_above_ms))
@@ -22,6 +24,7 @@ TrackingFirstConfig parse_tracking_first_config(const core::ConfigNode& s) {
   TrackingFirstConfig c;
   c.mapping_nice = s.get_in_range<int>("mapping_nice", c.mapping_nice, 0, 19);
   c.mapper_nice = s.get_in_range<int>("mapper_nice", c.mapper_nice, 0, 19);
+  c.mapping_threads = s.get_in_range<int>("mapping_threads", c.mapping_threads, 0, 1024);
   c.shed = s.get_or<bool>("shed", c.shed);
   c.shed_above_ms = s.get_in_range<double>("shed_above_ms", c.shed_above_ms, 1e-3, 1e4);
   c.calm_below_ms = s.get_in_range<double>("calm_below_ms", c.calm_below_ms, 1e-3, 1e4);

@@ -30,6 +30,11 @@ struct TrackingFirstConfig {
   // front-end's frames through a bounded queue, so a mapper slowed by its priority makes
   // tracking wait on the full queue (measured on long_drive: docs/benchmarks.md).
   int mapper_nice = 0;
+  // The threads each mapping thread's parallel loops may use, the thread itself included
+  // (service/mapping_arena.hpp; 0: every core). Chosen 1: mapping's loops then run on its
+  // own niced threads only and never on TBB's workers, which keep tracking's priority
+  // (measured on long_drive at the recorded rate: docs/benchmarks.md, "Tracking first").
+  int mapping_threads = 1;
   // Shedding on (it still stays off while the stream is not live-paced, see above).
   bool shed = true;
   // Chosen from the front-end alone's arrival-to-pose latency at the recorded rate on 2 cores
@@ -45,9 +50,9 @@ struct TrackingFirstConfig {
   void check() const;  // std::invalid_argument naming the bad value
 };
 
-// Reads mapping_nice [0, 19], mapper_nice [0, 19], shed, shed_above_ms (0, 1e4], calm_below_ms (0,
-// 1e4] (below shed_above_ms), calm_frames [1, 1e5], max_level [0, 100] of a `tracking` section;
-// core::ConfigError naming the key otherwise (unknown keys included).
+// Reads mapping_nice [0, 19], mapper_nice [0, 19], mapping_threads [0, 1024], shed, shed_above_ms
+// (0, 1e4], calm_below_ms (0, 1e4] (below shed_above_ms), calm_frames [1, 1e5], max_level [0, 100]
+// of a `tracking` section; core::ConfigError naming the key otherwise (unknown keys included).
 TrackingFirstConfig parse_tracking_first_config(const core::ConfigNode& section);
 
 struct SheddingFigures {

@@ -16,6 +16,7 @@
 #include "sensors/packet_error.hpp"
 #include "service/frame_conversion.hpp"
 #include "service/loop_trials.hpp"
+#include "service/mapping_arena.hpp"
 #include "service/worker_pool.hpp"
 
 namespace rmgs::service {
@@ -156,9 +157,14 @@ Pipeline::Pipeline(const PipelineConfig& config, const sensors::SensorConfig& ri
   }
   status_.state = PipelineState::kInitializing;
   if (actor_)
-    actor_->start([this] { yield_to_tracking("optimizer", tracking_config_.mapping_nice); });
+    actor_->start(mapping_thread_entry("optimizer", tracking_config_.mapping_nice,
+                                       tracking_config_.mapping_threads));
   frontend_thread_ = std::thread([this] { frontend_loop(); });
-  mapper_thread_ = std::thread([this] { mapper_loop(); });
+  mapper_thread_ = std::thread([this] {
+    core::enter_thread(mapping_thread_entry("mapper", tracking_config_.mapper_nice,
+                                            tracking_config_.mapping_threads),
+                       [this] { mapper_loop(); });
+  });
 }
 
 Pipeline::~Pipeline() {
@@ -169,15 +175,6 @@ Pipeline::~Pipeline() {
   // Before the optimizer: the loop closer may be waiting for a snapshot from it.
   if (loop_) loop_->stop();
   if (actor_) actor_->stop();
-}
-
-void Pipeline::yield_to_tracking(const char* thread_name, int nice) const {
-  const std::string why = core::raise_thread_niceness(nice);
-  if (!why.empty())
-    spdlog::warn(
-        "tracking: niceness {} for the {} thread not applied, it keeps tracking's "
-        "priority ({})",
-        nice, thread_name, why);
 }
 
 bool Pipeline::stream_paced() const {
@@ -285,7 +282,6 @@ void Pipeline::frontend_loop() {
 }
 
 void Pipeline::mapper_loop() {
-  yield_to_tracking("mapper", tracking_config_.mapper_nice);
   try {
     double next_growth = 0;
     while (auto f = frames_.pop()) {
@@ -547,7 +543,8 @@ void Pipeline::start_loop_closure(const PipelineConfig& config, const MapSeed& s
     e.intrinsics = {sg.intrinsics.fx, sg.intrinsics.fy, sg.intrinsics.cx, sg.intrinsics.cy};
     loop_->add_stored(e);
   }
-  loop_->start([this] { yield_to_tracking("loop closure", tracking_config_.mapping_nice); });
+  loop_->start(mapping_thread_entry("loop closure", tracking_config_.mapping_nice,
+                                    tracking_config_.mapping_threads));
 }
 
 void Pipeline::post_loopframe(std::uint32_t segment, const std::vector<map::Keyframe>& keyframes,

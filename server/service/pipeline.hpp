@@ -216,9 +216,6 @@ class Pipeline {
     std::chrono::steady_clock::time_point at;  // when push() was called
   };
   void frontend_loop();
-  // Lowers the calling mapping thread's priority below tracking's by `nice`
-  // (tracking.mapping_nice / mapper_nice); logs when it cannot.
-  void yield_to_tracking(const char* thread_name, int nice) const;
   void mapper_loop();
   void start_loop_closure(const PipelineConfig& config, const MapSeed& seed);
   // The loop closer's event for a segment just sent to the optimizer (mapper thread).

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <future>
@@ -308,14 +309,20 @@ TEST(MapActor, StopIsCleanAndIdempotentAndCommandsAreChecked) {
 }
 
 // Tracking first (issue 19): idle slots give the optimizer's time away, counted per
-// iteration; the hook runs on the actor's own thread; a snapshot is answered mid-idle.
+// iteration; the thread entry runs the actor's loop on its own thread; a snapshot is answered
+// mid-idle.
 TEST(MapActor, IdleSlotsAreCountedPerIterationAndCommandsStillGetThrough) {
   const map::Gaussians truth = plane(8, 6, -1.f, 1.f, 3);
   auto actor = make_actor(actor_config());
   EXPECT_THROW(actor->set_idle_slots(-1), std::invalid_argument);
   std::thread::id hook_thread;
   actor->set_idle_slots(3);
-  actor->start([&] { hook_thread = std::this_thread::get_id(); });
+  std::atomic<bool> loop_returned{false};
+  actor->start([&](const std::function<void()>& loop) {
+    hook_thread = std::this_thread::get_id();
+    loop();  // the actor's whole life on its thread runs inside the entry
+    loop_returned = true;
+  });
   actor->insert_segment(perturbed(truth, 4), 0, {keyframe(0, 0.0, truth)}, intrinsics());
   ASSERT_TRUE(wait_for([&] { return actor->stats().iterations >= 3; },
                        60.0));  // a hang guard: returns as soon as it holds
@@ -325,6 +332,7 @@ TEST(MapActor, IdleSlotsAreCountedPerIterationAndCommandsStillGetThrough) {
   EXPECT_EQ(s.iterations_shed, 3 * s.iterations);
   EXPECT_NE(hook_thread, std::thread::id());
   EXPECT_NE(hook_thread, std::this_thread::get_id());
+  EXPECT_TRUE(loop_returned);  // stop() returned after the loop left the entry
 
   // An idle that would last for hours: the optimizer really gives its time away (no
   // iteration runs during it), a snapshot is still answered within seconds, and stop() cuts

@@ -46,6 +46,7 @@ std::vector<PipelineKey> mapping_keys() {
   return {
       PIPE("tracking.mapping_nice", 5, tracking.mapping_nice),
       PIPE("tracking.mapper_nice", 3, tracking.mapper_nice),
+      PIPE("tracking.mapping_threads", 2, tracking.mapping_threads),
       PIPE("tracking.shed", false, tracking.shed),
       PIPE("tracking.shed_above_ms", 60.0, tracking.shed_above_ms),
       PIPE("tracking.calm_below_ms", 15.0, tracking.calm_below_ms),

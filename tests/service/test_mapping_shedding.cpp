@@ -96,6 +96,9 @@ TEST(MappingShedPolicy, RejectsABadConfig) {
   c.mapping_nice = 20;
   EXPECT_THROW(MappingShedPolicy{c}, std::invalid_argument);
   c = config();
+  c.mapping_threads = -1;
+  EXPECT_THROW(MappingShedPolicy{c}, std::invalid_argument);
+  c = config();
   c.calm_frames = 0;
   EXPECT_THROW(MappingShedPolicy{c}, std::invalid_argument);
 }
@@ -105,11 +108,13 @@ TEST(TrackingFirstConfig, ParsesAndNamesTheBadKey) {
     return parse_tracking_first_config(core::ConfigNode::from_string(yaml, "t.yaml"));
   };
   const TrackingFirstConfig c = parse(
-      "mapping_nice: 4\nmapper_nice: 2\nshed: false\nshed_above_ms: 80\ncalm_below_ms: "
+      "mapping_nice: 4\nmapper_nice: 2\nmapping_threads: 0\nshed: false\nshed_above_ms: "
+      "80\ncalm_below_ms: "
       "30\ncalm_frames: 9\n"
       "max_level: 5\n");
   EXPECT_EQ(c.mapping_nice, 4);
   EXPECT_EQ(c.mapper_nice, 2);
+  EXPECT_EQ(c.mapping_threads, 0);
   EXPECT_FALSE(c.shed);
   EXPECT_DOUBLE_EQ(c.shed_above_ms, 80);
   EXPECT_DOUBLE_EQ(c.calm_below_ms, 30);
@@ -126,6 +131,8 @@ TEST(TrackingFirstConfig, ParsesAndNamesTheBadKey) {
   fails_naming("mapping_nice: 20\n", "mapping_nice");
   fails_naming("mapping_nice: -1\n", "mapping_nice");
   fails_naming("mapper_nice: 20\n", "mapper_nice");
+  fails_naming("mapping_threads: -1\n", "mapping_threads");
+  fails_naming("mapping_threads: two\n", "mapping_threads");
   fails_naming("calm_below_ms: 50\n", "calm_below_ms");  // not below shed_above_ms (40)
   fails_naming("shed_above_ms: 0\n", "shed_above_ms");
   fails_naming("calm_frames: 0\n", "calm_frames");
