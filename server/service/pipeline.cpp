@@ -240,9 +240,14 @@ void Pipeline::frontend_loop() {
     std::uint64_t recoveries = 0, emitted = 0;
     const auto forward = [&] {
       for (frontend::FrontendFrame& f : out) {
-        const auto t = Clock::now();
-        if (!frames_.push(std::move(f))) break;  // closed: a later stage failed
-        tracking_.frame_wait(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+        // Only a full queue is a wait on the mapper: a push that merely lost the CPU for a
+        // moment (the mapper woken on the other core) is not counted as one.
+        if (!frames_.try_push(f)) {
+          if (frames_.closed()) break;  // a later stage failed
+          const auto t = Clock::now();
+          if (!frames_.push(std::move(f))) break;
+          tracking_.frame_wait(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+        }
         ++emitted;
       }
       out.clear();
