@@ -87,3 +87,4 @@ frontend:
       prior_time_offset_ms: 10.0
       trace_period_s: 1.0
       settle_s: 5.0            # held at the prior this long after the IMU initialized
+      hold_after_reset: true   # a reset while it is estimated: back to the prior, held

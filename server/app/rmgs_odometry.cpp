@@ -71,6 +71,11 @@ void print_calibration(const frontend::CameraCalibrationTrace& trace) {
       double(s.t) * 1e-9, s.rotation_deg.norm(), s.sigma_rotation_deg.norm(),
       s.translation_m.norm() * 1e3, s.sigma_translation_m.norm() * 1e3, s.time_offset_ms,
       s.sigma_time_offset_ms);
+  if (trace.held_at() != 0)
+    std::printf(
+        "camera calibration held at sensors.yaml's values from t = %.1f s on: the front-end "
+        "was reset while it was being estimated (visual.calibration.hold_after_reset)\n",
+        double(trace.held_at()) * 1e-9);
 }
 
 // The online LiDAR–IMU extrinsic's last estimate, when the LiDAR update estimates it.

@@ -141,8 +141,24 @@ void Estimator::drain(std::vector<FrontendFrame>* out, bool final) {
   }
 }
 
+bool Estimator::calibration_estimated_at(core::TimeNs t) const {
+  const CameraCalibrationConfig& c = config_.visual.calibration;
+  return visual_ && !status_.calibration_held &&
+         (c.estimate_rotation || c.estimate_translation || c.estimate_time_offset) &&
+         1e-9 * double(t - initialized_at_) >= c.settle_s;
+}
+
 void Estimator::recover(FrontendFrame& f, const char* why) {
   const core::TimeNs t = belief_.x.stamp;
+  const bool hold_calibration =
+      config_.visual.calibration.hold_after_reset && calibration_estimated_at(t);
+  if (hold_calibration) {
+    // The last good state's calibration may already be on its way out: back to the prior,
+    // in the state a later reset would return to as well.
+    set_calibration_prior(config_.visual.calibration, &last_good_);
+    status_.calibration_held = true;
+    calibration_.mark_held(t);
+  }
   belief_ = last_good_;
   belief_.x.stamp = t;
   // The reset state is stale by the time since it was good: widen the pose and velocity so
@@ -156,6 +172,11 @@ void Estimator::recover(FrontendFrame& f, const char* why) {
   ++status_.recoveries;
   spdlog::warn("front-end: {} at t = {:.3f} s: reset to the last good state", why,
                double(t) * 1e-9);
+  if (hold_calibration)
+    spdlog::warn(
+        "front-end: the camera calibration was being estimated when the front-end diverged: "
+        "held at sensors.yaml's values from now on (if this rig's LiDAR constrains the "
+        "attitude poorly, set visual.calibration.estimate_rotation: false)");
 }
 
 void Estimator::count_imu_trouble(const PropagationResult& prop, core::TimeNs t) {
@@ -295,10 +316,9 @@ void Estimator::process(const Request& r, std::vector<FrontendFrame>* out) {
     if (visual_ && !f.recovered && !r.image->held_out) {
       const cv::Mat depth_mat(rgb.rows, rgb.cols, CV_32FC1, depth.data());
       const LidarExtrinsicBlock lidar_before = lidar_extrinsic_block();
-      const bool settled =
-          1e-9 * double(r.t - initialized_at_) >= config_.visual.calibration.settle_s;
-      const VisualUpdateStats vs = visual_->update(rgb, belief_, depth_mat, body_rate(),
-                                                   r.scheduled_time_correction_s, settled);
+      const VisualUpdateStats vs =
+          visual_->update(rgb, belief_, depth_mat, body_rate(), r.scheduled_time_correction_s,
+                          calibration_estimated_at(r.t));
       f.visual_applied = vs.applied;
       if (vs.applied) {
         restore_lidar_extrinsic(lidar_before);

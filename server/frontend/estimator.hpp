@@ -35,7 +35,11 @@ struct EstimatorStatus {
   // Of those, the ones whose pull on the LiDAR's pose was limited (visual.max_correction_nis):
   // the camera disagreed with the LiDAR.
   std::uint64_t visual_limited = 0;
-  std::uint64_t recoveries = 0;          // divergences reset to the last good state
+  std::uint64_t recoveries = 0;  // divergences reset to the last good state
+  // The camera calibration was put back to sensors.yaml's values and held after a reset
+  // that happened while it was being estimated (visual.calibration.hold_after_reset); the
+  // IMU time of that reset is the trace's held_at().
+  bool calibration_held = false;
   std::uint64_t images_dropped = 0;      // before initialization or older than the state
   std::uint64_t lidar_only_updates = 0;  // livo: camera timeouts
   std::uint64_t imu_long_gaps = 0;       // propagation steps longer than propagation.max_gap_s
@@ -122,6 +126,9 @@ class Estimator {
   core::TimeNs imu_latest_ = INT64_MIN;
   core::TimeNs last_update_ = INT64_MIN;
   core::TimeNs initialized_at_ = 0;  // the IMU sample that initialized the filter
+  // Whether the camera calibration is estimated at `t` (livo, something to estimate, past
+  // settle_s, not held after a reset).
+  bool calibration_estimated_at(core::TimeNs t) const;
   Belief belief_, last_good_;
   bool have_belief_ = false;
   std::uint64_t next_frame_id_ = 0;

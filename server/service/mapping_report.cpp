@@ -117,7 +117,11 @@ nlohmann::json camera_calibration_json(const frontend::CameraCalibrationTrace& t
   nlohmann::json samples = nlohmann::json::array();
   for (const frontend::CameraCalibrationSample& s : trace.samples())
     samples.push_back(calibration_sample_json(s));
-  return {{"final", calibration_sample_json(trace.latest())}, {"trace", samples}};
+  nlohmann::json held = nullptr;  // the IMU time it was held from after a reset (s)
+  if (trace.held_at() != 0) held = double(trace.held_at()) * 1e-9;
+  return {{"final", calibration_sample_json(trace.latest())},
+          {"held_after_reset_at_s", held},
+          {"trace", samples}};
 }
 
 nlohmann::json tracking_json(const frontend::TrackingFigures& t, const SheddingFigures& shed,

@@ -45,7 +45,8 @@ RevisitSummary summarize_revisits(const std::vector<mapping::SegmentReport>& seg
                                   double radius_m = 3.0, std::size_t min_gap = 10);
 
 // report.json's "camera_calibration" object: the online camera calibration's last estimate
-// and its trace (estimate and 1σ per sample), null when nothing was estimated.
+// and its trace (estimate and 1σ per sample), with the time it was held from after a reset
+// (held_after_reset_at_s, null when it was not); null when nothing was estimated.
 nlohmann::json camera_calibration_json(const frontend::CameraCalibrationTrace& trace);
 
 // report.json's "tracking" object (docs/service.md, "Tracking first"): the front-end's

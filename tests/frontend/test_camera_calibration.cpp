@@ -114,11 +114,16 @@ TEST(CameraCalibration, ConfigParsesAndRejects) {
   EXPECT_FALSE(d.estimate_translation);
   EXPECT_TRUE(d.estimate_time_offset);
   EXPECT_EQ(d.settle_s, 5.0);
+  EXPECT_TRUE(d.hold_after_reset);
   const VisualConfig v = parse_visual_config(
-      node("calibration:\n  estimate_rotation: false\n  prior_time_offset_ms: 20\n  settle_s: 0"));
+      node("calibration:\n  estimate_rotation: false\n  prior_time_offset_ms: 20\n  settle_s: 0\n"
+           "  hold_after_reset: false"));
   EXPECT_FALSE(v.calibration.estimate_rotation);
   EXPECT_EQ(v.calibration.prior_time_offset_ms, 20);
   EXPECT_EQ(v.calibration.settle_s, 0.0);
+  EXPECT_FALSE(v.calibration.hold_after_reset);
+  EXPECT_THROW(parse_camera_calibration_config(node("hold_after_reset: sometimes")),
+               core::ConfigError);
   EXPECT_THROW(parse_camera_calibration_config(node("settle_s: -1")), core::ConfigError);
   EXPECT_THROW(parse_camera_calibration_config(node("estimate_rotaton: true")), core::ConfigError);
   EXPECT_THROW(parse_camera_calibration_config(node("prior_rotation_deg: 0")), core::ConfigError);

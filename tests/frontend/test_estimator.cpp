@@ -123,5 +123,51 @@ TEST(Estimator, RecoversFromACorruptedImuBurst) {
   EXPECT_TRUE(traj.back().T_world_body.translation().allFinite());
 }
 
+// A reset while the camera calibration is being estimated puts it back to sensors.yaml's
+// values and holds it there (visual.calibration.hold_after_reset): the estimate may be what
+// made the front-end diverge (a LiDAR that constrains the attitude poorly, docs/frontend.md).
+TEST(Estimator, AResetWhileTheCalibrationIsEstimatedHoldsItAtSensorsYaml) {
+  core::TimeNs first = 0;
+  const auto tamper = [&first](sensors::SensorPacket& p) {
+    auto* s = std::get_if<sensors::ImuSample>(&p);
+    if (!s) return;
+    if (first == 0) first = s->stamp;
+    const double t = double(s->stamp - first) * 1e-9;
+    if (t > 5.0 && t < 5.5) s->accel += Eigen::Vector3d(30, -20, 10);  // in g
+  };
+  for (bool hold : {true, false}) {
+    FrontendConfig cfg;
+    cfg.mode = FrontendMode::kLivo;
+    cfg.visual.calibration.settle_s = 1.0;  // estimating well before the burst
+    cfg.visual.calibration.hold_after_reset = hold;
+    const Walk& w = walk();
+    bag::BagReader reader(w.summary.bag_path, sim::sim_dataset_config());
+    Estimator est(cfg, w.rig);
+    std::vector<FrontendFrame> frames;
+    while (auto p = reader.next()) {
+      tamper(*p);
+      est.push(*p, &frames);
+    }
+    est.finish(&frames);
+    const EstimatorStatus& st = est.status();
+    ASSERT_GT(st.recoveries, 0u) << "the burst went unnoticed: nothing was checked";
+    const NavState& x = est.belief().x;
+    const double moved_deg = x.camera_rot_correction.log().norm() * 180 / M_PI;
+    const double moved_ms = std::abs(x.camera_time_correction_s) * 1e3;
+    std::printf("  hold %d: recoveries %llu, held %d, correction %.4f deg %.3f ms\n", int(hold),
+                (unsigned long long)st.recoveries, int(st.calibration_held), moved_deg, moved_ms);
+    EXPECT_EQ(st.calibration_held, hold);
+    if (hold) {
+      EXPECT_GT(est.calibration_trace().held_at(), first + core::TimeNs(5'000'000'000));
+      // Exactly the prior: held, so no later image moved it.
+      EXPECT_EQ(moved_deg, 0.0);
+      EXPECT_EQ(moved_ms, 0.0);
+    } else {
+      EXPECT_EQ(est.calibration_trace().held_at(), 0);
+      EXPECT_GT(moved_deg + moved_ms, 0.0) << "the calibration was not estimated at all";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rmgs::frontend

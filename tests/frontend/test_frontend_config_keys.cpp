@@ -146,6 +146,7 @@ std::vector<KeyCase> frontend_keys() {
       NUM("visual.calibration.prior_time_offset_ms", 20.0, visual.calibration.prior_time_offset_ms),
       NUM("visual.calibration.trace_period_s", 2.0, visual.calibration.trace_period_s),
       NUM("visual.calibration.settle_s", 2.0, visual.calibration.settle_s),
+      NUM("visual.calibration.hold_after_reset", false, visual.calibration.hold_after_reset),
   };
   return k;
 }

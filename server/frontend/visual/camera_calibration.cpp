@@ -44,6 +44,7 @@ CameraCalibrationConfig parse_camera_calibration_config(const core::ConfigNode& 
   c.estimate_rotation = s.get_or<bool>("estimate_rotation", c.estimate_rotation);
   c.estimate_translation = s.get_or<bool>("estimate_translation", c.estimate_translation);
   c.estimate_time_offset = s.get_or<bool>("estimate_time_offset", c.estimate_time_offset);
+  c.hold_after_reset = s.get_or<bool>("hold_after_reset", c.hold_after_reset);
   for_each_numeric(c, [&](const char* key, auto& v, auto lo, auto hi) {
     using T = std::decay_t<decltype(v)>;
     v = s.get_in_range<T>(key, v, static_cast<T>(lo), static_cast<T>(hi));

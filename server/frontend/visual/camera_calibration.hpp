@@ -41,6 +41,13 @@ struct CameraCalibrationConfig {
   // the velocity, the biases and the first maps settle, their transients look like a time
   // offset and would be taken for one (drive_fast, docs/frontend.md).
   double settle_s = 5.0;
+  // A reset of the front-end (a divergence detected) while the calibration is being
+  // estimated puts it back to sensors.yaml's values and holds it there for the rest of the
+  // session. Chosen on: with a LiDAR that constrains the attitude poorly the rotation
+  // estimate ran away and the front-end diverged again and again (the degraded front-end on
+  // the facades: 1.1° in 10 s, three resets; docs/frontend.md), while no typical or harsh
+  // run resets at all.
+  bool hold_after_reset = true;
   // The calibration is constant in the filter (no random walk: propagation leaves it as it
   // is), so its σ only shrinks; a mount that moves during a session is not followed.
 };
@@ -82,9 +89,14 @@ class CameraCalibrationTrace {
   bool empty() const { return samples_.empty(); }
   // The latest sample added (also kept when it was not due for the trace).
   const CameraCalibrationSample& latest() const { return latest_; }
+  // The calibration was put back to sensors.yaml's values and held from IMU time `t` on
+  // (hold_after_reset); 0 while it was not.
+  void mark_held(core::TimeNs t) { held_at_ = t; }
+  core::TimeNs held_at() const { return held_at_; }
 
  private:
   double period_s_;
+  core::TimeNs held_at_ = 0;
   std::vector<CameraCalibrationSample> samples_;
   CameraCalibrationSample latest_;
 };
