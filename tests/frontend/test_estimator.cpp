@@ -89,22 +89,25 @@ TEST(Estimator, TracksTheSimulatedWalkInBothModes) {
   }
 }
 
-TEST(Estimator, RecoversFromACorruptedImuBurst) {
-  // 0.5 s of accelerometer readings 30 g off, in the middle of the walk: the propagated
-  // prior runs away, the LiDAR update rejects it or the speed check fires, and the
-  // estimator resets to the last good state instead of diverging.
-  core::TimeNs first = 0;
-  const auto tamper = [&first](sensors::SensorPacket& p) {
+// A packet editor that puts 0.5 s of accelerometer readings 30 g off, 5 s into the walk.
+auto corrupted_imu_burst() {
+  return [first = core::TimeNs(0)](sensors::SensorPacket& p) mutable {
     auto* s = std::get_if<sensors::ImuSample>(&p);
     if (!s) return;
     if (first == 0) first = s->stamp;
     const double t = double(s->stamp - first) * 1e-9;
     if (t > 5.0 && t < 5.5) s->accel += Eigen::Vector3d(30, -20, 10);  // in g
   };
+}
+
+TEST(Estimator, RecoversFromACorruptedImuBurst) {
+  // In the middle of the walk: the propagated prior runs away, the LiDAR update rejects it
+  // or the speed check fires, and the estimator resets to the last good state instead of
+  // diverging.
   FrontendConfig cfg;
   cfg.mode = FrontendMode::kLio;
   EstimatorStatus st;
-  const auto traj = run(cfg, &st, tamper);
+  const auto traj = run(cfg, &st, corrupted_imu_burst());
   EXPECT_GT(st.recoveries, 0u) << "the burst went unnoticed";
   // Tracking resumes: the last second is close to the ground truth again.
   const auto gt = storage::read_tum_trajectory((walk().dir / "groundtruth.tum").string());
@@ -127,14 +130,6 @@ TEST(Estimator, RecoversFromACorruptedImuBurst) {
 // values and holds it there (visual.calibration.hold_after_reset): the estimate may be what
 // made the front-end diverge (a LiDAR that constrains the attitude poorly, docs/frontend.md).
 TEST(Estimator, AResetWhileTheCalibrationIsEstimatedHoldsItAtSensorsYaml) {
-  core::TimeNs first = 0;
-  const auto tamper = [&first](sensors::SensorPacket& p) {
-    auto* s = std::get_if<sensors::ImuSample>(&p);
-    if (!s) return;
-    if (first == 0) first = s->stamp;
-    const double t = double(s->stamp - first) * 1e-9;
-    if (t > 5.0 && t < 5.5) s->accel += Eigen::Vector3d(30, -20, 10);  // in g
-  };
   for (bool hold : {true, false}) {
     FrontendConfig cfg;
     cfg.mode = FrontendMode::kLivo;
@@ -144,7 +139,11 @@ TEST(Estimator, AResetWhileTheCalibrationIsEstimatedHoldsItAtSensorsYaml) {
     bag::BagReader reader(w.summary.bag_path, sim::sim_dataset_config());
     Estimator est(cfg, w.rig);
     std::vector<FrontendFrame> frames;
+    auto tamper = corrupted_imu_burst();
+    core::TimeNs first_imu = 0;
     while (auto p = reader.next()) {
+      if (const auto* s = std::get_if<sensors::ImuSample>(&*p); s && first_imu == 0)
+        first_imu = s->stamp;
       tamper(*p);
       est.push(*p, &frames);
     }
@@ -158,7 +157,10 @@ TEST(Estimator, AResetWhileTheCalibrationIsEstimatedHoldsItAtSensorsYaml) {
                 (unsigned long long)st.recoveries, int(st.calibration_held), moved_deg, moved_ms);
     EXPECT_EQ(st.calibration_held, hold);
     if (hold) {
-      EXPECT_GT(est.calibration_trace().held_at(), first + core::TimeNs(5'000'000'000));
+      // From the burst's first reset on (5-5.5 s in), not before.
+      const double held_s = 1e-9 * double(est.calibration_trace().held_at() - first_imu);
+      EXPECT_GT(held_s, 5.0);
+      EXPECT_LT(held_s, 6.0);
       // Exactly the prior: held, so no later image moved it.
       EXPECT_EQ(moved_deg, 0.0);
       EXPECT_EQ(moved_ms, 0.0);
