@@ -38,7 +38,7 @@ mkdir -p "$out"
 
 ate() { ate_m "$bin" "$1" "$2"; }  # ate GT EST: metres (preset_data.sh)
 
-# The "tracking:" line both tools print -> JSON fields for the table.
+# rmgs-odometry's "tracking:" line -> the table's fields (the pipeline's come from report.json).
 tracking_fields() {
   sed -n 's/^tracking: \([0-9]*\) poses, latency p50 \([0-9.]*\) \/ p90 \([0-9.]*\) \/ p99 \([0-9.]*\) \/ max \([0-9.]*\) ms, late \([0-9]*\), dropped \([0-9]*\), resets \([0-9]*\).*/\1 \2 \3 \4 \5 \6 \7 \8/p' "$1" | tail -1
 }
@@ -57,7 +57,7 @@ for p in "${list[@]}"; do
       "$bin/rmgs-odometry" "$dir/$p.bag" --dataset "$dir/dataset.yaml" --sensors "$dir/sensors.yaml" \
         --out "$out/$p-alone.tum" --rate "$rate" --log-level warn > "$log" 2>&1
       est=$out/$p-alone.tum
-      extra="- - - - - -"
+      figures="$(tracking_fields "$log") $(ate "$dir/groundtruth.tum" "$est") - - - - - -"
     else
       cfg=$out/$p-$k.yaml
       printf 'loop:\n  in_session_loops: true\n' > "$cfg"
@@ -66,15 +66,21 @@ for p in "${list[@]}"; do
         --out "$out/$p-$k" --rate "$rate" --config "$cfg" --log-level warn > "$log" 2>&1 ||
         { tail -5 "$log" >&2; echo "bench_tracking.sh: $p ($k) failed" >&2; exit 1; }
       est=$out/$p-$k/trajectory_frontend.tum
-      extra=$(python3 -c '
+      # Everything from report.json, the tracking figures included (the log's line is the
+      # same figures, rounded).
+      figures=$(python3 -c '
 import json, sys
 r = json.load(open(sys.argv[1]))
-s = r["tracking"]["shed"]
 t = r["tracking"]
-print("%.0f" % t["waited_on_mapper_ms"], s["max_level"], s["optimizer_iterations"], s["keyframes"],
-      r["optimizer"]["live_iterations"], "%.2f" % (r.get("psnr_mean") or 0))' "$out/$p-$k/report.json")
+s = t["shed"]
+lat = t["latency_ms"]
+print(t["frames"], " ".join("%.1f" % lat[q] for q in ("p50", "p90", "p99", "max")),
+      t["late"], t["dropped"], t["resets"], sys.argv[2],
+      "%.0f" % t["waited_on_mapper_ms"], s["max_level"], s["optimizer_iterations"], s["keyframes"],
+      r["optimizer"]["live_iterations"], "%.2f" % (r.get("psnr_mean") or 0))' "$out/$p-$k/report.json" \
+        "$(ate "$dir/groundtruth.tum" "$est")")
     fi
-    echo "$p $k $(tracking_fields "$log") $(ate "$dir/groundtruth.tum" "$est") $extra" >> "$rows"
+    echo "$p $k $figures" >> "$rows"
   done
 done
 
