@@ -143,7 +143,7 @@ void Estimator::drain(std::vector<FrontendFrame>* out, bool final) {
 
 bool Estimator::calibration_estimated_at(core::TimeNs t) const {
   const CameraCalibrationConfig& c = config_.visual.calibration;
-  return visual_ && !status_.calibration_held &&
+  return visual_ && calibration_.held_at() == 0 &&
          (c.estimate_rotation || c.estimate_translation || c.estimate_time_offset) &&
          1e-9 * double(t - initialized_at_) >= c.settle_s;
 }
@@ -156,7 +156,6 @@ void Estimator::recover(FrontendFrame& f, const char* why) {
     // The last good state's calibration may already be on its way out: back to the prior,
     // in the state a later reset would return to as well.
     set_calibration_prior(config_.visual.calibration, &last_good_);
-    status_.calibration_held = true;
     calibration_.mark_held(t);
   }
   belief_ = last_good_;

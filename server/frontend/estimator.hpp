@@ -35,11 +35,7 @@ struct EstimatorStatus {
   // Of those, the ones whose pull on the LiDAR's pose was limited (visual.max_correction_nis):
   // the camera disagreed with the LiDAR.
   std::uint64_t visual_limited = 0;
-  std::uint64_t recoveries = 0;  // divergences reset to the last good state
-  // The camera calibration was put back to sensors.yaml's values and held after a reset
-  // that happened while it was being estimated (visual.calibration.hold_after_reset); the
-  // IMU time of that reset is the trace's held_at().
-  bool calibration_held = false;
+  std::uint64_t recoveries = 0;          // divergences reset to the last good state
   std::uint64_t images_dropped = 0;      // before initialization or older than the state
   std::uint64_t lidar_only_updates = 0;  // livo: camera timeouts
   std::uint64_t imu_long_gaps = 0;       // propagation steps longer than propagation.max_gap_s
@@ -76,7 +72,8 @@ class Estimator {
   const PropagationConfig& propagation_config() const { return propagation_; }
   // The latest state estimate (valid once initialized).
   const Belief& belief() const { return belief_; }
-  // The online camera calibration over time (livo; empty until a visual update applied).
+  // The online camera calibration over time (livo; empty until a visual update applied),
+  // and when it was held after a reset (held_at(), visual.calibration.hold_after_reset).
   const CameraCalibrationTrace& calibration_trace() const { return calibration_; }
 
  private:
@@ -105,6 +102,9 @@ class Estimator {
   };
   LidarExtrinsicBlock lidar_extrinsic_block() const;
   void restore_lidar_extrinsic(const LidarExtrinsicBlock& before);
+  // Whether the camera calibration is estimated at `t` (livo, something to estimate, past
+  // settle_s, not held after a reset: calibration_trace().held_at()).
+  bool calibration_estimated_at(core::TimeNs t) const;
   // The camera in I for the image of the update just done (FrontendFrame::T_imu_camera).
   core::SE3 frame_T_imu_camera(const Request& r) const;
 
@@ -126,9 +126,6 @@ class Estimator {
   core::TimeNs imu_latest_ = INT64_MIN;
   core::TimeNs last_update_ = INT64_MIN;
   core::TimeNs initialized_at_ = 0;  // the IMU sample that initialized the filter
-  // Whether the camera calibration is estimated at `t` (livo, something to estimate, past
-  // settle_s, not held after a reset).
-  bool calibration_estimated_at(core::TimeNs t) const;
   Belief belief_, last_good_;
   bool have_belief_ = false;
   std::uint64_t next_frame_id_ = 0;

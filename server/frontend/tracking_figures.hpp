@@ -56,7 +56,7 @@ class TrackingRecorder {
   TrackingFigures figures() const;
 
  public:
-  // A hand-off shorter than this is not a wait on the mapper (a queue push's own cost).
+  // A push that found the frame queue full but waited less than this is not counted.
   static constexpr double kMinWaitMs = 1.0;
 
  private:

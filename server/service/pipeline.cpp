@@ -243,9 +243,8 @@ void Pipeline::frontend_loop() {
         // Only a full queue is a wait on the mapper: a push that merely lost the CPU for a
         // moment (the mapper woken on the other core) is not counted as one.
         if (!frames_.try_push(f)) {
-          if (frames_.closed()) break;  // a later stage failed
           const auto t = Clock::now();
-          if (!frames_.push(std::move(f))) break;
+          if (!frames_.push(std::move(f))) break;  // closed: a later stage failed
           tracking_.frame_wait(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
         }
         ++emitted;

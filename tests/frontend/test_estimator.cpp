@@ -154,8 +154,9 @@ TEST(Estimator, AResetWhileTheCalibrationIsEstimatedHoldsItAtSensorsYaml) {
     const double moved_deg = x.camera_rot_correction.log().norm() * 180 / M_PI;
     const double moved_ms = std::abs(x.camera_time_correction_s) * 1e3;
     std::printf("  hold %d: recoveries %llu, held %d, correction %.4f deg %.3f ms\n", int(hold),
-                (unsigned long long)st.recoveries, int(st.calibration_held), moved_deg, moved_ms);
-    EXPECT_EQ(st.calibration_held, hold);
+                (unsigned long long)st.recoveries, int(est.calibration_trace().held_at() != 0),
+                moved_deg, moved_ms);
+    EXPECT_EQ(est.calibration_trace().held_at() != 0, hold);
     if (hold) {
       // From the burst's first reset on (5-5.5 s in), not before.
       const double held_s = 1e-9 * double(est.calibration_trace().held_at() - first_imu);

@@ -59,7 +59,9 @@ TEST(MappingArena, ZeroThreadsUsesEveryCore) {
   std::thread mapping([&] {
     rmgs::service::mapping_arena_entry(0)([&] {
       concurrency = tbb::this_task_arena::max_concurrency();
-      seen = threads_of_a_parallel_loop();
+      // A few loops: on a loaded machine a worker may not wake within one.
+      for (int round = 0; round < 10 && seen.size() < 2; ++round)
+        seen = threads_of_a_parallel_loop();
     });
   });
   mapping.join();

@@ -276,6 +276,11 @@ TEST(MappingReportJson, HoldsTheRunAndItsNumbers) {
   EXPECT_DOUBLE_EQ(c["final"]["t_s"].get<double>(), 1.2);
   EXPECT_DOUBLE_EQ(c["trace"][0]["sigma_time_offset_ms"].get<double>(), 2.0);
   EXPECT_EQ(c["final"]["T_imu_camera"]["rotation_wxyz"].size(), 4u);
+  EXPECT_TRUE(c["held_after_reset_at_s"].is_null());  // never held
+  calibrated.camera_calibration.mark_held(core::TimeNs(900'000'000));
+  const nlohmann::json held =
+      mapping_report_json(description(), calibrated, nullptr)["camera_calibration"];
+  EXPECT_DOUBLE_EQ(held["held_after_reset_at_s"].get<double>(), 0.9);
 
   RunDescription d = description();
   d.poses = "poses.tum";
