@@ -3,8 +3,11 @@
 // consumer is built with; and every key of the shipped file must be in the table.
 #pragma once
 
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -67,6 +70,23 @@ inline std::set<std::string> leaf_keys(const std::string& path, const std::strin
 inline std::string read_file(const std::string& path) {
   std::ifstream f(path);
   return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// The shipped file as another tool writes it: PyYAML's safe_dump (block style, its own
+// quoting and number forms; Debian's python3-yaml, installed by deploy/setup.sh). Empty when
+// Debian's interpreter cannot import yaml.
+inline std::string pyyaml_rewrite(const std::string& path) {
+  const std::string out = (std::filesystem::temp_directory_path() /
+                           ("rmgs_pyyaml_" + std::to_string(::getpid()) + ".yaml"))
+                              .string();
+  const std::string cmd =
+      "/usr/bin/python3 -c 'import sys, yaml; yaml.safe_dump(yaml.safe_load(open(sys.argv[1])), "
+      "open(sys.argv[2], \"w\"))' " +
+      path + " " + out + " 2>/dev/null";
+  if (std::system(cmd.c_str()) != 0) return "";
+  const std::string text = read_file(out);
+  std::filesystem::remove(out);
+  return text;
 }
 
 }  // namespace rmgs_config_test

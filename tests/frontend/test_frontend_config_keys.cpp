@@ -14,6 +14,7 @@ namespace rmgs::frontend {
 namespace {
 
 using rmgs_config_test::leaf_keys;
+using rmgs_config_test::pyyaml_rewrite;
 using rmgs_config_test::read_file;
 using rmgs_config_test::with_key;
 
@@ -167,6 +168,15 @@ TEST(FrontendConfigKeys, EachKeyReachesTheEstimator) {
     const Estimator est(c, rig);
     EXPECT_DOUBLE_EQ(k.consumer ? k.consumer(est) : k.field(est.config()), k.want);
   }
+}
+
+// frontend.yaml as PyYAML's safe_dump writes it reads to the same value of every key.
+TEST(FrontendConfigKeys, TheShippedFileRewrittenByPyYamlGivesTheSameValues) {
+  const std::string rewritten = pyyaml_rewrite(kFrontendYaml);
+  if (rewritten.empty()) GTEST_SKIP() << "/usr/bin/python3 cannot import yaml (python3-yaml)";
+  const FrontendConfig ours = parse(read_file(kFrontendYaml)), theirs = parse(rewritten);
+  for (const KeyCase& k : frontend_keys())
+    EXPECT_DOUBLE_EQ(k.field(theirs), k.field(ours)) << k.key;
 }
 
 TEST(FrontendConfigKeys, EveryShippedKeyIsInTheTable) {

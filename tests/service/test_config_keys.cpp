@@ -17,6 +17,7 @@ namespace rmgs::service {
 namespace {
 
 using rmgs_config_test::leaf_keys;
+using rmgs_config_test::pyyaml_rewrite;
 using rmgs_config_test::read_file;
 using rmgs_config_test::with_key;
 
@@ -223,6 +224,22 @@ TEST(ConfigKeys, EachMappingKeyReachesThePipelineConfig) {
 
 TEST(ConfigKeys, EachServerKeyReachesTheServerConfig) {
   check_keys(read_file(kServerYaml), server_keys(), parse_server);
+}
+
+template <class Config, class Parse>
+void check_same_after_pyyaml(const std::string& path, const std::vector<KeyCase<Config>>& keys,
+                             Parse parse) {
+  const std::string rewritten = pyyaml_rewrite(path);
+  if (rewritten.empty()) GTEST_SKIP() << "/usr/bin/python3 cannot import yaml (python3-yaml)";
+  const Config ours = parse(read_file(path)), theirs = parse(rewritten);
+  for (const auto& k : keys)
+    EXPECT_DOUBLE_EQ(k.field(theirs), k.field(ours)) << path << ": " << k.key;
+}
+
+TEST(ConfigKeys, ShippedFilesRewrittenByPyYamlGiveTheSameValues) {
+  check_same_after_pyyaml(kMappingYaml, mapping_keys(), parse_pipeline);
+  check_same_after_pyyaml(kMappingYaml, loop_keys(), parse_pipeline);
+  check_same_after_pyyaml(kServerYaml, server_keys(), parse_server);
 }
 
 TEST(ConfigKeys, EveryShippedKeyIsInATable) {
